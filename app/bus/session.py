@@ -1,0 +1,29 @@
+"""One way to open a Zenoh session (DESIGN.md safety rules: loopback by default).
+
+Peer mode, multicast scouting off, listening on the configured endpoints (loopback only unless the
+user asks) and connecting to the configured ones. A peer with no `listen` endpoint would listen
+on every interface, so one is always set.
+"""
+
+from __future__ import annotations
+
+import json
+
+import zenoh
+
+from app.bus.config import BusConfig
+
+
+def zenoh_config(bus: BusConfig) -> zenoh.Config:
+    """The Zenoh configuration of a session of this project."""
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("peer"))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("listen/endpoints", json.dumps(bus.listen or ["tcp/127.0.0.1:0"]))
+    config.insert_json5("connect/endpoints", json.dumps(bus.connect))
+    return config
+
+
+def open_session(bus: BusConfig) -> zenoh.Session:
+    """Open a Zenoh peer session configured by `bus`."""
+    return zenoh.open(zenoh_config(bus))

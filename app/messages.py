@@ -1,0 +1,218 @@
+"""Every message on the bus, defined once (DESIGN.md "Topics").
+
+Each topic's payload is a `msgspec.Struct`, encoded as msgpack on the bus and as JSON (with a JSON
+Schema from the same struct) in recordings. Decoding checks the shape (fixed-length tuples), the
+types, finiteness, bounded magnitudes and unit-norm quaternions; `TickGuard` checks that ticks
+go forward. Anything that fails raises `InvalidMessage` and is dropped by the caller.
+
+Frames and units (DESIGN.md): SI; W world (z up), H head (FLU), A aircraft head (FLU), L local level
+(x north, y west, z up). Quaternions `[w, x, y, z]`, Hamilton, `q_XY` maps Y coordinates into X.
+Specific force `f = a - g` (accelerometer sign; `(0, 0, +9.81)` at rest upright).
+"""
+
+from __future__ import annotations
+
+import math
+from enum import StrEnum
+from typing import ClassVar, TypeVar
+
+import msgspec
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+Joints = tuple[float, float, float, float, float, float, float]
+
+N_JOINTS = 7
+QUAT_NORM_TOLERANCE = 1e-3
+"""|1 - |q|| above this is a non-unit quaternion."""
+MAX_ABS_VALUE = 1e6
+"""Any number beyond this is physically implausible for every field here (m, m/s², rad/s, N·m)."""
+
+
+class InvalidMessage(ValueError):
+    """A message that must be dropped: undecodable, malformed, non-finite or implausible."""
+
+
+class Header(msgspec.Struct, frozen=True, kw_only=True):
+    """Fields every message carries (DESIGN.md "Time")."""
+
+    tick: int
+    """k-th base period ΔT since the run started."""
+    t_s: float
+    """Simulation time, s (tick · ΔT)."""
+    stamp_ns: int
+    """Wall clock at publish, ns (time.time_ns), for latency figures only."""
+
+
+class Cue(Header, frozen=True, kw_only=True):
+    """`rms/<run>/aircraft/cue`, from flight: what the aircraft's pilot feels."""
+
+    topic: ClassVar[str] = "aircraft/cue"
+    f_A: Vec3
+    """Specific force at the pilot eye point in A, m/s²."""
+    omega_A: Vec3
+    """Angular velocity of A relative to inertial space, in A, rad/s."""
+    omega_dot_A: Vec3
+    """Angular acceleration, in A, rad/s²."""
+    q_LA: Quat
+    """Attitude: rotation from local level L to A, [w, x, y, z]."""
+    euler_rad: Vec3
+    """Aerospace ZYX Euler angles (roll φ, pitch θ, yaw ψ) of A in L, rad."""
+    euler_rate_rad_s: Vec3
+    """Their time derivatives (φ̇, θ̇, ψ̇), rad/s."""
+    altitude_m: float
+    airspeed_mps: float
+    load_factor: float
+    """n_z in g, positive pulling the pilot into the seat."""
+    phase: str
+    """Name of the maneuver segment being flown."""
+
+
+class Reference(Header, frozen=True, kw_only=True):
+    """`rms/<run>/washout/reference`, from washout: the head reference pose of the cell."""
+
+    topic: ClassVar[str] = "washout/reference"
+    p_WH: Vec3
+    """Head position in W, m."""
+    q_WH: Quat
+    """Head orientation, H into W."""
+    v_WH: Vec3
+    """Head velocity in W, m/s."""
+    omega_WH: Vec3
+    """Head angular velocity, in W axes, rad/s."""
+    f_H: Vec3
+    """Specific force the cell is meant to produce at the head, in H, m/s²."""
+
+
+class PlannerStatus(StrEnum):
+    TRACKING = "tracking"
+    BRAKING = "braking"
+    SAFE_STOP = "safe_stop"
+
+
+class Command(Header, frozen=True, kw_only=True):
+    """`rms/<run>/planner/command`, from planner: the next point of the joint trajectory."""
+
+    topic: ClassVar[str] = "planner/command"
+    q: Joints
+    """Joint positions: q[0] linear axis (m), q[1..6] A1–A6 (rad)."""
+    qd: Joints
+    """Joint speeds, m/s and rad/s."""
+    qdd: Joints
+    """Joint accelerations, m/s² and rad/s²."""
+    tau: Joints
+    """Expected joint torques (N, N·m) from inverse dynamics of (q, qd, qdd)."""
+    status: PlannerStatus
+    solve_time_us: float
+    active_constraints: tuple[str, ...]
+    """Names of the active constraint rows, e.g. "torque[2]", "stop[0]"."""
+
+
+class PlantState(Header, frozen=True, kw_only=True):
+    """`rms/<run>/plant/state`, from plant: what the robot did and what the pilot feels."""
+
+    topic: ClassVar[str] = "plant/state"
+    q: Joints
+    qd: Joints
+    tau: Joints
+    """Applied joint torques (after saturation), N and N·m."""
+    p_WH: Vec3
+    q_WH: Quat
+    f_H: Vec3
+    """Head accelerometer: specific force in H, m/s²."""
+    omega_H: Vec3
+    """Head gyro: angular velocity of H in H, rad/s."""
+    refused_commands: int = 0
+    """Commands the plant's own guard refused so far (outside the limits)."""
+
+
+class ControlAction(StrEnum):
+    START = "start"
+    PAUSE = "pause"
+    RESUME = "resume"
+    STOP = "stop"
+    EMERGENCY_STOP = "emergency_stop"
+
+
+class Control(Header, frozen=True, kw_only=True):
+    """`rms/<run>/control`, from the CLI or the viewer."""
+
+    topic: ClassVar[str] = "control"
+    action: ControlAction
+    source: str = "cli"
+
+
+MESSAGE_TYPES: tuple[type[Header], ...] = (Cue, Reference, Command, PlantState, Control)
+BY_TOPIC: dict[str, type[Header]] = {cls.topic: cls for cls in MESSAGE_TYPES}
+
+T = TypeVar("T", bound=Header)
+_QUATERNION_FIELDS = {"q_LA", "q_WH"}
+_encoder = msgspec.msgpack.Encoder()
+_decoders = {cls: msgspec.msgpack.Decoder(cls) for cls in MESSAGE_TYPES}
+_json_encoder = msgspec.json.Encoder()
+
+
+def key(run: str, topic: str) -> str:
+    """Zenoh key expression of `topic` in run `run`: `rms/<run>/<topic>`."""
+    return f"rms/{run}/{topic}"
+
+
+def validate(msg: Header) -> Header:
+    """Check finiteness, magnitudes and unit quaternions; return `msg` or raise InvalidMessage."""
+    if msg.tick < 0:
+        raise InvalidMessage(f"{type(msg).__name__}.tick = {msg.tick}: must be >= 0")
+    for name in msg.__struct_fields__:
+        value = getattr(msg, name)
+        values = value if isinstance(value, tuple) else (value,)
+        for v in values:
+            if isinstance(v, float) and not (math.isfinite(v) and abs(v) <= MAX_ABS_VALUE):
+                raise InvalidMessage(
+                    f"{type(msg).__name__}.{name} = {value}: must be finite and |x| <= "
+                    f"{MAX_ABS_VALUE:g}"
+                )
+        if name in _QUATERNION_FIELDS:
+            norm = math.sqrt(sum(c * c for c in value))
+            if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
+                raise InvalidMessage(
+                    f"{type(msg).__name__}.{name} = {value}: norm {norm:.6f}, must be unit"
+                )
+    return msg
+
+
+def encode(msg: Header) -> bytes:
+    """msgpack bytes of a message, for the bus."""
+    return _encoder.encode(msg)
+
+
+def decode(cls: type[T], payload: bytes | bytearray | memoryview) -> T:
+    """Decode and validate bus bytes into `cls`, or raise InvalidMessage naming what is wrong."""
+    try:
+        msg = _decoders[cls].decode(payload)
+    except (msgspec.DecodeError, msgspec.ValidationError) as err:
+        raise InvalidMessage(f"{cls.__name__}: {err}") from None
+    return validate(msg)
+
+
+def to_json(msg: Header) -> bytes:
+    """JSON bytes of a message, for recordings."""
+    return _json_encoder.encode(msg)
+
+
+def json_schema(cls: type[Header]) -> dict:
+    """JSON Schema of a message struct, for MCAP channels."""
+    return msgspec.json.schema(cls)
+
+
+class TickGuard:
+    """Drops messages whose tick does not go forward (DESIGN.md safety rules)."""
+
+    def __init__(self) -> None:
+        self.last_tick = -1
+
+    def check(self, msg: Header) -> Header:
+        if msg.tick <= self.last_tick:
+            raise InvalidMessage(
+                f"{type(msg).__name__}.tick = {msg.tick}: not after the last tick {self.last_tick}"
+            )
+        self.last_tick = msg.tick
+        return msg

@@ -1,0 +1,269 @@
+"""The scenario schema (DESIGN.md "Scenario files"): load, override, validate, explain errors.
+
+A scenario is one TOML file. Every table is a `Config` owned by the part it configures (flight,
+washout, planner, plant, bus); this module only composes them, applies `--set KEY=VALUE`
+overrides (typed by the schema) and turns validation errors into one line each that names the
+file, the field, the bad value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin
+
+from pydantic import BaseModel, Field, ValidationError, model_validator
+
+from app.bus.config import BusConfig
+from app.config import Config
+from app.flight.config import AircraftConfig, Segment, SyntheticConfig
+from app.planner.config import PlannerConfig
+from app.plant.config import PlantConfig
+from app.washout.config import WashoutConfig
+
+REPO = Path(__file__).resolve().parent.parent
+AIRCRAFT_DIR = REPO / "aircraft"
+
+
+class Scenario(Config):
+    name: str = Field(min_length=1)
+    """Short name, used in file names and the terminal."""
+    description: str = ""
+    duration_s: float = Field(gt=0.0, le=3600.0)
+    """Simulated time of the run, s."""
+    sample_time_s: float = Field(0.004, ge=0.001, le=0.02)
+    """Base period ΔT of every service, s (DESIGN.md "Time"; 4 ms = 250 Hz)."""
+    cue_source: Literal["jsbsim", "synthetic"] = "jsbsim"
+    """Where the cue comes from: JSBSim flying the segments, or a synthetic signal."""
+    aircraft: AircraftConfig = AircraftConfig()
+    segments: list[Segment] = []
+    """Maneuver segments the autopilot flies in order (cue_source 'jsbsim')."""
+    synthetic: SyntheticConfig | None = None
+    """Synthetic cue signals (cue_source 'synthetic')."""
+    washout: WashoutConfig = WashoutConfig()
+    planner: PlannerConfig = PlannerConfig()
+    plant: PlantConfig = PlantConfig()
+    bus: BusConfig = BusConfig()
+
+    @model_validator(mode="after")
+    def _source_has_its_table(self) -> Scenario:
+        if self.cue_source == "jsbsim":
+            if not self.segments:
+                raise ValueError("cue_source 'jsbsim' needs at least one [[segments]] entry")
+            if not (AIRCRAFT_DIR / f"{self.aircraft.model}.toml").is_file():
+                known = sorted(p.stem for p in AIRCRAFT_DIR.glob("*.toml"))
+                raise ValueError(
+                    f"aircraft.model = {self.aircraft.model!r}: no aircraft/"
+                    f"{self.aircraft.model}.toml (allowed: {', '.join(known) or 'none'})"
+                )
+        elif self.synthetic is None:
+            raise ValueError("cue_source 'synthetic' needs a [synthetic] table")
+        ratio = self.sample_time_s / self.plant.timestep_s
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(
+                f"plant.timestep_s = {self.plant.timestep_s}: must divide sample_time_s = "
+                f"{self.sample_time_s} into whole substeps"
+            )
+        return self
+
+    @property
+    def steps(self) -> int:
+        """Number of base periods in the run."""
+        return round(self.duration_s / self.sample_time_s)
+
+
+class ScenarioError(Exception):
+    """Bad scenario or override: `str()` is the full message, one line per problem."""
+
+
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
+    """Read, override and validate a scenario file; raise ScenarioError naming every problem."""
+    path = Path(path)
+    where = _display(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{where}: no such scenario file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{where}: is a directory, not a scenario file") from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{where}: not UTF-8 text ({err.reason})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{where}: not valid TOML: {err}") from None
+    for item in overrides:
+        apply_override(data, item, where)
+    return validate(data, where)
+
+
+def validate(data: dict[str, Any], where: str = "<scenario>") -> Scenario:
+    """Validate a parsed scenario; raise ScenarioError with one line per problem."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        lines = [_explain(where, e, data) for e in err.errors(include_url=False)]
+        raise ScenarioError("\n".join(lines)) from None
+
+
+def apply_override(data: dict[str, Any], item: str, where: str) -> None:
+    """Apply one `KEY=VALUE` (`washout.k_acc=0.5`, `segments.1.duration_s=3`) in place.
+
+    The key must name a field of the schema (else the nearest valid name is suggested); the value
+    is read as a TOML value (`true`, `1.5`, `"text"`, `[1, 2]`) or, failing that, as a string,
+    then typed by the schema during validation.
+    """
+    if "=" not in item:
+        raise ScenarioError(f"--set {item!r}: expected KEY=VALUE, e.g. washout.k_acc=0.5")
+    dotted, raw = (s.strip() for s in item.split("=", 1))
+    parts = dotted.split(".")
+    _check_key(parts, dotted)
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    node: Any = data
+    for i, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            index = int(part)
+            if index >= len(node):
+                raise ScenarioError(
+                    f"{where}: --set {dotted}: {'.'.join(parts[:i])} has only {len(node)} entries"
+                )
+            node = node[index]
+        else:
+            node = node.setdefault(part, {})
+        if not isinstance(node, dict | list):
+            raise ScenarioError(f"{where}: --set {dotted}: {'.'.join(parts[: i + 1])} is a value")
+    last = parts[-1]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+
+
+def field_names(model: type[BaseModel] = Scenario, prefix: str = "") -> list[str]:
+    """Every dotted key of the schema (list entries as `segments.N.field`)."""
+    names = []
+    for name, info in model.model_fields.items():
+        dotted = f"{prefix}{name}"
+        names.append(dotted)
+        sub = _submodel(info.annotation)
+        if sub is not None:
+            inner = f"{dotted}.N." if _is_list(info.annotation) else f"{dotted}."
+            names.extend(field_names(sub, inner))
+    return names
+
+
+def _check_key(parts: list[str], dotted: str) -> None:
+    model: type[BaseModel] | None = Scenario
+    i = 0
+    while i < len(parts):
+        assert model is not None
+        info = model.model_fields.get(parts[i])
+        if info is None:
+            raise ScenarioError(_unknown_key(dotted))
+        sub = _submodel(info.annotation)
+        i += 1
+        if _is_list(info.annotation) and sub is not None and i < len(parts):
+            if not parts[i].isdigit():
+                raise ScenarioError(
+                    f"--set {dotted}: {'.'.join(parts[:i])} is a list; index it with a number, "
+                    f"e.g. {'.'.join(parts[:i])}.0.{parts[i]}"
+                )
+            i += 1
+        if i < len(parts) and sub is None:
+            raise ScenarioError(_unknown_key(dotted))
+        model = sub
+
+
+def _unknown_key(dotted: str) -> str:
+    valid = field_names()
+    generic = ".".join("N" if p.isdigit() else p for p in dotted.split("."))
+    near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    return f"--set {dotted}: unknown key{hint}"
+
+
+def _submodel(annotation: Any) -> type[BaseModel] | None:
+    for candidate in (annotation, *get_args(annotation)):
+        if isinstance(candidate, type) and issubclass(candidate, BaseModel):
+            return candidate
+        for inner in get_args(candidate):
+            if isinstance(inner, type) and issubclass(inner, BaseModel):
+                return inner
+    return None
+
+
+def _is_list(annotation: Any) -> bool:
+    return get_origin(annotation) is list or any(get_origin(a) is list for a in get_args(annotation))
+
+
+def _explain(where: str, error: dict[str, Any], data: dict[str, Any]) -> str:
+    loc = ".".join(str(p) for p in error["loc"])
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        parent = ".".join(str(p) for p in error["loc"][:-1])
+        valid = [n for n in field_names() if n.count(".") == loc.count(".")]
+        generic = ".".join("N" if str(p).isdigit() else str(p) for p in error["loc"])
+        near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        return f"{where}: {loc}: unknown key in {parent or 'the top level'}{hint}"
+    if kind == "missing":
+        return f"{where}: {loc}: required field is missing"
+    if not loc:  # a model-level rule
+        return f"{where}: {error['msg'].removeprefix('Value error, ')}"
+    allowed = _allowed(error)
+    return f"{where}: {loc} = {error.get('input')!r}: {allowed}"
+
+
+def _allowed(error: dict[str, Any]) -> str:
+    ctx = error.get("ctx", {})
+    kind = error["type"]
+    bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
+              "less_than_equal": "<="}
+    if kind in bounds:
+        limit = next(iter(ctx.values()))
+        return f"must be {bounds[kind]} {limit}"
+    if kind == "literal_error":
+        return f"allowed: {ctx.get('expected')}"
+    if kind == "value_error":
+        return error["msg"].removeprefix("Value error, ")
+    return error["msg"][0].lower() + error["msg"][1:]
+
+
+def _display(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def summary(scenario: Scenario) -> list[tuple[str, str]]:
+    """Rows for `rms check`: what the run will do."""
+    rows = [
+        ("name", scenario.name),
+        ("duration", f"{scenario.duration_s:g} s, {scenario.steps} ticks of "
+                     f"{scenario.sample_time_s * 1000:g} ms"),
+        ("cue source", scenario.cue_source),
+    ]
+    if scenario.cue_source == "jsbsim":
+        ic = scenario.aircraft.initial
+        rows.append(("aircraft", f"{scenario.aircraft.model} at {ic.altitude_ft:g} ft, "
+                                 f"{ic.airspeed_kt:g} kt, heading {ic.heading_deg:g}°"))
+        t = 0.0
+        for seg in scenario.segments:
+            rows.append((f"  {t:6.1f} s", f"{seg.name} ({seg.kind}, {seg.duration_s:g} s)"))
+            t += seg.duration_s
+    else:
+        assert scenario.synthetic is not None
+        for sig in scenario.synthetic.signals:
+            rows.append(("  signal", f"{sig.shape} of {sig.channel}, {sig.amplitude:g} at "
+                                     f"{sig.start_s:g} s"))
+    w = scenario.washout
+    rows.append(("washout", f"K_acc {w.k_acc:g}, ω_HP {w.omega_hp_rad_s:g} rad/s, tilt "
+                            f"{w.tilt_method}, negative-G compensation "
+                            f"{'on' if w.negative_g_compensation else 'off'}"))
+    p = scenario.planner
+    rows.append(("planner", f"K_P {p.kp:g}, K_D {p.kd:g}, K_I {p.ki:g}, K1 {p.k1:g}, "
+                            f"K2 {p.k2:g}, K3 {p.k3:g}"))
+    return rows
