@@ -41,6 +41,30 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a scenario and print a summary")
     _add_scenario(check)
 
+    run = sub.add_parser("run", help="run a scenario: every service, the recording, the metrics")
+    _add_scenario(run)
+    run.add_argument("--headless", action="store_true",
+                     help="no browser viewer; lockstep as fast as the CPU allows unless --realtime")
+    run.add_argument("--realtime", action="store_true",
+                     help="pace the run by the wall clock (the default when the viewer is on)")
+    run.add_argument("--out", type=Path, metavar="DIR",
+                     help="write metrics.json, run.mcap and the report figures here")
+    run.add_argument("--layout", choices=("threads", "processes"), default="threads",
+                     help="threads: one process (default); processes: one per service")
+    run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    run.add_argument("--allow-controls", action="store_true",
+                     help="let the viewer start, stop and emergency-stop the run")
+
+    service = sub.add_parser("service", help="run one service alone, for runs over machines")
+    service.add_argument("name", help="flight, washout, planner or plant")
+    _add_scenario(service)
+    service.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                         help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.2:7447")
+    service.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                         help="Zenoh endpoint to listen on (default tcp/127.0.0.1:0)")
+    service.add_argument("--run", default=None, help="run name (topics rms/<run>/...)")
+    service.add_argument("--realtime", action="store_true", help="real-time run")
+
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
     return parser
@@ -61,7 +85,30 @@ def cmd_test(args: argparse.Namespace) -> int:
     return subprocess.call(cmd, cwd=REPO, env=env)
 
 
-COMMANDS = {"check": cmd_check, "test": cmd_test}
+def cmd_run(args: argparse.Namespace) -> int:
+    from app.run_command import run_command
+
+    return run_command(args)
+
+
+def cmd_service(args: argparse.Namespace) -> int:
+    from app.runtime import SERVICES, run_service
+
+    if args.name not in SERVICES:
+        raise UsageError(f"rms service: unknown service {args.name!r} (allowed: "
+                         f"{', '.join(SERVICES)})")
+    scenario = load(args.scenario, args.overrides)
+    update: dict = {"connect": args.connect}
+    if args.listen:
+        update["listen"] = args.listen
+    if args.run:
+        update["run"] = args.run
+    bus = scenario.bus.model_copy(update=update)
+    run_service(args.name, scenario, bus, args.realtime)
+    return EXIT_OK
+
+
+COMMANDS = {"check": cmd_check, "run": cmd_run, "service": cmd_service, "test": cmd_test}
 
 
 def main(argv: list[str] | None = None) -> int:

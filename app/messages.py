@@ -142,7 +142,36 @@ class Control(Header, frozen=True, kw_only=True):
     source: str = "cli"
 
 
-MESSAGE_TYPES: tuple[type[Header], ...] = (Cue, Reference, Command, PlantState, Control)
+class ServiceStats(Header, frozen=True, kw_only=True):
+    """`rms/<run>/stats`, from each service about once a second and at its end: its counters.
+
+    Not in DESIGN.md's table (decided here, see docs/runtime.md): the run's metrics are computed from
+    the recording, so what only a service knows (drops, deadline misses, hop latency) travels on
+    the bus and into the recording too. `tick` is the last tick the service handled.
+    """
+
+    topic: ClassVar[str] = "stats"
+    service: str
+    received: int
+    """Valid input messages handled."""
+    dropped: int
+    """Input messages missing (tick gaps) or refused (invalid, out of order)."""
+    invalid: int
+    """Of `dropped`: refused as malformed, non-finite, implausible or out of order."""
+    deadline_misses: int
+    """Ticks whose handling took longer than the base period (real-time mode)."""
+    latency_us_median: float
+    """Bus hop latency of its inputs (receive wall clock − publish stamp), µs."""
+    latency_us_p99: float
+    counters: dict[str, float] = {}
+    """Service-specific counters, e.g. the planner's infeasible_steps."""
+
+
+MESSAGE_TYPES: tuple[type[Header], ...] = (
+    Cue, Reference, Command, PlantState, Control, ServiceStats
+)
+PIPELINE_TYPES: tuple[type[Header], ...] = (Cue, Reference, Command, PlantState)
+"""One message per tick, ticks going forward: what TickGuard checks and drops are counted on."""
 BY_TOPIC: dict[str, type[Header]] = {cls.topic: cls for cls in MESSAGE_TYPES}
 
 T = TypeVar("T", bound=Header)

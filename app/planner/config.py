@@ -1,22 +1,54 @@
-"""Planner parameters (paper sections II–IV; `[planner]` table of a scenario)."""
+"""Planner parameters (paper sections II–IV; `[planner]` table of a scenario).
 
-from pydantic import Field
+Every field is validated when the scenario is loaded; the robot-dependent checks (posture
+vector length, posture inside the joint range) run in `Planner.__init__`.
+"""
+
+from pydantic import Field, model_validator
 
 from app.config import Config
 
 
 class PlannerConfig(Config):
-    kp: float = Field(8.0, ge=0.0)
+    kp: float = Field(8.0, ge=0.0, le=100.0)
     """Proportional gain K_P of the Cartesian PID velocity law (eq. 31), 1/s."""
-    kd: float = Field(2.0, ge=0.0)
-    """Derivative gain K_D of eq. 31, dimensionless."""
-    ki: float = Field(0.01, ge=0.0)
+    kd: float = Field(2.0, ge=0.0, le=100.0)
+    """Derivative gain K_D of eq. 31 on the head velocity error, dimensionless."""
+    ki: float = Field(0.01, ge=0.0, le=100.0)
     """Integral gain K_I of eq. 31, 1/s²."""
     k1: float = Field(1.0, gt=0.0)
-    """Weight K1 of the Cartesian tracking rows (eq. 35)."""
+    """Weight K1 of the Cartesian tracking rows (eq. 35), dimensionless."""
     k2: float = Field(0.05, ge=0.0)
-    """Weight of the null-space damping of axis 1 (eq. 32, K2 = k2·diag[1, 0, …])."""
+    """Weight of the null-space damping of axis 1 (eq. 32, K2 = k2·diag[1, 0, …]), dimensionless."""
     k3: float = Field(0.01, ge=0.0)
-    """Weight of the posture potential toward q_ref (eqs. 33–34)."""
+    """Weight of the posture potential toward q_ref (eqs. 33–34, K3 = k3·I), 1/rad² (1/m² axis 1)."""
     watchdog_s: float = Field(0.025, gt=0.0, le=1.0)
     """No fresh valid reference for this long: brake to standstill (safe_stop), s."""
+    q_ref: list[float] | None = None
+    """Preferred posture q_ref of eq. 33, 7 values (m, then rad); None: the robot's q_home."""
+    regularization: float = Field(1e-4, ge=0.0, le=1e-2)
+    """Weight λ of the Tikhonov rows λ·I Δq = 0 (keeps A of full column rank), dimensionless."""
+    orientation_weight_m: float = Field(1.0, gt=0.0)
+    """Lever arm that weighs a rotation error against a position error in the K1 rows, m/rad."""
+    max_position_error_m: float = Field(0.5, gt=0.0)
+    """The position error fed to eq. 31 is clipped to this norm (keeps the QP scaled when the
+    reference is far outside the workspace), m."""
+    integral_limit_m_s: float = Field(0.05, ge=0.0)
+    """Anti-windup clamp of each component of the PID integral ∫e dt, m·s (rad·s for rotation)."""
+    brake_share: float = Field(0.5, gt=0.0, le=1.0)
+    """Braking deceleration q̈_brake of eqs. 22–26 as a share of each joint's q̈_max."""
+    torque_margin: float = Field(0.005, ge=0.0, lt=0.2)
+    """The QP keeps the predicted motor torque within (1 − margin)·τ_max, a reserve for the
+    one-tick lag of M, N, G in eqs. 12–14, dimensionless share."""
+    max_iter: int = Field(30, ge=5, le=1000)
+    """PIQP iteration cap per tick; any status but SOLVED counts as infeasible."""
+    eps_abs: float = Field(1e-9, gt=0.0, le=1e-3)
+    """PIQP absolute tolerance on the scaled problem (Δq in units of one tick at full speed)."""
+    active_tol: float = Field(1e-6, gt=0.0, le=1e-2)
+    """A constraint is reported active when its scaled slack is below this, dimensionless."""
+
+    @model_validator(mode="after")
+    def _q_ref_length(self) -> "PlannerConfig":
+        if self.q_ref is not None and len(self.q_ref) != 7:
+            raise ValueError(f"q_ref has {len(self.q_ref)} values: expected 7 (m, then rad)")
+        return self

@@ -1,6 +1,8 @@
 """Plant parameters (`[plant]` table of a scenario)."""
 
-from pydantic import Field
+import math
+
+from pydantic import Field, model_validator
 
 from app.config import Config
 
@@ -8,3 +10,21 @@ from app.config import Config
 class PlantConfig(Config):
     timestep_s: float = Field(0.001, gt=0.0, le=0.001)
     """MuJoCo integration step, s (1 ms or finer; an integer fraction of the sample time)."""
+    bandwidth_hz: float = Field(10.0, gt=0.0, le=50.0)
+    """Natural frequency of each joint's PD loop, Hz: K_P,i = M_ii(q_home)·ω², ω = 2π·bandwidth."""
+    damping_ratio: float = Field(1.0, gt=0.0, le=3.0)
+    """Damping ratio ζ of each joint's PD loop, dimensionless: K_D,i = 2ζω·M_ii(q_home)."""
+    hold_deceleration: float = Field(1.0, gt=0.0, le=1.0)
+    """Share of the acceleration limit q̈_max used to brake to standstill on hold, dimensionless."""
+    guard_tolerance: float = Field(1e-6, ge=0.0, le=0.01)
+    """Relative slack of the command guard on every limit, dimensionless (rounding, not margin)."""
+
+    @model_validator(mode="after")
+    def _loop_slower_than_integrator(self) -> "PlantConfig":
+        omega_h = 2.0 * math.pi * self.bandwidth_hz * self.timestep_s
+        if omega_h > 0.2:
+            raise ValueError(
+                f"plant.bandwidth_hz = {self.bandwidth_hz}: ω·timestep_s = {omega_h:.3f} must be "
+                f"≤ 0.2 for a discrete PD loop at timestep_s = {self.timestep_s} s to stay stable"
+            )
+        return self

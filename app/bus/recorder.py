@@ -1,0 +1,42 @@
+"""Recorder service: subscribes to every topic of the run and writes the MCAP recording.
+
+It records until the run is stopped, then waits briefly for every service's final stats so the
+recording holds the run's counters too.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from app import messages as m
+from app.bus.clock import RunClock
+from app.bus.recording import RecordingWriter
+from app.bus.service import ServiceShell
+
+STATS_GRACE_S = 2.0
+
+
+def run(shell: ServiceShell, path: Path, clock: RunClock, services: tuple[str, ...]) -> None:
+    writer = RecordingWriter(path)
+    for cls in m.MESSAGE_TYPES:
+        shell.subscribe(cls)
+    shell.ready()
+    stopped_at: float | None = None
+    final: set[str] = set()
+    try:
+        while stopped_at is None or (final < set(services)):
+            wait = None if stopped_at is None else stopped_at + STATS_GRACE_S - time.monotonic()
+            msg = shell.receive(None if wait is None else max(0.0, wait))
+            if msg is None:
+                break
+            writer.write(msg)
+            if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
+                stopped_at = time.monotonic()
+            elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
+                final.add(msg.service)
+            shell.last_tick = max(shell.last_tick, msg.tick)
+        shell.counters.extra["recorded_messages"] = float(writer.count)
+        writer.write(shell.stats(shell.last_tick, clock.t_s(shell.last_tick)))
+    finally:
+        writer.close()

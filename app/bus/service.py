@@ -1,0 +1,153 @@
+"""What every service shell shares: its Zenoh session, liveliness token, inbox, counters, stats.
+
+A shell subscribes to its input topics; every sample lands in one FIFO inbox (a callback that
+only enqueues), so the shell's loop can wait on several topics with a timeout (watchdogs). A
+received payload is decoded and validated (app.messages), checked for a forward-going tick per
+topic, and counted: gaps in the tick sequence and refused payloads are `dropped`, refusals are
+also `invalid`. Nothing that fails a check reaches the core.
+"""
+
+from __future__ import annotations
+
+import queue
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import zenoh
+
+from app import messages as m
+from app.bus.config import BusConfig
+
+STATS_PERIOD_S = 1.0
+LATENCY_WINDOW = 20000
+"""Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
+
+
+@dataclass
+class Counters:
+    received: int = 0
+    dropped: int = 0
+    invalid: int = 0
+    deadline_misses: int = 0
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class ServiceShell:
+    """Bus plumbing of one service; the service's loop calls `receive` and `publish`."""
+
+    def __init__(self, name: str, session: zenoh.Session, bus: BusConfig) -> None:
+        self.name = name
+        self.session = session
+        self.bus = bus
+        self.counters = Counters()
+        self._inbox: queue.SimpleQueue[tuple[type[m.Header], bytes, int]] = queue.SimpleQueue()
+        self._guards: dict[type[m.Header], m.TickGuard] = {}
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._subscribers: list[zenoh.Subscriber] = []
+        self._latency_us = np.zeros(LATENCY_WINDOW)
+        self._latency_n = 0
+        self._last_stats = 0.0
+        self.last_tick = 0
+        self.vanished: set[str] = set()
+        """Services whose liveliness token disappeared (dead or disconnected)."""
+        self.extra_stats: Callable[[], dict[str, float]] = dict
+        """Service-specific figures computed when stats are published (not per tick)."""
+        self._token: zenoh.LivelinessToken | None = None
+        self._alive_sub = session.liveliness().declare_subscriber(
+            m.key(bus.run, "alive/*"), self._on_liveliness
+        )
+
+    # --- inputs -------------------------------------------------------------------------------
+    def subscribe(self, cls: type[m.Header]) -> None:
+        """Route `cls`'s topic into the inbox."""
+        inbox = self._inbox
+
+        def enqueue(sample: zenoh.Sample) -> None:
+            inbox.put((cls, sample.payload.to_bytes(), time.time_ns()))
+
+        if cls in m.PIPELINE_TYPES:
+            self._guards[cls] = m.TickGuard()
+        key = m.key(self.bus.run, cls.topic)
+        self._subscribers.append(self.session.declare_subscriber(key, enqueue))
+
+    def receive(self, timeout_s: float | None) -> m.Header | None:
+        """Next valid input message, or None after `timeout_s` (None: wait forever)."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
+            try:
+                cls, payload, received_ns = self._inbox.get(timeout=remaining)
+            except queue.Empty:
+                return None
+            msg = self._accept(cls, payload, received_ns)
+            if msg is not None:
+                return msg
+
+    def _accept(self, cls: type[m.Header], payload: bytes, received_ns: int) -> m.Header | None:
+        guard = self._guards.get(cls)
+        before = guard.last_tick if guard else -1
+        try:
+            msg = m.decode(cls, payload)
+            if guard:
+                guard.check(msg)
+        except m.InvalidMessage:
+            self.counters.invalid += 1
+            self.counters.dropped += 1
+            return None
+        if guard:
+            if before >= 0:
+                self.counters.dropped += msg.tick - before - 1
+            self.counters.received += 1
+            self._latency_us[self._latency_n % LATENCY_WINDOW] = (received_ns - msg.stamp_ns) / 1e3
+            self._latency_n += 1
+        return msg
+
+    # --- outputs ------------------------------------------------------------------------------
+    def publish(self, msg: m.Header) -> None:
+        topic = msg.topic
+        pub = self._publishers.get(topic)
+        if pub is None:
+            pub = self.session.declare_publisher(m.key(self.bus.run, topic), express=True)
+            self._publishers[topic] = pub
+        pub.put(m.encode(msg))
+
+    def maybe_publish_stats(self, tick: int, t_s: float, force: bool = False) -> None:
+        """Publish this service's counters about once a second (and when `force`)."""
+        now = time.monotonic()
+        if force or now - self._last_stats >= STATS_PERIOD_S:
+            self._last_stats = now
+            self.publish(self.stats(tick, t_s))
+
+    def stats(self, tick: int, t_s: float) -> m.ServiceStats:
+        n = min(self._latency_n, LATENCY_WINDOW)
+        lat = self._latency_us[:n]
+        c = self.counters
+        return m.ServiceStats(
+            tick=tick, t_s=t_s, stamp_ns=time.time_ns(), service=self.name, received=c.received,
+            dropped=c.dropped, invalid=c.invalid, deadline_misses=c.deadline_misses,
+            latency_us_median=float(np.median(lat)) if n else 0.0,
+            latency_us_p99=float(np.percentile(lat, 99)) if n else 0.0,
+            counters={**c.extra, **self.extra_stats()},
+        )
+
+    # --- liveliness and shutdown ----------------------------------------------------------------
+    def ready(self) -> None:
+        """Declare the liveliness token: the service is subscribed and its core is built."""
+        self._token = self.session.liveliness().declare_token(
+            m.key(self.bus.run, f"alive/{self.name}")
+        )
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.DELETE:
+            self.vanished.add(str(sample.key_expr).rsplit("/", 1)[-1])
+
+    def close(self) -> None:
+        for sub in self._subscribers:
+            sub.undeclare()
+        for pub in self._publishers.values():
+            pub.undeclare()
+        self._alive_sub.undeclare()
+        if self._token is not None:
+            self._token.undeclare()

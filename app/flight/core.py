@@ -1,0 +1,82 @@
+"""The flight core: a cue source per scenario, stepped once per base period ΔT.
+
+`make_cue_source(scenario)` returns a `JSBSimCueSource` (JSBSim + maneuver autopilot + cue) or a
+`SyntheticCueSource` (app/flight/synthetic.py); both give a `CueSample` at each new tick. No I/O
+besides reading the aircraft file, no bus: the service shell (service.py) wraps it.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from pydantic import ValidationError
+
+from app.flight.autopilot import ManeuverAutopilot
+from app.flight.config import AircraftFile, load_aircraft
+from app.flight.cue import CueSample, cue_from_state
+from app.flight.model import FlightModel, TrimError
+from app.flight.synthetic import SyntheticCueSource
+from app.scenario import AIRCRAFT_DIR, Scenario, ScenarioError
+
+
+class CueSource(Protocol):
+    def step(self) -> CueSample:
+        """Advance one sample_time_s; return the cue at the new time."""
+        ...
+
+
+class JSBSimCueSource:
+    """JSBSim flying the scenario's segments; the cue of each new tick.
+
+    Raises:
+        ScenarioError: the aircraft file is invalid or the aircraft does not trim.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        aircraft = _aircraft_file(scenario.aircraft.model)
+        ic = scenario.aircraft.initial
+        try:
+            self.model = FlightModel(
+                aircraft.jsbsim_model,
+                ic.altitude_ft,
+                ic.airspeed_kt,
+                ic.heading_deg,
+                scenario.sample_time_s,
+            )
+        except TrimError as err:
+            raise ScenarioError(
+                f"{scenario.name}: aircraft {scenario.aircraft.model!r} ({aircraft.jsbsim_model})"
+                f" does not trim at {ic.altitude_ft:g} ft, {ic.airspeed_kt:g} kt, heading "
+                f"{ic.heading_deg:g}°: {err}"
+            ) from None
+        self.autopilot = ManeuverAutopilot(
+            list(scenario.segments),
+            aircraft,
+            self.model.trim_throttle,
+            self.model.trim_airspeed_mps,
+            scenario.sample_time_s,
+        )
+
+    def step(self) -> CueSample:
+        """Autopilot on the current state, one JSBSim step, cue of the new state."""
+        controls = self.autopilot.update(self.model.state)
+        return cue_from_state(self.model.step(controls), self.autopilot.phase)
+
+
+def make_cue_source(scenario: Scenario) -> CueSource:
+    """The scenario's cue source: JSBSim or synthetic (`scenario.cue_source`)."""
+    if scenario.cue_source == "synthetic":
+        assert scenario.synthetic is not None  # the scenario schema requires it
+        return SyntheticCueSource(scenario.synthetic, scenario.sample_time_s)
+    return JSBSimCueSource(scenario)
+
+
+def _aircraft_file(model: str) -> AircraftFile:
+    try:
+        return load_aircraft(model, AIRCRAFT_DIR)
+    except ValidationError as err:
+        lines = [
+            f"aircraft/{model}.toml: {'.'.join(map(str, e['loc']))}: {e['msg']}"
+            for e in err.errors(include_url=False)
+        ]
+        raise ScenarioError("\n".join(lines)) from None

@@ -1,0 +1,195 @@
+"""The JSBSim aircraft: load quietly, trim, step at ΔT, read the flight state in SI.
+
+JSBSim works in ft, lbf and body axes FRD (x forward, y right, z down) over local NED; this module
+reads its properties and converts to SI once. Frames (DESIGN.md): `A` is FLU at the pilot eye
+point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NWU` with
+`S = diag(1, -1, -1)`, a half turn about x.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
+import jsbsim  # noqa: E402
+
+FT = 0.3048
+"""m per ft."""
+KT = 1852.0 / 3600.0
+"""m/s per kt."""
+
+
+class TrimError(RuntimeError):
+    """JSBSim could not trim the aircraft at the initial condition."""
+
+
+@dataclass
+class FlightState:
+    """What the autopilot and the cue read each tick (SI, JSBSim's own axes where named)."""
+
+    t_s: float = 0.0
+    a_pilot_frd: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Specific force at the eye point, body FRD, m/s² (JSBSim a-pilot, accelerometer sign)."""
+    pqr_frd: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Body rates relative to inertial space, FRD, rad/s."""
+    pqr_dot_frd: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Their derivatives, rad/s²."""
+    euler_rad: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Aircraft roll φ, pitch θ, heading ψ (ZYX of FRD in NED), rad; φ wraps at ±π."""
+    euler_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    altitude_m: float = 0.0
+    climb_rate_mps: float = 0.0
+    airspeed_mps: float = 0.0
+    """True airspeed, m/s."""
+    load_factor: float = 1.0
+    """n_z at the centre of gravity, g, positive into the seat (JSBSim accelerations/Nz)."""
+    sideslip_rad: float = 0.0
+
+
+_READ = (
+    (
+        "a_pilot_frd",
+        (
+            "accelerations/a-pilot-x-ft_sec2",
+            "accelerations/a-pilot-y-ft_sec2",
+            "accelerations/a-pilot-z-ft_sec2",
+        ),
+        FT,
+    ),
+    ("pqr_frd", ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec"), 1.0),
+    (
+        "pqr_dot_frd",
+        (
+            "accelerations/pidot-rad_sec2",
+            "accelerations/qidot-rad_sec2",
+            "accelerations/ridot-rad_sec2",
+        ),
+        1.0,
+    ),
+    ("euler_rad", ("attitude/phi-rad", "attitude/theta-rad", "attitude/psi-rad"), 1.0),
+    (
+        "euler_rate_rad_s",
+        ("velocities/phidot-rad_sec", "velocities/thetadot-rad_sec", "velocities/psidot-rad_sec"),
+        1.0,
+    ),
+)
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Pilot inputs, JSBSim normalised units: elevator < 0 pulls (nose up), aileron > 0 rolls
+    right, rudder > 0 yaws left (JSBSim sign), throttle 0..1 (0.5 military, above: reheat)."""
+
+    elevator: float
+    aileron: float
+    rudder: float
+    throttle: float
+
+
+class FlightModel:
+    """One JSBSim aircraft trimmed in level flight, stepped at `dt_s`.
+
+    Args:
+        jsbsim_model: model name under the jsbsim wheel's root, e.g. "T38".
+        altitude_ft, airspeed_kt, heading_deg: trim condition (sea-level altitude, calibrated
+            airspeed, true heading).
+        dt_s: integration step, s.
+    Raises:
+        TrimError: the trim did not converge.
+    """
+
+    def __init__(
+        self,
+        jsbsim_model: str,
+        altitude_ft: float,
+        airspeed_kt: float,
+        heading_deg: float,
+        dt_s: float,
+    ) -> None:
+        with _console_captured() as console:
+            fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+            fdm.set_debug_level(0)
+            fdm.disable_output()
+            loaded = fdm.load_model(jsbsim_model)
+            if loaded:
+                fdm.set_dt(dt_s)
+                fdm["ic/h-sl-ft"] = altitude_ft
+                fdm["ic/vc-kts"] = airspeed_kt
+                fdm["ic/psi-true-deg"] = heading_deg
+                fdm["propulsion/set-running"] = -1
+                fdm.run_ic()
+                try:
+                    fdm.do_trim(1)  # full longitudinal trim, level flight
+                    trimmed = True
+                except jsbsim.TrimFailureError:
+                    trimmed = False
+        said = "; ".join(line.strip() for line in console if line.strip())
+        if not loaded:
+            raise TrimError(f"JSBSim has no aircraft model {jsbsim_model!r} ({said})")
+        if not trimmed:
+            raise TrimError(f"trim failed ({said or 'no convergence'})")
+        self.fdm = fdm
+        self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
+        self.trim_airspeed_mps = fdm["velocities/vt-fps"] * FT
+        self.state = FlightState()
+        self._read()
+
+    def step(self, controls: Controls) -> FlightState:
+        """Apply `controls`, advance one step, return the (reused) state."""
+        fdm = self.fdm
+        fdm["fcs/elevator-cmd-norm"] = controls.elevator
+        fdm["fcs/aileron-cmd-norm"] = controls.aileron
+        fdm["fcs/rudder-cmd-norm"] = controls.rudder
+        fdm["fcs/throttle-cmd-norm"] = controls.throttle
+        fdm["fcs/throttle-cmd-norm[1]"] = controls.throttle
+        fdm.run()
+        self._read()
+        return self.state
+
+    def tl2b(self) -> np.ndarray:
+        """JSBSim's own attitude matrix: local NED into body FRD (3, 3)."""
+        with warnings.catch_warnings():  # the binding builds a numpy.matrix
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
+            return np.array(self.fdm.get_propagate().get_Tl2b(), dtype=float)
+
+    def _read(self) -> None:
+        fdm, s = self.fdm, self.state
+        s.t_s = fdm.get_sim_time()
+        for name, props, scale in _READ:
+            out = getattr(s, name)
+            for i, prop in enumerate(props):
+                out[i] = fdm[prop] * scale
+        s.altitude_m = fdm["position/h-sl-ft"] * FT
+        s.climb_rate_mps = fdm["velocities/h-dot-fps"] * FT
+        s.airspeed_mps = fdm["velocities/vt-fps"] * FT
+        s.load_factor = fdm["accelerations/Nz"]
+        s.sideslip_rad = fdm["aero/beta-rad"]
+
+
+@contextmanager
+def _console_captured() -> Iterator[list[str]]:
+    """Route JSBSim's C++ console output (fd 1 and 2) into the returned lines, not the terminal."""
+    lines: list[str] = []
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            sink.seek(0)
+            lines.extend(sink.read().decode("utf-8", "replace").splitlines())

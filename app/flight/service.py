@@ -1,0 +1,118 @@
+"""Flight service shell: paces the run and publishes the aircraft cue (DESIGN.md pipeline).
+
+Headless: tick k is published once the plant's state of tick k − W has arrived (credit window W).
+Real time: tick k is published at t0 + k·ΔT; lateness and deadline misses are counted.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from app import messages as m
+from app.bus.clock import HEADLESS_WATCHDOG_S, Pacer, RunClock
+from app.bus.service import ServiceShell
+from app.flight.core import CueSource, make_cue_source
+from app.scenario import Scenario
+
+
+def make_core(scenario: Scenario, clock: RunClock) -> CueSource:
+    return make_cue_source(scenario)
+
+
+def run(shell: ServiceShell, source: CueSource, scenario: Scenario, clock: RunClock) -> None:
+    shell.subscribe(m.PlantState)
+    shell.subscribe(m.Control)
+    shell.ready()
+    control = _Control()
+    while not (control.started or control.stopped):
+        control.handle(shell.receive(None))
+    if control.started:
+        _fly(shell, source, clock, control)
+    while not control.stopped:  # stay alive (a vanished flight means a fault) until the run stops
+        control.handle(shell.receive(None))
+    shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)
+
+
+def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Control) -> None:
+    plant_tick = 0
+    pacer = Pacer(clock.dt)
+    lateness = np.zeros(clock.steps)
+    if clock.realtime:
+        shell.extra_stats = lambda: _lateness_figures(lateness[: max(1, tick)])
+    for tick in range(1, clock.steps + 1):
+        while True:  # inputs: credits from the plant, control; wait while paused or out of credit
+            blocked = control.paused or (
+                not clock.realtime and tick > plant_tick + clock.window_ticks
+            )
+            msg = shell.receive(HEADLESS_WATCHDOG_S if blocked else 0.0)
+            if isinstance(msg, m.PlantState):
+                plant_tick = max(plant_tick, msg.tick)
+            was_paused = control.paused
+            control.handle(msg)
+            if control.stopped:
+                return
+            if was_paused and not control.paused:
+                pacer.restart(tick)
+            if msg is None and blocked and not control.paused:
+                if shell.vanished & {"plant", "planner", "washout"}:
+                    return  # downstream died: nothing will release credit again
+                if control.stopped:
+                    return
+            if msg is None and not blocked:
+                break
+        if clock.realtime:
+            late = pacer.wait(tick)
+            lateness[tick - 1] = late
+            if late > clock.dt:
+                shell.counters.deadline_misses += 1
+        s = source.step()
+        shell.publish(
+            m.Cue(
+                tick=tick,
+                t_s=clock.t_s(tick),
+                stamp_ns=time.time_ns(),
+                f_A=s.f_A.tolist(),
+                omega_A=s.omega_A.tolist(),
+                omega_dot_A=s.omega_dot_A.tolist(),
+                q_LA=s.q_LA.tolist(),
+                euler_rad=s.euler_rad.tolist(),
+                euler_rate_rad_s=s.euler_rate_rad_s.tolist(),
+                altitude_m=float(s.altitude_m),
+                airspeed_mps=float(s.airspeed_mps),
+                load_factor=float(s.load_factor),
+                phase=s.phase,
+            )
+        )
+        shell.last_tick = tick
+        shell.maybe_publish_stats(tick, clock.t_s(tick))
+
+
+def _lateness_figures(lateness_s: np.ndarray) -> dict[str, float]:
+    us = lateness_s * 1e6
+    return {
+        "lateness_us_p50": float(np.percentile(us, 50)),
+        "lateness_us_p99": float(np.percentile(us, 99)),
+        "lateness_us_max": float(us.max()),
+    }
+
+
+class _Control:
+    """The control topic as the flight service sees it: start, pause/resume, stop."""
+
+    def __init__(self) -> None:
+        self.started = self.paused = self.stopped = False
+
+    def handle(self, msg: m.Header | None) -> None:
+        if not isinstance(msg, m.Control):
+            return
+        action = msg.action
+        if action is m.ControlAction.START:
+            self.started = True
+        elif action is m.ControlAction.PAUSE:
+            self.paused = True
+        elif action is m.ControlAction.RESUME:
+            self.paused = False
+        else:  # stop or emergency stop: no more cues
+            self.stopped = True

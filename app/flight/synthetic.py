@@ -1,0 +1,113 @@
+"""Synthetic cues: steps, ramps and sines of any cue channel on top of steady level flight.
+
+For step responses (the paper's Fig. 6) and frequency tests. The specific force is set directly,
+`f_A = (0, 0, g) + (f_x, f_y, f_z)` (it is not derived from the attitude); the attitude follows
+the rate channels, `q̇_LA = ½ q_LA ⊗ (0, ω_A)` with `ω_A = (p, -q, -r)`, integrated exactly over
+each step for the rate held at the new tick, so that `q_LA`, the Euler angles and their rates stay
+consistent with ω_A. Euler angles are the aircraft ones (see app/flight/cue.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.flight.config import SyntheticConfig, SyntheticSignal
+from app.flight.cue import G0, CueSample
+
+_CHANNEL = {"f_x": 0, "f_y": 1, "f_z": 2, "p": 3, "q": 4, "r": 5}
+_RATE_SIGN = np.array([1.0, -1.0, -1.0])  # (p, q, r) → ω_A
+
+
+def signal_value(sig: SyntheticSignal, t_s: float) -> tuple[float, float]:
+    """Value and time derivative of one signal at `t_s` (channel units, per s)."""
+    tau = t_s - sig.start_s
+    if tau < 0.0:
+        return 0.0, 0.0
+    if sig.shape == "step":
+        return sig.amplitude, 0.0
+    if sig.shape == "ramp":
+        if tau >= sig.duration_s:
+            return sig.amplitude, 0.0
+        slope = sig.amplitude / sig.duration_s
+        return slope * tau, slope
+    if tau >= sig.duration_s:
+        return 0.0, 0.0
+    w = sig.frequency_rad_s
+    return sig.amplitude * math.sin(w * tau), sig.amplitude * w * math.cos(w * tau)
+
+
+def euler_from_quaternion_la(q_LA: np.ndarray) -> np.ndarray:
+    """Aircraft roll, pitch, heading (rad) of `q_LA` [w, x, y, z] (inverse of quaternion_la)."""
+    w, x, y, z = q_LA[0], q_LA[1], -q_LA[2], -q_LA[3]  # back to NED → FRD
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return np.array([roll, pitch, yaw])
+
+
+def euler_rates(euler_rad: np.ndarray, pqr: np.ndarray) -> np.ndarray:
+    """(φ̇, θ̇, ψ̇) from aircraft body rates (p, q, r), rad/s."""
+    phi, theta = euler_rad[0], euler_rad[1]
+    p, q, r = pqr
+    s, c = math.sin(phi), math.cos(phi)
+    return np.array(
+        [p + math.tan(theta) * (q * s + r * c), q * c - r * s, (q * s + r * c) / math.cos(theta)]
+    )
+
+
+class SyntheticCueSource:
+    """The cue of `config`'s signals, one tick of `dt_s` per `step()`."""
+
+    def __init__(self, config: SyntheticConfig, dt_s: float) -> None:
+        self.config = config
+        self.dt_s = dt_s
+        self.tick = 0
+        self.q_LA = np.array([1.0, 0.0, 0.0, 0.0])
+        self._values = np.zeros(6)
+        self._rates = np.zeros(6)
+
+    def step(self) -> CueSample:
+        self.tick += 1
+        t_s = self.tick * self.dt_s
+        values, rates = self._values, self._rates
+        values[:] = 0.0
+        rates[:] = 0.0
+        for sig in self.config.signals:
+            v, d = signal_value(sig, t_s)
+            values[_CHANNEL[sig.channel]] += v
+            rates[_CHANNEL[sig.channel]] += d
+        omega_A = values[3:] * _RATE_SIGN
+        self._integrate(omega_A)
+        euler = euler_from_quaternion_la(self.q_LA)
+        f_A = values[:3] + np.array([0.0, 0.0, G0])
+        return CueSample(
+            f_A=f_A,
+            omega_A=omega_A,
+            omega_dot_A=rates[3:] * _RATE_SIGN,
+            q_LA=self.q_LA.copy(),
+            euler_rad=euler,
+            euler_rate_rad_s=euler_rates(euler, values[3:]),
+            altitude_m=self.config.altitude_m,
+            airspeed_mps=self.config.airspeed_mps,
+            load_factor=f_A[2] / G0,
+            phase="synthetic",
+        )
+
+    def _integrate(self, omega_A: np.ndarray) -> None:
+        angle = float(np.linalg.norm(omega_A)) * self.dt_s
+        if angle == 0.0:
+            return
+        axis = omega_A * (math.sin(0.5 * angle) / (angle / self.dt_s))
+        w1, x1, y1, z1 = self.q_LA
+        w2, (x2, y2, z2) = math.cos(0.5 * angle), axis
+        q = np.array(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,  # q ⊗ Δq (body-frame rate)
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
+        self.q_LA = q / np.linalg.norm(q)

@@ -1,0 +1,265 @@
+"""The planner core (paper sections II–IV): one QP per tick turns the head reference into `Δq`.
+
+Per tick, from its own commanded state `q^{i−1}, Δq^{i−1}` (never the plant's; eq. 4):
+
+1. Pinocchio terms at `(q^{i−1}, q̇^{i−1})`: head pose, head Jacobian, `M`, `τ_aux` (eq. 14).
+2. Box bounds on `Δq`: speed (17–18), acceleration (19–20), position, hardware stops (22–26);
+   general rows: torque (12–13).
+3. Criteria rows (eq. 35): head tracking PID (31), axis-1 damping (32), posture (33–34), and
+   Tikhonov regularisation.
+4. PIQP solves eq. 27; `q^i = q^{i−1} + Δq^i`, `q̇^i = Δq^i/ΔT`, `q̈^i = (Δq^i − Δq^{i−1})/ΔT²`.
+
+Status: `tracking` after a solved QP; `braking` when a hardware-stop bound brakes a joint or
+when the QP failed and the braking step was used; `safe_stop` from `safe_stop_step` until
+`restart`.
+
+Fallback (any QP status but SOLVED, counted in `infeasible_steps`): the *braking step*, every
+joint decelerating at its `q̈_brake = brake_share · q̈_max` toward rest without reversing,
+`Δq_j = sign(Δq_j^{i−1}) max(|Δq_j^{i−1}| − q̈_brake ΔT², 0)`. It lies inside every box bound:
+acceleration since `q̈_brake ≤ q̈_max`, speed since it slows, the hardware stops since it is the
+braking the stop condition plans with (its invariant `q + s(Δq) ≤ q_max` holds at every tick,
+see `constraints/hardware_stop.py`), and position by that invariant. Its torque is the one the
+robot needs to brake at `q̈_brake`; with `brake_share` 0.5 it stays inside the limits on this
+robot in every property test (tests/test_planner_core.py), which is checked, not proved.
+
+Safe stop (`safe_stop_step`): a second QP brakes toward the braking step, `min |Δq − Δq_brake|²`
+under all limits plus `0 ≤ Δq_j/Δq_j^{i−1} ≤ 1` (no joint speeds up or reverses); if it fails,
+the braking step itself. At rest it holds `Δq = 0`.
+
+The expected torque reported is `M^{i−1} q̈^i + τ_aux^{i−1}`, the exact inverse dynamics (motor
+torque, counterbalance removed) of the commanded acceleration at the state it starts from.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from app.planner.config import PlannerConfig
+from app.planner.constraints import (
+    AccelerationLimit,
+    HardwareStopLimit,
+    PositionLimit,
+    SpeedLimit,
+    TorqueLimit,
+)
+from app.planner.criteria import HeadTracking, NullspaceDamping, PostureTask, Regularization
+from app.planner.model_terms import ModelTerms
+from app.planner.solve import QpSolver, stack_criteria
+from app.planner.state import TickState
+
+if TYPE_CHECKING:
+    from app.robot import Robot
+
+
+@dataclass
+class PlannerOutput:
+    """One commanded trajectory point (SI: m | rad, /s, /s², N | N·m)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    """Expected motor torque of the commanded acceleration, (7,)."""
+    status: str
+    """'tracking' | 'braking' | 'safe_stop'."""
+    active_constraints: list[str] = field(default_factory=list)
+    """Rows at their bound, e.g. ["torque[2]", "speed[0]", "stop[3]"]."""
+    solve_time_us: float = 0.0
+    """Wall time of the whole tick, µs."""
+
+
+class PlannerError(ValueError):
+    """A planner parameter does not fit the robot (raised at construction)."""
+
+
+class Planner:
+    """Optimization-based planner of one robot. Starts at rest at `q0` (default `q_home`).
+
+    Args:
+        robot: the loaded robot model (`app.robot.load_robot()`).
+        config: gains, weights and solver settings.
+        dt: sample time ΔT, s.
+        q0: start position, (7,), m | rad, inside the joint range.
+    """
+
+    def __init__(
+        self, robot: Robot, config: PlannerConfig, dt: float, q0: np.ndarray | None = None
+    ) -> None:
+        limits = robot.limits
+        n = robot.pin_model.nv
+        if not (np.isfinite(dt) and 0.0 < dt <= 0.1):
+            raise PlannerError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
+        for name in ("qd_max", "qdd_max", "tau_max"):
+            value = getattr(limits, name)
+            if value.shape != (n,) or not np.all(np.isfinite(value)) or np.any(value <= 0.0):
+                raise PlannerError(f"robot limit {name} = {value}: expected {n} positive values")
+        if np.any(limits.q_min >= limits.q_max):
+            raise PlannerError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
+        q_ref = robot.q_home if config.q_ref is None else np.asarray(config.q_ref, dtype=float)
+        q0 = robot.q_home if q0 is None else np.asarray(q0, dtype=float)
+        for name, value in (("q_ref", q_ref), ("q0", q0)):
+            if np.any(value < limits.q_min) or np.any(value > limits.q_max):
+                raise PlannerError(
+                    f"{name} = {value}: outside the joint range [{limits.q_min}, {limits.q_max}]"
+                )
+        self.robot, self.config, self.dt, self.n = robot, config, float(dt), n
+        self.limits = limits
+        self.q0 = q0.copy()
+        self.qdd_brake = config.brake_share * limits.qdd_max
+        self.terms = ModelTerms(robot)
+        self.state = TickState(dt=self.dt, q=q0.copy(), dq=np.zeros(n), terms=self.terms)
+
+        self.stop = HardwareStopLimit(
+            limits.q_min, limits.q_max, limits.qd_max, limits.qdd_max, self.qdd_brake
+        )
+        self.box_limits = [
+            SpeedLimit(limits.qd_max),
+            AccelerationLimit(limits.qdd_max),
+            PositionLimit(limits.q_min, limits.q_max),
+            self.stop,
+        ]
+        self.torque = TorqueLimit(limits.tau_max, config.torque_margin)
+        self.tracking = HeadTracking(config)
+        self.criteria = [
+            self.tracking,
+            NullspaceDamping(config.k2),
+            PostureTask(q_ref, config.k3),
+            Regularization(config.regularization, n),
+        ]
+        m = sum(c.size for c in self.criteria)
+        self.A, self.b = np.zeros((m, n)), np.zeros(m)
+        self.G = np.zeros((self.torque.size, n))
+        self.h_l, self.h_u = np.zeros(self.torque.size), np.zeros(self.torque.size)
+        self._lowers = np.zeros((len(self.box_limits), n))
+        self._uppers = np.zeros((len(self.box_limits), n))
+        self.lower, self.upper = np.zeros(n), np.zeros(n)
+        scale = limits.qd_max * self.dt
+        solver_args = (scale, self.torque.size, config.max_iter, config.eps_abs, config.active_tol)
+        self.qp = QpSolver(*solver_args)
+        self.brake_qp = QpSolver(*solver_args)
+        self._eye = np.eye(n)
+        self._brake_target = np.zeros(n)
+        self.infeasible_steps = 0
+        """Ticks whose QP did not return SOLVED (the braking step was commanded)."""
+        self.safe_stop_steps = 0
+        """Ticks spent in safe_stop."""
+        self.in_safe_stop = False
+        self.restart()
+
+    # ----------------------------------------------------------------------------- public
+
+    def restart(self) -> None:
+        """Leave safe_stop and resume tracking from the current commanded state (at rest if the
+        safe stop has finished). Clears the PID integral."""
+        self.in_safe_stop = False
+        self.tracking.reset()
+
+    def step(
+        self,
+        p_ref_WH: np.ndarray,
+        q_ref_WH: np.ndarray,
+        v_ref_WH: np.ndarray,
+        omega_ref_WH: np.ndarray,
+    ) -> PlannerOutput:
+        """One tick toward the head reference: position (m), quaternion [w, x, y, z], velocity
+        (m/s) and angular velocity (rad/s), all in W. In safe_stop this is `safe_stop_step`."""
+        if self.in_safe_stop:
+            return self.safe_stop_step()
+        t0 = time.perf_counter()
+        self._prepare()
+        self.tracking.set_reference(p_ref_WH, q_ref_WH, v_ref_WH, omega_ref_WH)
+        stack_criteria(self.criteria, self.state, self.A, self.b)
+        solved = self.qp.solve(self.A, self.b, self.G, self.h_l, self.h_u, self.lower, self.upper)
+        if solved:
+            step, active = self.qp.step, self._active(self.qp)
+            status = "braking" if any(a.startswith("stop") for a in active) else "tracking"
+        else:
+            self.infeasible_steps += 1
+            step, active, status = self._braking_step(), [], "braking"
+        self.tracking.integrate = solved and not active  # anti-windup
+        return self._commit(step, status, active, t0)
+
+    def safe_stop_step(self) -> PlannerOutput:
+        """One tick of braking every joint to standstill within its limits; holds at rest."""
+        t0 = time.perf_counter()
+        self.in_safe_stop = True
+        self.safe_stop_steps += 1
+        self._prepare()
+        target = self._braking_step()
+        active: list[str] = []
+        if np.any(self.state.dq != 0.0):
+            d = self.state.dq
+            np.maximum(self.lower, np.minimum(d, 0.0), out=self.lower)  # no speeding up,
+            np.minimum(self.upper, np.maximum(d, 0.0), out=self.upper)  # no reversal
+            if np.all(self.lower <= self.upper):
+                self._brake_target[:] = target
+                solved = self.brake_qp.solve(
+                    self._eye, self._brake_target, self.G, self.h_l, self.h_u, self.lower,
+                    self.upper,
+                )
+                if solved:
+                    target, active = self.brake_qp.step, self._active(self.brake_qp)
+                    # a residual speed within the solver tolerance is rest, where rest is allowed
+                    rest = (np.abs(target) <= self.config.active_tol * self.qp.scale) & (
+                        (self.lower <= 0.0) & (self.upper >= 0.0)
+                    )
+                    target[rest] = 0.0
+                else:
+                    self.infeasible_steps += 1
+        return self._commit(target, "safe_stop", active, t0)
+
+    # ---------------------------------------------------------------------------- private
+
+    def _prepare(self) -> None:
+        """Model terms at the commanded state, box bounds and torque rows."""
+        state = self.state
+        self.terms.update(state.q, state.dq / self.dt)
+        for k, limit in enumerate(self.box_limits):
+            limit.compute_bounds(state, self._lowers[k], self._uppers[k])
+        np.max(self._lowers, axis=0, out=self.lower)
+        np.min(self._uppers, axis=0, out=self.upper)
+        self.torque.compute_rows(state, self.G, self.h_l, self.h_u)
+
+    def _braking_step(self) -> np.ndarray:
+        """Every joint decelerating at q̈_brake toward rest, no reversal (the fallback)."""
+        d = self.state.dq
+        slowed = np.maximum(np.abs(d) - self.qdd_brake * self.dt**2, 0.0)
+        return np.copysign(slowed, d)
+
+    def _active(self, qp: QpSolver) -> list[str]:
+        """Names of the rows at their bound; a box bound is named after the limit that set it."""
+        if not (qp.active_lower.any() or qp.active_upper.any() or qp.active_rows.any()):
+            return []
+        names = []
+        lower_src = np.argmax(self._lowers, axis=0)
+        upper_src = np.argmin(self._uppers, axis=0)
+        for j in np.flatnonzero(qp.active_lower):
+            names.append(f"{self.box_limits[lower_src[j]].name}[{j}]")
+        for j in np.flatnonzero(qp.active_upper):
+            names.append(f"{self.box_limits[upper_src[j]].name}[{j}]")
+        names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows))
+        return names
+
+    def _commit(
+        self, step: np.ndarray, status: str, active: list[str], t0: float
+    ) -> PlannerOutput:
+        """Integrate the step (eqs. 4, 11) and report it."""
+        state, dt = self.state, self.dt
+        tau = self.torque.predicted_torque(state, step)
+        qdd = (step - state.dq) / dt**2
+        q = np.clip(state.q + step, self.limits.q_min, self.limits.q_max)
+        state.q[:] = q
+        state.dq[:] = step
+        return PlannerOutput(
+            q=q,
+            qd=step / dt,
+            qdd=qdd,
+            tau=tau,
+            status=status,
+            active_constraints=active,
+            solve_time_us=(time.perf_counter() - t0) * 1e6,
+        )

@@ -1,0 +1,90 @@
+"""Planner service shell: head reference in, joint command out (paper sections II–IV).
+
+Safety (DESIGN.md): no fresh valid reference within the watchdog (planner.watchdog_s in real time,
+HEADLESS_WATCHDOG_S in lockstep), a vanished flight or washout service, or an emergency stop:
+every joint brakes to standstill within its limits (`safe_stop`), paced by the wall clock, and
+holds. A restart is explicit (a new run).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from app import messages as m
+from app.bus.clock import RunClock
+from app.bus.service import ServiceShell
+from app.planner.core import Planner, PlannerOutput
+from app.robot import load_robot
+from app.scenario import Scenario
+
+UPSTREAM = {"flight", "washout"}
+
+
+def make_core(scenario: Scenario, clock: RunClock) -> Planner:
+    return Planner(load_robot(), scenario.planner, clock.dt)
+
+
+def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> None:
+    shell.subscribe(m.Reference)
+    shell.subscribe(m.Control)
+    shell.ready()
+    shell.extra_stats = lambda: {"infeasible_steps": planner.infeasible_steps,
+                                 "safe_stop_steps": planner.safe_stop_steps}
+    timeout = clock.input_timeout_s(scenario.planner.watchdog_s)
+    armed = paused = halted = False
+    tick = 0
+    while True:
+        msg = shell.receive(timeout if armed and not (paused or halted) else None)
+        if isinstance(msg, m.Control):
+            if msg.action is m.ControlAction.STOP:
+                break
+            if msg.action is m.ControlAction.EMERGENCY_STOP and not halted:
+                tick, halted = _safe_stop(shell, planner, clock, tick, "emergency_stop"), True
+            paused = msg.action is m.ControlAction.PAUSE
+            continue
+        if halted:
+            continue
+        if msg is None or shell.vanished & UPSTREAM:
+            reason = "watchdog" if msg is None else "upstream_vanished"
+            tick, halted = _safe_stop(shell, planner, clock, tick, reason), True
+            continue
+        if not isinstance(msg, m.Reference):
+            continue
+        armed = True
+        tick = msg.tick
+        out = planner.step(np.asarray(msg.p_WH), np.asarray(msg.q_WH), np.asarray(msg.v_WH),
+                           np.asarray(msg.omega_WH))
+        shell.publish(_command(tick, msg.t_s, out))
+        shell.last_tick = tick
+        shell.maybe_publish_stats(tick, msg.t_s)
+    shell.maybe_publish_stats(tick, clock.t_s(tick), force=True)
+
+
+def _safe_stop(shell: ServiceShell, planner: Planner, clock: RunClock, tick: int,
+               reason: str) -> int:
+    """Brake every joint to standstill at the base period of the wall clock; return the last tick.
+
+    The commands go on at ΔT until every joint is at rest; then the planner publishes nothing
+    and the plant holds the last commanded position."""
+    shell.counters.extra["safe_stop_reason_" + reason] = 1.0
+    t_next = time.perf_counter()
+    while True:
+        tick += 1
+        out = planner.safe_stop_step()
+        shell.publish(_command(tick, clock.t_s(tick), out))
+        if not np.any(out.qd):
+            break
+        t_next += clock.dt
+        time.sleep(max(0.0, t_next - time.perf_counter()))
+    shell.last_tick = tick
+    return tick
+
+
+def _command(tick: int, t_s: float, out: PlannerOutput) -> m.Command:
+    return m.Command(
+        tick=tick, t_s=t_s, stamp_ns=time.time_ns(), q=out.q.tolist(), qd=out.qd.tolist(),
+        qdd=out.qdd.tolist(), tau=out.tau.tolist(), status=m.PlannerStatus(out.status),
+        solve_time_us=float(out.solve_time_us), active_constraints=tuple(out.active_constraints),
+    )

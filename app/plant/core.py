@@ -1,0 +1,144 @@
+"""The plant core: the robot in MuJoCo following joint commands, with a head IMU. No I/O.
+
+One `Plant.step` is one sample time ΔT = n·h of n MuJoCo substeps of h = `timestep_s`:
+
+1. the guard (`guard.py`) accepts the command or refuses it; no command or a refused one holds
+   (`reference.py`: brake to standstill within the acceleration limit, then hold the position;
+   from rest that is the last accepted command position, DESIGN.md safety rules);
+2. at each substep the joint controllers (`controller.py`) compute the motor torque from the
+   measured state and the reference, the A2 counterbalance acts as a generalised force at the
+   measured position, and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new
+   state's kinematics and position/velocity sensors);
+3. the output is the measured state at the end of the tick, the torque the motors applied in the
+   last substep and the head IMU (`imu.py`).
+
+The MuJoCo model is the robot's own (`robot/`, the file Pinocchio reads), copied so that setting
+the timestep does not change the caller's.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from app.plant.config import PlantConfig
+from app.plant.controller import JointController
+from app.plant.guard import CommandGuard
+from app.plant.imu import HeadImu
+from app.plant.reference import JointReference
+from app.robot import Robot
+
+
+@dataclass(frozen=True)
+class PlantOutput:
+    """What the robot did in one tick and what the pilot feels, at the end of the tick."""
+
+    q: np.ndarray
+    """Measured joint positions (7,): q[0] linear axis m, q[1..6] A1–A6 rad."""
+    qd: np.ndarray
+    """Measured joint speeds (7,), m/s and rad/s."""
+    tau: np.ndarray
+    """Motor torques applied in the last substep, after saturation (7,), N and N·m."""
+    p_WH: np.ndarray
+    """Head position in W (3,), m."""
+    q_WH: np.ndarray
+    """Head orientation (4,), [w, x, y, z], maps H coordinates into W."""
+    f_H: np.ndarray
+    """Head accelerometer: specific force a − g in H (3,), m/s²; (0, 0, +9.81) at rest upright."""
+    omega_H: np.ndarray
+    """Head gyro: angular velocity of H in H (3,), rad/s."""
+
+
+class Plant:
+    """The simulated robot: command in, measured state and head IMU out.
+
+    Args:
+        robot: The robot model (MuJoCo and Pinocchio models, limits, counterbalance).
+        config: Plant parameters.
+        dt: Sample time ΔT, s; an integer multiple of `config.timestep_s`.
+        q0: Initial joint position (7,), at rest; defaults to `robot.q_home`.
+
+    Raises:
+        ValueError: `dt` is not a whole number of substeps, or `q0` is outside the limits.
+    """
+
+    def __init__(
+        self, robot: Robot, config: PlantConfig, dt: float, q0: np.ndarray | None = None
+    ) -> None:
+        substeps = round(dt / config.timestep_s)
+        if substeps < 1 or abs(substeps * config.timestep_s - dt) > 1e-9 * dt:
+            raise ValueError(
+                f"dt = {dt} s is not a whole number of plant.timestep_s = {config.timestep_s} s"
+            )
+        q0 = np.array(robot.q_home if q0 is None else q0, dtype=float)
+        limits = robot.limits
+        if q0.shape != limits.q_min.shape or not np.all(
+            (limits.q_min <= q0) & (q0 <= limits.q_max)
+        ):
+            raise ValueError(f"q0 = {q0.tolist()} is outside [q_min, q_max] or not of shape (7,)")
+        self._robot = robot
+        self._model = copy.deepcopy(robot.mj_model)
+        self._model.opt.timestep = config.timestep_s
+        self._data = mujoco.MjData(self._model)
+        self._data.qpos[:] = q0
+        mujoco.mj_forward(self._model, self._data)
+        self._views = (self._data.qpos, self._data.qvel, self._data.ctrl, self._data.qfrc_applied)
+        if np.any(self._model.actuator_gear[:, 0] != 1.0):
+            raise ValueError("the plant drives each joint by a motor of gear 1 (ctrl = torque)")
+        self._guard = CommandGuard(limits, dt, config.guard_tolerance)
+        self._reference = JointReference(
+            q0, dt, substeps, config.hold_deceleration * limits.qdd_max
+        )
+        self._controller = JointController(robot, config)
+        self._imu = HeadImu(self._model)
+        self._zeros = np.zeros(q0.size)
+
+    @property
+    def refused_commands(self) -> int:
+        """Commands the guard refused so far (non-finite, wrong shape, or outside the limits)."""
+        return self._guard.refused
+
+    def step(
+        self,
+        q_cmd: np.ndarray | None = None,
+        qd_cmd: np.ndarray | None = None,
+        qdd_cmd: np.ndarray | None = None,
+    ) -> PlantOutput:
+        """Advance one sample time ΔT toward the command, the desired state at the tick's end.
+
+        Args:
+            q_cmd: Commanded position (7,), m and rad; None (no fresh command) holds.
+            qd_cmd: Commanded speed (7,), m/s and rad/s; None means zero.
+            qdd_cmd: Commanded acceleration (7,), m/s² and rad/s²; None means zero.
+        """
+        reference = self._reference
+        if q_cmd is not None and self._guard.accept(
+            q := np.asarray(q_cmd, dtype=float),
+            qd := self._zeros if qd_cmd is None else np.asarray(qd_cmd, dtype=float),
+            qdd := self._zeros if qdd_cmd is None else np.asarray(qdd_cmd, dtype=float),
+            reference.state[0],
+        ):
+            reference.follow(q, qd, qdd)
+        else:
+            reference.hold()
+        model, data = self._model, self._data
+        qpos, qvel, ctrl, applied = self._views
+        torque, counterbalance = self._controller.torque, self._robot.counterbalance_torque
+        for row in reference.substeps:
+            torque(qpos, qvel, row, out=ctrl)
+            counterbalance(qpos, out=applied)
+            mujoco.mj_step2(model, data)
+            mujoco.mj_step1(model, data)
+        p_WH, q_WH = self._imu.pose(data)
+        return PlantOutput(
+            q=data.qpos.copy(),
+            qd=data.qvel.copy(),
+            tau=data.qfrc_actuator.copy(),
+            p_WH=p_WH,
+            q_WH=q_WH,
+            f_H=self._imu.specific_force(data),
+            omega_H=self._imu.angular_velocity(data),
+        )

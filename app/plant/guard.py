@@ -1,0 +1,61 @@
+"""The plant's own command guard: a command outside the robot's limits is refused, never followed.
+
+A command `(q, q̇, q̈)` is accepted only if every entry is finite and
+
+    q_min − ε·(q_max − q_min) ≤ q ≤ q_max + ε·(q_max − q_min)      hardware stops
+    |q̇| ≤ (1 + ε)·q̇_max                                            speed (eq. 15)
+    |q̈| ≤ (1 + ε)·q̈_max                                            acceleration (eq. 16)
+    |q − q_ref| ≤ (1 + ε)·q̇_max·ΔT                                  step per tick (eqs. 17–18)
+
+with ε = `PlantConfig.guard_tolerance` and `q_ref` the plant's reference position at the start of
+the tick (the last accepted command, or where the hold brake has brought it). The last row refuses
+position jumps a joint could not make at its speed limit within one sample time ΔT.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.robot import Limits
+
+
+class CommandGuard:
+    """Checks commands against the robot's limits; counts the refused ones.
+
+    Args:
+        limits: The robot's limits (arrays of shape (7,), SI units).
+        dt: Sample time ΔT between commands, s.
+        tolerance: Relative slack ε on every limit, dimensionless.
+    """
+
+    def __init__(self, limits: Limits, dt: float, tolerance: float) -> None:
+        slack = tolerance * (limits.q_max - limits.q_min)
+        qd_max = (1.0 + tolerance) * limits.qd_max
+        qdd_max = (1.0 + tolerance) * limits.qdd_max
+        step_max = qd_max * dt
+        # rows: q, q̇, q̈, q − q_ref
+        self._upper = np.stack([limits.q_max + slack, qd_max, qdd_max, step_max])
+        self._lower = np.stack([limits.q_min - slack, -qd_max, -qdd_max, -step_max])
+        self._rows = np.zeros_like(self._upper)
+        self._inside = np.zeros(self._upper.shape, dtype=bool)
+        self.refused = 0
+
+    def accept(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, q_ref: np.ndarray) -> bool:
+        """True if the command `(q, q̇, q̈)` (each shape (7,)) may be followed from `q_ref`.
+
+        A refused command increments `refused`. NaN fails every comparison, ±inf every bound.
+        """
+        rows, inside = self._rows, self._inside
+        ok = q.shape == qd.shape == qdd.shape == q_ref.shape
+        if ok:
+            rows[0] = q
+            rows[1] = qd
+            rows[2] = qdd
+            np.subtract(q, q_ref, out=rows[3])
+            np.less_equal(self._lower, rows, out=inside)
+            ok = bool(inside.all())
+            np.less_equal(rows, self._upper, out=inside)
+            ok = ok and bool(inside.all())
+        if not ok:
+            self.refused += 1
+        return ok

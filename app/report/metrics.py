@@ -1,0 +1,168 @@
+"""`metrics.json` of a run (DESIGN.md keys), computed from the recording alone.
+
+Limit violations count ticks: a planner command or a measured plant state with any joint outside
+its position range or beyond its speed, acceleration or torque limit. Tolerances: positions,
+speeds and accelerations must hold to 1e-9 relative (they are the QP's hard rows); the planner's
+expected torque, from exact inverse dynamics of the commanded trajectory while eqs. 12–13 use
+M, N, G of the previous tick, may exceed by up to `PLANNER_TORQUE_TOLERANCE`; the plant's
+acceleration is the finite difference of measured speeds, which carries the PD controller's
+transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from app.report.run_data import RunData, Series
+from app.robot import Limits
+
+EXACT_TOLERANCE = 1e-9
+PLANNER_TORQUE_TOLERANCE = 0.01
+PLANT_ACCELERATION_TOLERANCE = 0.10
+INVERTED_BANK_DEG = 150.0
+
+
+def compute_metrics(run: RunData, limits: Limits, scenario: str, wall_time_s: float) -> dict:
+    dt = run.sample_time_s
+    return {
+        "scenario": scenario,
+        "steps": int(len(run.state)),
+        "sample_time_s": dt,
+        "wall_time_s": wall_time_s,
+        "speed_factor": (len(run.state) * dt / wall_time_s) if wall_time_s > 0 else 0.0,
+        "limit_violations": {
+            "planner": _violations(run.command, limits, dt, PLANNER_TORQUE_TOLERANCE, 0.0),
+            "plant": _violations(run.state, limits, dt, EXACT_TOLERANCE,
+                                 PLANT_ACCELERATION_TOLERANCE),
+        },
+        "cue": _cue_errors(run),
+        "tracking": _tracking_errors(run),
+        "cell": _cell_attitude(run.state["q_WH"]) if len(run.state) else {},
+        "solver": _solver(run),
+        "bus": _bus(run),
+        "aircraft": _aircraft(run.cue, dt),
+        "planner_status_ticks": _status_counts(run.command),
+        "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
+    }
+
+
+def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: float) -> dict:
+    if not len(s):
+        return {"position": 0, "velocity": 0, "acceleration": 0, "torque": 0}
+    eps = EXACT_TOLERANCE
+    q, qd, tau = s["q"], s["qd"], s["tau"]
+    span = limits.q_max - limits.q_min
+    position = np.any((q < limits.q_min - eps * span) | (q > limits.q_max + eps * span), axis=1)
+    velocity = np.any(np.abs(qd) > limits.qd_max * (1 + eps), axis=1)
+    if "qdd" in s.fields:
+        qdd = s["qdd"]
+    else:  # measured: finite differences of consecutive ticks only
+        qdd = np.zeros_like(qd)
+        consecutive = np.diff(s.tick) == 1
+        qdd[1:][consecutive] = np.diff(qd, axis=0)[consecutive] / dt
+    acceleration = np.any(np.abs(qdd) > limits.qdd_max * (1 + eps + acc_tol), axis=1)
+    torque = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
+    return {"position": int(position.sum()), "velocity": int(velocity.sum()),
+            "acceleration": int(acceleration.sum()), "torque": int(torque.sum())}
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum(x * x, axis=1)))) if len(x) else math.nan
+
+
+def _cue_errors(run: RunData) -> dict:
+    ticks = run.common_ticks(run.cue, run.state)
+    if not len(ticks):
+        return {"specific_force_rms_error_mps2": math.nan,
+                "angular_velocity_rms_error_rad_s": math.nan}
+    f = run.state.at(ticks, "f_H") - run.cue.at(ticks, "f_A")
+    w = run.state.at(ticks, "omega_H") - run.cue.at(ticks, "omega_A")
+    return {"specific_force_rms_error_mps2": _rms(f), "angular_velocity_rms_error_rad_s": _rms(w)}
+
+
+def _tracking_errors(run: RunData) -> dict:
+    ticks = run.common_ticks(run.reference, run.state)
+    if not len(ticks):
+        return {"position_rms_error_m": math.nan, "orientation_rms_error_rad": math.nan}
+    p = run.state.at(ticks, "p_WH") - run.reference.at(ticks, "p_WH")
+    angle = _quaternion_angle(run.state.at(ticks, "q_WH"), run.reference.at(ticks, "q_WH"))
+    return {"position_rms_error_m": _rms(p),
+            "orientation_rms_error_rad": float(np.sqrt(np.mean(angle**2))) if len(angle) else 0.0}
+
+
+def _quaternion_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation angle between unit quaternions, row by row, rad (sign-invariant)."""
+    dot = np.clip(np.abs(np.sum(a * b, axis=1)), 0.0, 1.0)
+    return 2.0 * np.arccos(dot)
+
+
+def cell_roll_pitch_tilt_deg(q_WH: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ZYX roll and pitch of each head orientation, and the tilt of its z axis from W's z, deg."""
+    roll, pitch, tilt = (np.empty(len(q_WH)) for _ in range(3))
+    for i, (w, x, y, z) in enumerate(q_WH):
+        R = pin.Quaternion(w, x, y, z).toRotationMatrix()
+        rpy = pin.rpy.matrixToRpy(R)  # ZYX convention: R = Rz(yaw) Ry(pitch) Rx(roll)
+        roll[i], pitch[i] = rpy[0], rpy[1]
+        tilt[i] = math.acos(max(-1.0, min(1.0, R[2, 2])))
+    return np.degrees(roll), np.degrees(pitch), np.degrees(tilt)
+
+
+def _cell_attitude(q_WH: np.ndarray) -> dict:
+    roll, pitch, tilt = cell_roll_pitch_tilt_deg(q_WH)
+    return {"max_abs_roll_deg": float(np.max(np.abs(roll))),
+            "max_abs_pitch_deg": float(np.max(np.abs(pitch))),
+            "max_tilt_deg": float(np.max(tilt))}
+
+
+def _percentiles(x: np.ndarray) -> dict:
+    if not len(x):
+        return {"median": 0.0, "p99": 0.0, "max": 0.0}
+    return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)),
+            "max": float(np.max(x))}
+
+
+def _solver(run: RunData) -> dict:
+    planner = run.stats.get("planner")
+    counters = planner.counters if planner else {}
+    return {"solve_time_us": _percentiles(run.command["solve_time_us"]) if len(run.command)
+            else _percentiles(np.zeros(0)),
+            "infeasible_steps": int(counters.get("infeasible_steps", 0)),
+            "safe_stop_steps": int(counters.get("safe_stop_steps", 0))}
+
+
+def _bus(run: RunData) -> dict:
+    """Drops and deadline misses summed over services; hop latency: the median of the services'
+    medians and the largest of their p99s (receive wall clock − publish stamp)."""
+    stats = list(run.stats.values())
+    hops = [s for s in stats if s.received > 0]
+    flight = run.stats.get("flight")
+    lateness = {k.removeprefix("lateness_"): v for k, v in (flight.counters if flight else {}).items()
+                if k.startswith("lateness_")}
+    return {
+        "dropped_messages": int(sum(s.dropped for s in stats)),
+        "invalid_messages": int(sum(s.invalid for s in stats)),
+        "deadline_misses": int(sum(s.deadline_misses for s in stats)),
+        "latency_us": {"median": float(np.median([s.latency_us_median for s in hops])) if hops
+                       else 0.0,
+                       "p99": float(max((s.latency_us_p99 for s in hops), default=0.0))},
+        "flight_lateness": lateness,
+        "services_reporting": sorted(run.stats),
+    }
+
+
+def _aircraft(cue: Series, dt: float) -> dict:
+    if not len(cue):
+        return {}
+    n = cue["load_factor"]
+    roll_deg = np.degrees(cue["euler_rad"][:, 0])
+    return {"min_load_factor": float(n.min()), "max_load_factor": float(n.max()),
+            "roll_total_deg": float(np.sum(np.abs(np.degrees(cue["euler_rate_rad_s"][:, 0]))) * dt),
+            "time_inverted_s": float(np.sum(np.abs(roll_deg) > INVERTED_BANK_DEG) * dt)}
+
+
+def _status_counts(command: Series) -> dict:
+    statuses = command.text.get("status", [])
+    return {name: statuses.count(name) for name in ("tracking", "braking", "safe_stop")}

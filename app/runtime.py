@@ -1,0 +1,306 @@
+"""Running a scenario: the services on the bus, their start and stop, the recording, the metrics.
+
+Two layouts, same services, same messages, same results (tests/test_runtime.py checks it):
+- `threads` (the embedded default): one process, one Zenoh session shared by every service, each
+  service in its own thread;
+- `processes`: one process per service (`rms service NAME`), each with its own Zenoh session, all
+  peers on TCP loopback connected to the launcher's listening endpoint.
+docs/runtime.md has the measured figures behind the default.
+
+A run starts only when every core is built (JSBSim trimmed, models loaded) and every service has
+declared its liveliness token; then the launcher publishes `start`. It ends when the plant has
+reported the last tick, or when the planner has brought the robot to rest after a safe stop, or on
+a service failure; then it publishes `stop`, the recorder closes `run.mcap`, and the metrics are
+computed from that recording.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from app import messages as m
+from app.bus import recorder
+from app.bus.clock import RunClock
+from app.bus.config import BusConfig
+from app.bus.service import ServiceShell
+from app.bus.session import open_session
+from app.scenario import Scenario
+
+SERVICES = ("flight", "washout", "planner", "plant")
+STARTUP_TIMEOUT_S = 120.0
+UPSTREAM_GRACE_S = 10.0
+
+
+class RunFailed(Exception):
+    """The run could not complete: a service died or failed, or the robot was safe-stopped."""
+
+
+class StartupError(Exception):
+    """The run refused to start (a core could not be built); the message says why."""
+
+
+@dataclass
+class RunOptions:
+    realtime: bool = False
+    layout: str = "threads"
+    """'threads' (one process) or 'processes' (one per service)."""
+    out_dir: Path | None = None
+    overrides: tuple[str, ...] = ()
+    """The scenario overrides, passed on to service processes."""
+    scenario_path: Path | None = None
+    on_progress: Callable[[m.Header], None] | None = None
+    """Called from the launcher thread with each plant state, cue and command it sees."""
+    kill: dict[str, float] = field(default_factory=dict)
+    """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
+
+
+@dataclass
+class RunResult:
+    recording: Path
+    completed: bool
+    """The plant reported the run's last tick."""
+    safe_stop: bool
+    wall_time_s: float
+    failures: list[str]
+
+
+def service_module(name: str) -> Any:
+    """The module holding `make_core(scenario, clock)` and `run(shell, core, scenario, clock)`."""
+    if name not in SERVICES:
+        raise ValueError(f"unknown service {name!r} (allowed: {', '.join(SERVICES)})")
+    return importlib.import_module(f"app.{name}.service")
+
+
+def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
+    return RunClock(dt=scenario.sample_time_s, steps=scenario.steps, realtime=realtime,
+                    window_ticks=scenario.bus.window_ticks)
+
+
+def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+    """One service alone in this process (`rms service NAME`), until the run is stopped."""
+    module = service_module(name)
+    clock = run_clock(scenario, realtime)
+    core = module.make_core(scenario, clock)
+    session = open_session(bus)
+    shell = ServiceShell(name, session, bus)
+    try:
+        module.run(shell, core, scenario, clock)
+    finally:
+        shell.close()
+        session.close()
+
+
+def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
+    """Run every service, record, and return when the run is over (see the module docstring)."""
+    clock = run_clock(scenario, options.realtime)
+    out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    recording = out_dir / "run.mcap"
+    bus = scenario.bus
+    if options.layout == "processes":
+        port = free_port()
+        bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    session = open_session(bus)
+    launcher = ServiceShell("launcher", session, bus)
+    for cls in (m.PlantState, m.Command, m.Cue):
+        launcher.subscribe(cls)
+    workers: list[_Worker] = []
+    try:
+        rec_shell = ServiceShell("recorder", session, bus)
+        workers.append(_ThreadWorker("recorder", lambda: recorder.run(
+            rec_shell, recording, clock, (*SERVICES, "launcher")), rec_shell))
+        if options.layout == "processes":
+            workers += [_ProcessWorker(n, options, bus, port) for n in SERVICES]
+        else:
+            workers += _thread_workers(scenario, clock, session, bus)
+        _wait_ready(session, bus, workers)
+        t0 = time.perf_counter()
+        launcher.publish(_control(m.ControlAction.START))
+        completed, safe_stop = _supervise(launcher, clock, workers, options)
+        wall = time.perf_counter() - t0
+    finally:
+        launcher.publish(_control(m.ControlAction.STOP))
+        launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
+        for w in workers:
+            w.join(timeout=10.0)
+        launcher.close()
+        session.close()
+    failures = [f for w in workers for f in w.failures()]
+    return RunResult(recording, completed, safe_stop, wall, failures)
+
+
+def _supervise(launcher: ServiceShell, clock: RunClock, workers: list[_Worker],
+               options: RunOptions) -> tuple[bool, bool]:
+    """Watch the run until it is over; return (completed, safe_stop).
+
+    A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
+    service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
+    run as failed."""
+    kill = dict(options.kill)
+    safe_stop = False
+    first_death: float | None = None
+    while True:
+        msg = launcher.receive(0.2)
+        if msg is not None and options.on_progress is not None:
+            options.on_progress(msg)
+        if isinstance(msg, m.PlantState):
+            launcher.last_tick = msg.tick
+            if msg.tick >= clock.steps and not safe_stop:
+                return True, False
+            for name in [n for n, t in kill.items() if msg.t_s >= t]:
+                next(w for w in workers if w.name == name).kill()
+                del kill[name]
+        elif isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
+            safe_stop = True
+            if not any(msg.qd):
+                time.sleep(0.2)  # let the plant settle on the last command and report it
+                return False, True
+        dead = {w.name for w in workers if not w.alive()}
+        if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
+            return False, safe_stop
+        if dead - {"flight", "washout"}:
+            return False, safe_stop
+        if dead:
+            first_death = first_death or time.monotonic()
+            if time.monotonic() - first_death > UPSTREAM_GRACE_S:
+                return False, safe_stop
+
+
+def _control(action: m.ControlAction) -> m.Control:
+    return m.Control(tick=0, t_s=0.0, stamp_ns=time.time_ns(), action=action, source="launcher")
+
+
+def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) -> None:
+    """Block until every worker's liveliness token is visible, or raise StartupError."""
+    wanted = {w.name for w in workers}
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    while time.monotonic() < deadline:
+        for w in workers:
+            if not w.alive():
+                raise StartupError(w.startup_error() or f"service {w.name} ended during start-up")
+        replies = session.liveliness().get(m.key(bus.run, "alive/*"), timeout=1.0)
+        alive = {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in replies if r.ok is not None}
+        if wanted <= alive:
+            return
+        time.sleep(0.02)
+    raise StartupError(f"services not ready after {STARTUP_TIMEOUT_S:g} s: "
+                       f"{', '.join(sorted(wanted))}")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class _Worker:
+    name: str
+
+    def alive(self) -> bool: ...
+    def join(self, timeout: float) -> None: ...
+    def kill(self) -> None: ...
+    def failures(self) -> list[str]: ...
+    def startup_error(self) -> str | None: ...
+
+
+class _ThreadWorker(_Worker):
+    def __init__(self, name: str, target: Callable[[], None], shell: ServiceShell) -> None:
+        self.name = name
+        self.error: BaseException | None = None
+        self._shell = shell
+
+        def main() -> None:
+            try:
+                target()
+            except BaseException as err:  # noqa: BLE001 - reported by the launcher
+                self.error = err
+            finally:
+                shell.close()
+
+        self._thread = threading.Thread(target=main, name=f"rms-{name}", daemon=True)
+        self._thread.start()
+
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def join(self, timeout: float) -> None:
+        self._thread.join(timeout)
+
+    def kill(self) -> None:
+        raise RunFailed(f"cannot kill the in-process service {self.name}; use layout 'processes'")
+
+    def failures(self) -> list[str]:
+        return [f"{self.name}: {type(self.error).__name__}: {self.error}"] if self.error else []
+
+    def startup_error(self) -> str | None:
+        return str(self.error) if self.error else None
+
+
+def _thread_workers(scenario: Scenario, clock: RunClock, session: zenoh.Session,
+                    bus: BusConfig) -> list[_Worker]:
+    cores = {}
+    for name in SERVICES:  # build every core first: a run starts cleanly or not at all
+        cores[name] = service_module(name).make_core(scenario, clock)
+    workers: list[_Worker] = []
+    for name in SERVICES:
+        shell = ServiceShell(name, session, bus)
+        module, core = service_module(name), cores[name]
+        workers.append(_ThreadWorker(
+            name, lambda mod=module, c=core, sh=shell: mod.run(sh, c, scenario, clock), shell))
+    return workers
+
+
+class _ProcessWorker(_Worker):
+    def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
+        self.name = name
+        if options.scenario_path is None:
+            raise ValueError("layout 'processes' needs the scenario file path")
+        cmd = [sys.executable, "-m", "app", "service", name, str(options.scenario_path),
+               "--connect", f"tcp/127.0.0.1:{port}", "--run", bus.run]
+        cmd += [a for o in options.overrides for a in ("--set", o)]
+        if options.realtime:
+            cmd.append("--realtime")
+        self._stderr = tempfile.TemporaryFile()
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                      stderr=self._stderr, env=dict(os.environ))
+
+    def alive(self) -> bool:
+        return self._proc.poll() is None
+
+    def join(self, timeout: float) -> None:
+        try:
+            self._proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+
+    def kill(self) -> None:
+        self._proc.send_signal(signal.SIGKILL)
+
+    def _stderr_text(self) -> str:
+        self._stderr.seek(0)
+        return self._stderr.read().decode(errors="replace").strip()
+
+    def failures(self) -> list[str]:
+        code = self._proc.returncode
+        if code in (0, None):
+            return []
+        return [f"{self.name}: exit status {code}: {self._stderr_text()[-500:]}"]
+
+    def startup_error(self) -> str | None:
+        lines = self._stderr_text().splitlines()
+        return lines[-1].removeprefix("rms: ") if lines else None

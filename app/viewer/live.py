@@ -1,0 +1,126 @@
+"""The live viewer: a run's topics from Zenoh into the viewer core, controls back onto the bus.
+
+Its own Zenoh session (`open_session(bus)`: connect to the run's listening endpoints, or let the
+run connect to this one's). The subscriber callbacks only keep the newest payload bytes of each
+topic (no decoding, no lock, so the run's publishers never wait on the viewer); the draw thread
+decodes at `DRAW_RATE_HZ` what is newest, drops and counts what fails `decode` or goes back in
+tick, and draws. A closed tab or a slow browser only slows the draw thread.
+
+Controls publish `messages.Control` on `rms/<run>/control`: pause and resume always; start, stop
+and emergency stop only with `allow_controls=True` (DESIGN.md safety rules).
+"""
+
+from __future__ import annotations
+
+import time
+
+import viser
+
+from app.bus.config import BusConfig
+from app.bus.session import open_session
+from app.messages import (
+    Command,
+    Control,
+    ControlAction,
+    Cue,
+    InvalidMessage,
+    PlantState,
+    Reference,
+    TickGuard,
+    decode,
+    encode,
+    key,
+)
+from app.viewer.core import DrawLoop, ViewerCore
+
+LIVE_TYPES = (Cue, Reference, Command, PlantState)
+
+
+class LiveViewer:
+    """A viser server at `url` drawing run `bus.run` live; `close()` ends it."""
+
+    def __init__(self, bus: BusConfig, host: str = "127.0.0.1", port: int = 8080,
+                 allow_controls: bool = False, robot=None):  # fmt: skip
+        if robot is None:
+            from app.robot import load_robot
+
+            robot = load_robot()
+        self.run = bus.run
+        self.server = viser.ViserServer(host=host, port=port, label=f"rms · {bus.run}",
+                                        verbose=False)  # fmt: skip
+        self.url = f"http://{host}:{self.server.get_port()}"
+        self.core = ViewerCore(self.server, robot)
+        self.core.extra_status = lambda: f"dropped messages: {self.dropped}" if self.dropped else ""
+        self.dropped = 0
+        self.controls_sent: list[ControlAction] = []
+        self._raw: dict[type, bytes] = {}
+        self._guards = {cls: TickGuard() for cls in LIVE_TYPES}
+        self.session = open_session(bus)
+        self._subscribers = [
+            self.session.declare_subscriber(key(bus.run, cls.topic), self._keeper(cls))
+            for cls in LIVE_TYPES
+        ]
+        self._control = self.session.declare_publisher(key(bus.run, Control.topic))
+        self._add_controls(allow_controls)
+        self.loop = DrawLoop(self._step)
+        print(f"viewer: {self.url}", flush=True)
+
+    def _keeper(self, cls: type):
+        def keep(sample) -> None:  # Zenoh's thread: copy the bytes, nothing else
+            self._raw[cls] = sample.payload.to_bytes()
+
+        return keep
+
+    def _step(self) -> None:
+        for cls in LIVE_TYPES:
+            raw = self._raw.pop(cls, None)
+            if raw is None:
+                continue
+            try:
+                self.core.receive(self._guards[cls].check(decode(cls, raw)))
+            except InvalidMessage:
+                self.dropped += 1
+        self.core.draw()
+
+    def _add_controls(self, allow_controls: bool) -> None:
+        actions = [ControlAction.PAUSE, ControlAction.RESUME]
+        if allow_controls:
+            actions = [ControlAction.START, *actions, ControlAction.STOP,
+                       ControlAction.EMERGENCY_STOP]  # fmt: skip
+        self.buttons = []
+        with self.server.gui.add_folder("Run", order=-1):
+            for action in actions:
+                button = self.server.gui.add_button(
+                    action.value.replace("_", " ").capitalize(),
+                    color="red" if action is ControlAction.EMERGENCY_STOP else None,
+                )
+                button.on_click(lambda _event, a=action: self.send(a))
+                self.buttons.append(button)
+
+    def send(self, action: ControlAction) -> Control:
+        """Publish a control message for this run (stamped with the newest plant tick)."""
+        state = self.core.latest[PlantState]
+        msg = Control(
+            tick=state.tick if state else 0,
+            t_s=state.t_s if state else 0.0,
+            stamp_ns=time.time_ns(),
+            action=action,
+            source="viewer",
+        )
+        self._control.put(encode(msg))
+        self.controls_sent.append(action)
+        return msg
+
+    def close(self) -> None:
+        self.loop.close()
+        for sub in self._subscribers:
+            sub.undeclare()
+        self._control.undeclare()
+        self.session.close()
+        self.server.stop()
+
+
+def start_live_viewer(bus: BusConfig, host: str = "127.0.0.1", port: int = 8080,
+                      allow_controls: bool = False) -> LiveViewer:  # fmt: skip
+    """Start the live viewer of run `bus.run` (non-blocking); its URL is `.url`."""
+    return LiveViewer(bus, host=host, port=port, allow_controls=allow_controls)

@@ -1,0 +1,136 @@
+"""Replay of a recording (`run.mcap`) in the same page as the live viewer: a time slider,
+play/pause and speed.
+
+The recording (written by the recorder, DESIGN.md "Command line and outputs"): one channel per
+topic, channel topic = the topic string (`plant/state`), JSON messages (`messages.to_json`) with
+a JSON Schema, log time = `t_s` in ns. Every message is read once into per-topic lists sorted by
+time; the draw thread advances the replay clock by `speed ×` the wall time since the last frame,
+hands the core the newest message of each topic at that time, and draws. Malformed messages are
+dropped and counted (`Recording.dropped`).
+"""
+
+from __future__ import annotations
+
+import bisect
+import time
+from pathlib import Path
+
+import msgspec
+import viser
+from mcap.reader import make_reader
+
+from app.messages import BY_TOPIC, Control, Header, InvalidMessage, validate
+from app.viewer.core import DrawLoop, ViewerCore
+
+SPEEDS = ("0.25", "0.5", "1", "2", "4")
+
+
+class Recording:
+    """The messages of one MCAP file by type, each list sorted by time (log_time, ns)."""
+
+    def __init__(self, path: str | Path):
+        path = Path(path)
+        if path.is_dir():
+            path = path / "run.mcap"
+        self.path = path
+        self.times_ns: dict[type, list[int]] = {}
+        self.messages: dict[type, list[Header]] = {}
+        self.dropped = 0
+        with path.open("rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                cls = BY_TOPIC.get(channel.topic)
+                if cls is None or cls is Control:
+                    continue
+                try:
+                    msg = validate(msgspec.json.decode(message.data, type=cls))
+                except (msgspec.DecodeError, msgspec.ValidationError, InvalidMessage):
+                    self.dropped += 1
+                    continue
+                self.times_ns.setdefault(cls, []).append(message.log_time)
+                self.messages.setdefault(cls, []).append(msg)
+        all_times = [t for times in self.times_ns.values() for t in (times[0], times[-1])]
+        if not all_times:
+            raise ValueError(f"{path}: no messages of a known topic")
+        self.start_s, self.end_s = min(all_times) * 1e-9, max(all_times) * 1e-9
+
+    def at(self, t_s: float) -> list[Header]:
+        """The newest message of each type logged at or before `t_s` (s)."""
+        t_ns = round(t_s * 1e9)
+        out = []
+        for cls, times in self.times_ns.items():
+            i = bisect.bisect_right(times, t_ns) - 1
+            if i >= 0:
+                out.append(self.messages[cls][i])
+        return out
+
+
+class ReplayViewer:
+    """A viser server at `url` replaying `path` (a run.mcap or the run directory holding it)."""
+
+    def __init__(self, path: str | Path, host: str = "127.0.0.1", port: int = 8080, robot=None):
+        if robot is None:
+            from app.robot import load_robot
+
+            robot = load_robot()
+        self.recording = Recording(path)
+        rec = self.recording
+        self.server = viser.ViserServer(host=host, port=port, label=f"rms · {rec.path.name}",
+                                        verbose=False)  # fmt: skip
+        self.url = f"http://{host}:{self.server.get_port()}"
+        self.core = ViewerCore(self.server, robot)
+        self.t_s, self.playing, self.speed = rec.start_s, True, 1.0
+        gui = self.server.gui
+        with gui.add_folder("Replay", order=-1):
+            self.slider = gui.add_slider("time (s)", min=rec.start_s, max=max(rec.end_s,
+                                         rec.start_s + 1e-3), step=1e-3,
+                                         initial_value=rec.start_s)  # fmt: skip
+            self.play_button = gui.add_button("Pause")
+            self.speed_menu = gui.add_dropdown("speed", SPEEDS, initial_value="1")
+        self._slider_set = rec.start_s
+        self.slider.on_update(lambda _: self._on_slider())
+        self.play_button.on_click(lambda _: self.toggle())
+        self.speed_menu.on_update(lambda _: setattr(self, "speed", float(self.speed_menu.value)))
+        self._last_wall = time.monotonic()
+        self.loop = DrawLoop(self._step)
+        print(f"viewer: {self.url} (replay of {rec.path})", flush=True)
+
+    def toggle(self) -> None:
+        """Play or pause; playing from the end starts over."""
+        self.playing = not self.playing
+        if self.playing and self.t_s >= self.recording.end_s:
+            self.seek(self.recording.start_s)
+        self.play_button.label = "Pause" if self.playing else "Play"
+
+    def seek(self, t_s: float) -> None:
+        """Jump to `t_s` (s); going back clears the plots' history."""
+        t_s = min(max(t_s, self.recording.start_s), self.recording.end_s)
+        if t_s < self.t_s:
+            self.core.reset()
+        self.t_s = t_s
+
+    def _on_slider(self) -> None:
+        if self.slider.value != self._slider_set:  # moved by the user, not by _step
+            self.seek(float(self.slider.value))
+
+    def _step(self) -> None:
+        now = time.monotonic()
+        if self.playing:
+            self.t_s = min(self.t_s + (now - self._last_wall) * self.speed, self.recording.end_s)
+            if self.t_s >= self.recording.end_s:
+                self.playing = False
+                self.play_button.label = "Play"
+            self._slider_set = round(self.t_s, 3)
+            self.slider.value = self._slider_set
+        self._last_wall = now
+        for msg in self.recording.at(self.t_s):
+            self.core.receive(msg)
+        self.core.draw()
+
+    def close(self) -> None:
+        self.loop.close()
+        self.server.stop()
+
+
+def serve_replay(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> ReplayViewer:
+    """Serve the replay of `path` (non-blocking); its URL is `.url`."""
+    return ReplayViewer(path, host=host, port=port)

@@ -1,0 +1,38 @@
+"""Washout service shell: aircraft cue in, head reference out (paper section V)."""
+
+from __future__ import annotations
+
+import time
+
+from app import messages as m
+from app.bus.clock import RunClock
+from app.bus.service import ServiceShell
+from app.robot import load_robot
+from app.scenario import Scenario
+from app.washout.core import Washout
+
+
+def make_core(scenario: Scenario, clock: RunClock) -> Washout:
+    robot = load_robot()
+    return Washout(scenario.washout, clock.dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
+
+
+def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClock) -> None:
+    shell.subscribe(m.Cue)
+    shell.subscribe(m.Control)
+    shell.ready()
+    while True:
+        msg = shell.receive(None)
+        if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
+            break
+        if not isinstance(msg, m.Cue):
+            continue
+        out = washout.step(msg.f_A, msg.omega_A, msg.q_LA, msg.euler_rad, msg.euler_rate_rad_s)
+        shell.publish(m.Reference(
+            tick=msg.tick, t_s=msg.t_s, stamp_ns=time.time_ns(), p_WH=out.p_WH.tolist(),
+            q_WH=out.q_WH.tolist(), v_WH=out.v_WH.tolist(), omega_WH=out.omega_WH.tolist(),
+            f_H=out.f_H.tolist(),
+        ))
+        shell.last_tick = msg.tick
+        shell.maybe_publish_stats(msg.tick, msg.t_s)
+    shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)

@@ -1,0 +1,54 @@
+"""Maneuver autopilot: segment sequencing and end conditions, on the real JSBSim."""
+
+import math
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from app.flight.autopilot import wrap
+from app.flight.config import Segment
+from app.flight.core import JSBSimCueSource
+from app.scenario import REPO, load
+
+
+def test_wrap():
+    assert wrap(math.pi + 0.1) == pytest.approx(-math.pi + 0.1)
+    assert wrap(-0.3) == pytest.approx(-0.3)
+
+
+def test_condition_ends_the_push_over_before_its_longest_duration():
+    scenario = load(REPO / "scenarios/dive.toml")
+    source = JSBSimCueSource(scenario)
+    switched_at = None
+    for k in range(scenario.steps):
+        cue = source.step()
+        if cue.phase == "dive" and switched_at is None:
+            switched_at = (k + 1) * scenario.sample_time_s
+            assert math.degrees(cue.euler_rad[1]) < -24.0, "ended on the pitch condition"
+    assert switched_at is not None and 3.0 < switched_at < 9.0
+
+
+def test_bank_segment_holds_the_bank_and_altitude():
+    scenario = load(
+        REPO / "scenarios/roll.toml",
+        ["segments.1.kind=bank", "segments.1.bank_deg=-45", "duration_s=8"],
+    )
+    source = JSBSimCueSource(scenario)
+    cues = [source.step() for _ in range(scenario.steps)]
+    bank = np.degrees([c.euler_rad[0] for c in cues[-500:]])
+    assert np.abs(bank + 45.0).max() < 5.0
+    assert abs(cues[-1].altitude_m - cues[0].altitude_m) < 50.0
+    assert cues[-1].load_factor == pytest.approx(1.0 / math.cos(math.radians(45.0)), abs=0.15)
+
+
+def test_last_segment_is_held_past_its_duration():
+    scenario = load(REPO / "scenarios/roll.toml", ["segments.0.duration_s=0.5", "duration_s=10"])
+    source = JSBSimCueSource(scenario)
+    phases = {source.step().phase for _ in range(scenario.steps)}
+    assert phases == {"level", "aileron roll"}
+
+
+def test_bank_reached_needs_a_banking_kind():
+    with pytest.raises(ValidationError, match="bank_reached"):
+        Segment(name="x", kind="load_factor", duration_s=1.0, until="bank_reached")

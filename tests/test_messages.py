@@ -1,0 +1,86 @@
+"""Message schema: round trips, and every kind of bad payload is refused with a reason."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import msgspec
+import pytest
+
+from app import messages as m
+
+Z3 = (0.0, 0.0, 0.0)
+Z7 = (0.0,) * 7
+ID = (1.0, 0.0, 0.0, 0.0)
+
+
+def cue(**changes: object) -> m.Cue:
+    fields = dict(tick=3, t_s=0.012, stamp_ns=1, f_A=(0.0, 0.0, 9.81), omega_A=Z3,
+                  omega_dot_A=Z3, q_LA=ID, euler_rad=Z3, euler_rate_rad_s=Z3, altitude_m=3048.0,
+                  airspeed_mps=180.0, load_factor=1.0, phase="level")
+    fields.update(changes)
+    return m.Cue(**fields)
+
+
+def samples() -> list[m.Header]:
+    return [
+        cue(),
+        m.Reference(tick=1, t_s=0.004, stamp_ns=2, p_WH=(1.0, 2.0, 3.0), q_WH=ID, v_WH=Z3,
+                    omega_WH=Z3, f_H=(0.0, 0.0, 9.81)),
+        m.Command(tick=1, t_s=0.004, stamp_ns=3, q=Z7, qd=Z7, qdd=Z7, tau=Z7,
+                  status=m.PlannerStatus.BRAKING, solve_time_us=80.0,
+                  active_constraints=("torque[2]",)),
+        m.PlantState(tick=1, t_s=0.004, stamp_ns=4, q=Z7, qd=Z7, tau=Z7, p_WH=Z3, q_WH=ID,
+                     f_H=(0.0, 0.0, 9.81), omega_H=Z3),
+        m.Control(tick=0, t_s=0.0, stamp_ns=5, action=m.ControlAction.EMERGENCY_STOP),
+        m.ServiceStats(tick=10, t_s=0.04, stamp_ns=6, service="planner", received=10,
+                       dropped=1, invalid=2, deadline_misses=0, latency_us_median=8.0,
+                       latency_us_p99=40.0, counters={"infeasible_steps": 0.0}),
+    ]
+
+
+@pytest.mark.parametrize("msg", samples(), ids=lambda s: type(s).__name__)
+def test_round_trip_bus_and_json(msg: m.Header) -> None:
+    cls = type(msg)
+    assert m.decode(cls, m.encode(msg)) == msg
+    assert msgspec.json.decode(m.to_json(msg), type=cls) == msg
+    schema = m.json_schema(cls)
+    assert cls.__name__ in schema["$defs"]
+
+
+def test_every_topic_has_one_struct() -> None:
+    assert set(m.BY_TOPIC) == {"aircraft/cue", "washout/reference", "planner/command",
+                               "plant/state", "control", "stats"}
+    assert m.key("default", m.Cue.topic) == "rms/default/aircraft/cue"
+
+
+@pytest.mark.parametrize(
+    ("payload", "reason"),
+    [
+        (m.encode(cue(f_A=(math.nan, 0.0, 9.81))), "Cue.f_A = (nan, 0.0, 9.81): must be finite"),
+        (m.encode(cue(f_A=(math.inf, 0.0, 9.81))), "must be finite"),
+        (m.encode(cue(altitude_m=1e9)), "Cue.altitude_m = 1000000000.0: must be finite and |x|"),
+        (m.encode(cue(q_LA=(0.9, 0.0, 0.0, 0.0))), "Cue.q_LA = (0.9, 0.0, 0.0, 0.0): norm 0.9"),
+        (m.encode(cue(tick=-1)), "Cue.tick = -1: must be >= 0"),
+        (msgspec.msgpack.encode({"tick": "x"}), "Cue: Expected `int`, got `str`"),
+        (msgspec.msgpack.encode({**msgspec.structs.asdict(cue()), "f_A": [0.0, 9.81]}),
+         "Expected `array` of length 3, got 2"),
+        (os.urandom(64) + b"\xc1", "Cue: "),
+        (b"", "Cue: Input data was truncated"),
+    ],
+)
+def test_bad_payload_is_refused(payload: bytes, reason: str) -> None:
+    with pytest.raises(m.InvalidMessage) as err:
+        m.decode(m.Cue, payload)
+    assert reason in str(err.value)
+
+
+def test_tick_guard_refuses_ticks_going_back() -> None:
+    guard = m.TickGuard()
+    guard.check(cue(tick=1))
+    guard.check(cue(tick=3))
+    with pytest.raises(m.InvalidMessage, match="Cue.tick = 3: not after the last tick 3"):
+        guard.check(cue(tick=3))
+    with pytest.raises(m.InvalidMessage, match="not after"):
+        guard.check(cue(tick=2))

@@ -1,0 +1,108 @@
+"""Plant core: tracks a smooth command, never exceeds the torque limits, holds, refuses bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.plant.config import PlantConfig
+from app.plant.core import Plant
+from app.plant.trajectory import CosineTrajectory
+from app.robot import Robot, load_robot
+
+DT = 0.004
+OMEGA = np.array([1.2, 1.0, 0.9, 0.8, 1.5, 1.4, 1.6])
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return load_robot()
+
+
+def trajectory(robot: Robot, share: float) -> CosineTrajectory:
+    """Raised cosines reaching `share` of every acceleration limit, inside every other limit."""
+    limits = robot.limits
+    sign = np.where(robot.q_home + 0.5 * (limits.q_max - limits.q_min) < limits.q_max, 1.0, -1.0)
+    traj = CosineTrajectory(robot.q_home, sign * share * limits.qdd_max / OMEGA**2, OMEGA)
+    span = robot.q_home + 2 * traj.amplitude
+    assert np.all((limits.q_min < span) & (span < limits.q_max)), "test trajectory leaves q range"
+    assert np.all(traj.peak_speed < limits.qd_max), "test trajectory is too fast"
+    return traj
+
+
+def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> None:
+    traj = trajectory(robot, 0.3)
+    plant = Plant(robot, PlantConfig(), DT)
+    errors, torques = [], []
+    for k in range(750):
+        q, qd, qdd = traj.sample((k + 1) * DT)
+        out = plant.step(q, qd, qdd)
+        errors.append(out.q - q)
+        torques.append(out.tau)
+    assert plant.refused_commands == 0
+    rms = np.sqrt(np.mean(np.square(errors), axis=0))
+    print(f"tracking RMS: linear axis {rms[0]:.2e} m, A1–A6 {np.array2string(rms[1:], precision=2)}")
+    assert rms[0] < 1e-3, f"linear axis tracking {rms[0]:.2e} m RMS, expected < 1 mm"
+    assert np.all(rms[1:] < 1e-3), f"A1–A6 tracking {rms[1:]} rad RMS, expected < 1 mrad"
+    peak = np.max(np.abs(torques), axis=0)
+    assert np.all(peak <= robot.limits.tau_max), f"torque {peak} above {robot.limits.tau_max}"
+    assert np.all(peak > 0.05 * robot.limits.tau_max), f"the motion hardly loads the motors: {peak}"
+
+
+def test_without_commands_it_holds_the_start_position(robot: Robot) -> None:
+    q0 = robot.q_home + np.array([0.5, 0.2, -0.1, 0.1, 0.3, 0.2, -0.4])
+    plant = Plant(robot, PlantConfig(), DT, q0)
+    for _ in range(250):
+        out = plant.step()
+    np.testing.assert_allclose(out.q, q0, atol=1e-9)
+    np.testing.assert_allclose(out.qd, 0.0, atol=1e-9)
+
+
+def test_when_commands_stop_it_brakes_within_the_limits_and_holds(robot: Robot) -> None:
+    traj = trajectory(robot, 0.3)
+    plant = Plant(robot, PlantConfig(), DT)
+    for k in range(150):  # 0.6 s: every joint is moving
+        out = plant.step(*traj.sample((k + 1) * DT))
+    assert np.all(np.abs(out.qd) > 0.01), f"not moving at the stop: {out.qd}"
+    speeds, positions = [], []
+    for _ in range(250):
+        out = plant.step()
+        assert np.all(np.abs(out.tau) <= robot.limits.tau_max)
+        speeds.append(out.qd)
+        positions.append(out.q)
+    accelerations = np.diff(speeds, axis=0) / DT
+    assert np.all(np.abs(accelerations) <= 1.05 * robot.limits.qdd_max), "brakes beyond q̈_max"
+    np.testing.assert_allclose(speeds[-1], 0.0, atol=1e-6)
+    np.testing.assert_allclose(positions[-1], positions[-50], atol=1e-7)  # holds still
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda q, qd, qdd, lim: q.__setitem__(1, lim.q_max[1] + 0.01),
+        lambda q, qd, qdd, lim: qd.__setitem__(2, 1.1 * lim.qd_max[2]),
+        lambda q, qd, qdd, lim: qdd.__setitem__(3, -1.1 * lim.qdd_max[3]),
+        lambda q, qd, qdd, lim: q.__setitem__(0, q[0] + 0.1),  # a 0.1 m jump within one tick
+        lambda q, qd, qdd, lim: qd.__setitem__(4, np.nan),
+    ],
+    ids=["position", "speed", "acceleration", "jump", "nan"],
+)
+def test_a_bad_command_is_refused_counted_and_held(robot: Robot, change) -> None:
+    plant = Plant(robot, PlantConfig(), DT)
+    q, qd, qdd = robot.q_home.copy(), np.zeros(7), np.zeros(7)
+    change(q, qd, qdd, robot.limits)
+    for _ in range(10):
+        out = plant.step(q, qd, qdd)
+    assert plant.refused_commands == 10
+    np.testing.assert_allclose(out.q, robot.q_home, atol=1e-9)
+    plant.step(robot.q_home, np.zeros(7), np.zeros(7))
+    assert plant.refused_commands == 10, "a good command after bad ones must be accepted"
+
+
+def test_construction_checks_its_arguments(robot: Robot) -> None:
+    with pytest.raises(ValueError, match="whole number"):
+        Plant(robot, PlantConfig(), 0.0045)
+    q0 = robot.q_home.copy()
+    q0[2] = robot.limits.q_max[2] + 0.1
+    with pytest.raises(ValueError, match="outside"):
+        Plant(robot, PlantConfig(), DT, q0)

@@ -1,0 +1,244 @@
+"""The viewer in a real browser (headless Chromium through Playwright): the live page of a run fed
+by a real Zenoh publisher and the replay page of a recording show the robot where the camera
+projects it, follow its motion, and raise no JavaScript error. Screenshots go to docs/."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import threading
+import time
+import uuid
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from matplotlib.colors import rgb_to_hsv
+
+from app.bus.config import BusConfig
+from app.bus.session import open_session
+from app.messages import PlantState, encode, key
+from app.robot import load_robot
+from app.viewer.live import LiveViewer
+from app.viewer.replay import ReplayViewer
+from viewer_helpers import free_port, messages_at, write_recording
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = Path("/usr/lib/chromium/chromium")
+CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run"]  # fmt: skip
+VIEWPORT = {"width": 1280, "height": 800}
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+ORANGE_HUE = (15 / 360, 40 / 360)
+"""Hue band of the model's KUKA orange (0.96, 0.45, 0.05: 26°) under any shading."""
+MIN_ROBOT_PIXELS = 3000
+MOVE = np.array([-2.5, 0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
+"""From home: 2.5 m back along the rail, A1 turned 40°: the robot moves left on screen."""
+
+
+@pytest.fixture(scope="session")
+def chromium() -> Path:
+    """Debian's Chromium, installed when missing (Playwright cannot download its own here)."""
+    if not CHROMIUM.exists():
+        if shutil.which("apt-get") is None:
+            pytest.skip("no chromium and no apt-get to install it")
+        subprocess.run(["apt-get", "update"], check=True, capture_output=True)
+        subprocess.run(["apt-get", "install", "-y", "chromium"], check=True, capture_output=True,
+                       env={"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/bin:/bin:/usr/sbin:/sbin"})  # fmt: skip
+    return CHROMIUM
+
+
+@pytest.fixture(scope="session")
+def browser(chromium):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(chromium), args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+class Page:
+    """A browser tab on a viewer, collecting console errors and page exceptions."""
+
+    def __init__(self, browser, url: str):
+        self.page = browser.new_page(viewport=VIEWPORT)
+        self.errors: list[str] = []
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.page.goto(url)
+        self.page.wait_for_selector("canvas", timeout=30_000)
+        self.page.add_style_tag(content=".mantine-Notifications-root { display: none; }")
+
+    def shot(self, path: Path | None = None) -> np.ndarray:
+        png = self.page.screenshot(path=path)
+        return np.asarray(_decode_png(png))[..., :3]
+
+
+def _decode_png(png: bytes) -> np.ndarray:
+    import io
+
+    from matplotlib.image import imread
+
+    return (imread(io.BytesIO(png), format="png") * 255).astype(np.uint8)
+
+
+def orange_mask(image: np.ndarray) -> np.ndarray:
+    hsv = rgb_to_hsv(image / 255.0)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    return (h > ORANGE_HUE[0]) & (h < ORANGE_HUE[1]) & (s > 0.6) & (v > 0.35)
+
+
+def project(points_W: np.ndarray, camera: tuple[np.ndarray, np.ndarray], fov_rad: float):
+    """Pixel coordinates (u right, v down) of world points seen by a pinhole camera at
+    `camera = (position, look_at)` with z up and vertical field of view `fov_rad`."""
+    position, look_at = camera
+    forward = (look_at - position) / np.linalg.norm(look_at - position)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    d = points_W - position
+    depth = d @ forward
+    t = np.tan(fov_rad / 2)
+    aspect = VIEWPORT["width"] / VIEWPORT["height"]
+    u = (1 + (d @ right) / (depth * t * aspect)) / 2 * VIEWPORT["width"]
+    v = (1 - (d @ up) / (depth * t)) / 2 * VIEWPORT["height"]
+    return np.column_stack([u, v])
+
+
+def robot_box(robot, q, camera, fov_rad: float, margin_px: float = 60.0) -> tuple[int, ...]:
+    """Screen box (u0, v0, u1, v1) around the orange (KUKA material) geoms at posture q."""
+    model, data = robot.mj_model, mujoco.MjData(robot.mj_model)
+    data.qpos[:7] = q
+    mujoco.mj_kinematics(model, data)
+    kuka = model.material("kuka").id
+    geoms = [g for g in range(model.ngeom) if model.geom_matid[g] == kuka]
+    uv = project(data.geom_xpos[geoms], camera, fov_rad)
+    u0, v0 = uv.min(axis=0) - margin_px
+    u1, v1 = uv.max(axis=0) + margin_px
+    return int(max(u0, 0)), int(max(v0, 0)), int(u1), int(v1)
+
+
+def check_robot_in_box(mask: np.ndarray, box: tuple[int, ...]) -> None:
+    u0, v0, u1, v1 = box
+    inside = int(mask[v0:v1, u0:u1].sum())
+    total = int(mask.sum())
+    assert inside >= MIN_ROBOT_PIXELS, f"robot orange pixels in {box}: {inside}, expected more"
+    assert inside >= 0.9 * total, f"only {inside} of {total} orange pixels inside {box}"
+
+
+def wait_for_shot(page: Page, box, timeout_s: float = 20.0) -> np.ndarray:
+    """Screenshots until the robot shows in `box` (software WebGL takes a few seconds)."""
+    deadline = time.monotonic() + timeout_s
+    u0, v0, u1, v1 = box
+    while True:
+        image = page.shot()
+        if orange_mask(image)[v0:v1, u0:u1].sum() >= MIN_ROBOT_PIXELS:
+            time.sleep(0.5)  # let the scene settle (newest pose, plots)
+            return page.shot()
+        if time.monotonic() > deadline:
+            return image
+        time.sleep(0.5)
+
+
+class Publisher:
+    """A run's plant, flight, washout and planner, as far as the viewer sees: messages of the
+    posture `q` at 100 Hz on a real Zenoh session, ticks going forward."""
+
+    def __init__(self, robot, bus: BusConfig):
+        self.robot, self.run = robot, bus.run
+        self.session = open_session(bus)
+        self.q = np.asarray(robot.q_home, float)
+        self.tick, self.published = 0, 0
+        self._pubs: dict[str, object] = {}
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+        self.thread.start()
+
+    def _loop(self) -> None:
+        while not self._stop.wait(0.01):
+            self.tick += 1
+            for msg in messages_at(self.robot, self.q, self.tick, bank_rad=0.01 * self.tick):
+                topic = key(self.run, msg.topic)
+                if topic not in self._pubs:
+                    self._pubs[topic] = self.session.declare_publisher(topic)
+                self._pubs[topic].put(encode(msg))
+            self.published += 1
+
+    def close(self) -> None:
+        self._stop.set()
+        self.thread.join()
+        self.session.close()
+
+
+def test_live_page_shows_the_robot_and_follows_it(browser, robot):
+    run, endpoint = f"view{uuid.uuid4().hex[:8]}", f"tcp/127.0.0.1:{free_port()}"
+    publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]))
+    viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), port=0, robot=robot)
+    page = None
+    try:
+        page = Page(browser, viewer.url)
+        camera, fov = viewer.core.overview, viewer.server.initial_camera.fov
+        box_a = robot_box(robot, publisher.q, camera, fov)
+        mask_a = orange_mask(wait_for_shot(page, box_a))
+        check_robot_in_box(mask_a, box_a)
+
+        q_b = np.asarray(robot.q_home, float) + MOVE
+        publisher.q = q_b
+        box_b = robot_box(robot, q_b, camera, fov)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and not np.allclose(
+            viewer.core.links.data.qpos[:7], q_b
+        ):
+            time.sleep(0.05)
+        time.sleep(1.0)
+        mask_b = orange_mask(page.shot(DOCS / "viewer_live.png"))
+        check_robot_in_box(mask_b, box_b)
+        changed = (mask_a ^ mask_b).sum() / max((mask_a | mask_b).sum(), 1)
+        assert changed > 0.3, f"only {changed:.0%} of the robot's pixels changed after it moved"
+        centroid = [np.argwhere(m)[:, 1].mean() for m in (mask_a, mask_b)]
+        assert centroid[1] < centroid[0] - 30, f"robot moved {centroid}, expected to the left"
+        assert viewer.core.frames > 30 and viewer.dropped == 0
+        assert "roll" in viewer.core.panels.status.content
+        assert page.errors == [], page.errors
+    finally:
+        if page is not None:
+            page.page.close()
+        viewer.close()
+        publisher.close()
+
+
+def test_replay_page_shows_the_recording(browser, robot, tmp_path):
+    q0 = np.asarray(robot.q_home, float)
+    messages = []
+    for k in range(41):  # 2 s: home, then towards MOVE
+        messages += messages_at(robot, q0 + MOVE * min(k / 20, 1.0), tick=k, dt_s=0.05,
+                                bank_rad=0.05 * k)  # fmt: skip
+    path = write_recording(tmp_path / "run.mcap", messages)
+    viewer = ReplayViewer(path, port=0, robot=robot)
+    viewer.playing = False  # hold at the start until the page is up
+    page = None
+    try:
+        page = Page(browser, viewer.url)
+        camera, fov = viewer.core.overview, viewer.server.initial_camera.fov
+        box_a = robot_box(robot, q0, camera, fov)
+        mask_a = orange_mask(wait_for_shot(page, box_a))
+        check_robot_in_box(mask_a, box_a)
+        viewer.seek(1.5)
+        time.sleep(1.0)
+        mask_b = orange_mask(page.shot(DOCS / "viewer_replay.png"))
+        check_robot_in_box(mask_b, robot_box(robot, q0 + MOVE, camera, fov))
+        assert (mask_a ^ mask_b).sum() > 0.3 * (mask_a | mask_b).sum()
+        assert page.errors == [], page.errors
+    finally:
+        if page is not None:
+            page.page.close()
+        viewer.close()
