@@ -9,11 +9,14 @@ import argparse
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
+from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
+from app.bus.config import BusConfig
 from app.scenario import REPO, ScenarioError, load, summary
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -30,8 +33,14 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/overhead.toml")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario value, e.g. --set washout.k_acc=0.5 (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set washout.k_acc=0.5 (repeatable)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,27 +52,63 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario: every service, the recording, the metrics")
     _add_scenario(run)
-    run.add_argument("--headless", action="store_true",
-                     help="no browser viewer; lockstep as fast as the CPU allows unless --realtime")
-    run.add_argument("--realtime", action="store_true",
-                     help="pace the run by the wall clock (the default when the viewer is on)")
-    run.add_argument("--out", type=Path, metavar="DIR",
-                     help="write metrics.json, run.mcap and the report figures here")
-    run.add_argument("--layout", choices=("threads", "processes"), default="threads",
-                     help="threads: one process (default); processes: one per service")
+    run.add_argument(
+        "--headless",
+        action="store_true",
+        help="no browser viewer; lockstep as fast as the CPU allows unless --realtime",
+    )
+    run.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the run by the wall clock (the default when the viewer is on)",
+    )
+    run.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="write metrics.json, run.mcap and the report figures here",
+    )
+    run.add_argument(
+        "--layout",
+        choices=("threads", "processes"),
+        default="threads",
+        help="threads: one process (default); processes: one per service",
+    )
     run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
-    run.add_argument("--allow-controls", action="store_true",
-                     help="let the viewer start, stop and emergency-stop the run")
+    run.add_argument(
+        "--allow-controls",
+        action="store_true",
+        help="let the viewer start, stop and emergency-stop the run",
+    )
 
     service = sub.add_parser("service", help="run one service alone, for runs over machines")
     service.add_argument("name", help="flight, washout, planner or plant")
     _add_scenario(service)
-    service.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                         help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.2:7447")
-    service.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
-                         help="Zenoh endpoint to listen on (default tcp/127.0.0.1:0)")
+    service.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.2:7447",
+    )
+    service.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to listen on (default tcp/127.0.0.1:0)",
+    )
     service.add_argument("--run", default=None, help="run name (topics rms/<run>/...)")
     service.add_argument("--realtime", action="store_true", help="real-time run")
+
+    view = sub.add_parser("view", help="replay a recording in the browser viewer")
+    view.add_argument(
+        "recording", type=Path, help="a run directory (with run.mcap) or a .mcap file"
+    )
+    view.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    view.add_argument(
+        "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
+    )
 
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
@@ -95,20 +140,50 @@ def cmd_service(args: argparse.Namespace) -> int:
     from app.runtime import SERVICES, run_service
 
     if args.name not in SERVICES:
-        raise UsageError(f"rms service: unknown service {args.name!r} (allowed: "
-                         f"{', '.join(SERVICES)})")
+        raise UsageError(
+            f"rms service: unknown service {args.name!r} (allowed: {', '.join(SERVICES)})"
+        )
     scenario = load(args.scenario, args.overrides)
     update: dict = {"connect": args.connect}
     if args.listen:
         update["listen"] = args.listen
     if args.run:
         update["run"] = args.run
-    bus = scenario.bus.model_copy(update=update)
+    try:
+        bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
+    except ValidationError as err:
+        raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
     run_service(args.name, scenario, bus, args.realtime)
     return EXIT_OK
 
 
-COMMANDS = {"check": cmd_check, "run": cmd_run, "service": cmd_service, "test": cmd_test}
+def cmd_view(args: argparse.Namespace) -> int:
+    from app.bus.recording import find_recording
+
+    path = find_recording(args.recording)
+    if not path.is_file():
+        raise UsageError(
+            f"rms view: {args.recording}: no recording (expected a .mcap file or a "
+            "run directory holding run.mcap)"
+        )
+    from app.viewer.replay import serve_replay
+
+    viewer = serve_replay(path, host=args.host, port=args.port)
+    print(f"replaying {path} at {viewer.url} (Ctrl-C to quit)", file=sys.stderr)
+    try:
+        threading.Event().wait()
+    finally:
+        viewer.close()
+    return EXIT_OK
+
+
+COMMANDS = {
+    "check": cmd_check,
+    "run": cmd_run,
+    "service": cmd_service,
+    "view": cmd_view,
+    "test": cmd_test,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

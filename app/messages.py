@@ -145,7 +145,7 @@ class Control(Header, frozen=True, kw_only=True):
 class ServiceStats(Header, frozen=True, kw_only=True):
     """`rms/<run>/stats`, from each service about once a second and at its end: its counters.
 
-    Not in DESIGN.md's table (decided here, see docs/runtime.md): the run's metrics are computed from
+    Not in DESIGN.md's table (decided here, see docs/runtime.md): run metrics are computed from
     the recording, so what only a service knows (drops, deadline misses, hop latency) travels on
     the bus and into the recording too. `tick` is the last tick the service handled.
     """
@@ -168,7 +168,12 @@ class ServiceStats(Header, frozen=True, kw_only=True):
 
 
 MESSAGE_TYPES: tuple[type[Header], ...] = (
-    Cue, Reference, Command, PlantState, Control, ServiceStats
+    Cue,
+    Reference,
+    Command,
+    PlantState,
+    Control,
+    ServiceStats,
 )
 PIPELINE_TYPES: tuple[type[Header], ...] = (Cue, Reference, Command, PlantState)
 """One message per tick, ticks going forward: what TickGuard checks and drops are counted on."""

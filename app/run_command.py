@@ -32,12 +32,21 @@ def run_command(args: argparse.Namespace) -> int:
         endpoint = f"tcp/127.0.0.1:{free_port()}"
         viewer_bus = scenario.bus.model_copy(update={"listen": [endpoint], "connect": []})
         viewer = start_live_viewer(viewer_bus, port=args.port, allow_controls=args.allow_controls)
-        scenario = scenario.model_copy(update={"bus": scenario.bus.model_copy(
-            update={"connect": [*scenario.bus.connect, endpoint]})})
+        scenario = scenario.model_copy(
+            update={
+                "bus": scenario.bus.model_copy(
+                    update={"connect": [*scenario.bus.connect, endpoint]}
+                )
+            }
+        )
         console.print(f"viewer: [bold]{viewer.url}[/bold]")
-    options = RunOptions(realtime=args.realtime or not args.headless, layout=args.layout,
-                         out_dir=args.out, overrides=tuple(args.overrides),
-                         scenario_path=Path(args.scenario))
+    options = RunOptions(
+        realtime=args.realtime or not args.headless,
+        layout=args.layout,
+        out_dir=args.out,
+        overrides=tuple(args.overrides),
+        scenario_path=Path(args.scenario),
+    )
     try:
         result = _run_with_progress(scenario, options, console)
     except StartupError as err:
@@ -46,8 +55,9 @@ def run_command(args: argparse.Namespace) -> int:
     finally:
         if viewer is not None:
             viewer.close()
-    metrics = compute_metrics(load_run(result.recording), load_robot().limits, scenario.name,
-                              result.wall_time_s)
+    metrics = compute_metrics(
+        load_run(result.recording), load_robot().limits, scenario.name, result.wall_time_s
+    )
     if args.out is not None:
         (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         _write_figures(args.out)
@@ -68,14 +78,24 @@ def _write_figures(out: Path) -> None:
 
 
 def _run_with_progress(scenario: Scenario, options: RunOptions, console: Console) -> RunResult:
-    columns = (TextColumn("[bold]{task.description}"), BarColumn(),
-               TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
-               TextColumn("×{task.fields[speed]:5.1f}"), TextColumn("{task.fields[phase]}"),
-               TextColumn("[yellow]{task.fields[status]}"), TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False, disable=not console.is_terminal
-                  and "pytest" in sys.modules) as progress:
-        task = progress.add_task(scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0,
-                                 phase="", status="")
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
+        TextColumn("×{task.fields[speed]:5.1f}"),
+        TextColumn("{task.fields[phase]}"),
+        TextColumn("[yellow]{task.fields[status]}"),
+        TimeElapsedColumn(),
+    )
+    with Progress(
+        *columns,
+        console=console,
+        transient=False,
+        disable=not console.is_terminal and "pytest" in sys.modules,
+    ) as progress:
+        task = progress.add_task(
+            scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0, phase="", status=""
+        )
         t0 = time.perf_counter()
         last = [0.0]
 
@@ -87,8 +107,9 @@ def _run_with_progress(scenario: Scenario, options: RunOptions, console: Console
                 progress.update(task, status=str(msg.status))
             elif isinstance(msg, m.PlantState) and now - last[0] > 0.1:
                 last[0] = now
-                progress.update(task, completed=msg.t_s, sim=msg.t_s,
-                                speed=msg.t_s / max(now - t0, 1e-9))
+                progress.update(
+                    task, completed=msg.t_s, sim=msg.t_s, speed=msg.t_s / max(now - t0, 1e-9)
+                )
 
         options.on_progress = on_progress
         result = run_scenario(scenario, options)
@@ -97,32 +118,54 @@ def _run_with_progress(scenario: Scenario, options: RunOptions, console: Console
 
 
 def _print_summary(console: Console, scenario: Scenario, result: RunResult, metrics: dict) -> None:
-    table = Table(title=f"{scenario.name}: {'completed' if result.completed else 'FAILED'}"
-                        f"{' (safe stop)' if result.safe_stop else ''}")
+    table = Table(
+        title=f"{scenario.name}: {'completed' if result.completed else 'FAILED'}"
+        f"{' (safe stop)' if result.safe_stop else ''}"
+    )
     table.add_column("figure")
     table.add_column("value", justify="right")
     lv = metrics["limit_violations"]
     bus, solver = metrics["bus"], metrics["solver"]
     rows = [
-        ("simulated / wall time", f"{metrics['steps'] * metrics['sample_time_s']:.1f} s / "
-                                  f"{metrics['wall_time_s']:.1f} s (×{metrics['speed_factor']:.1f})"),
+        (
+            "simulated / wall time",
+            f"{metrics['steps'] * metrics['sample_time_s']:.1f} s / "
+            f"{metrics['wall_time_s']:.1f} s (×{metrics['speed_factor']:.1f})",
+        ),
         ("limit violations planner", _counts(lv["planner"])),
         ("limit violations plant", _counts(lv["plant"])),
         ("specific force RMS error", f"{metrics['cue']['specific_force_rms_error_mps2']:.3f} m/s²"),
-        ("angular velocity RMS error",
-         f"{metrics['cue']['angular_velocity_rms_error_rad_s']:.3f} rad/s"),
-        ("head tracking RMS error", f"{metrics['tracking']['position_rms_error_m'] * 1000:.1f} mm, "
-                                    f"{metrics['tracking']['orientation_rms_error_rad']:.3f} rad"),
-        ("cell max roll / pitch / tilt", "{max_abs_roll_deg:.0f}° / {max_abs_pitch_deg:.0f}° / "
-                                         "{max_tilt_deg:.0f}°".format(**metrics["cell"])),
-        ("solve time median / p99", f"{solver['solve_time_us']['median']:.0f} / "
-                                    f"{solver['solve_time_us']['p99']:.0f} µs"),
-        ("infeasible / safe-stop steps", f"{solver['infeasible_steps']} / "
-                                         f"{solver['safe_stop_steps']}"),
-        ("dropped messages / deadline misses", f"{bus['dropped_messages']} / "
-                                               f"{bus['deadline_misses']}"),
-        ("bus hop median / p99", f"{bus['latency_us']['median']:.0f} / "
-                                 f"{bus['latency_us']['p99']:.0f} µs"),
+        (
+            "angular velocity RMS error",
+            f"{metrics['cue']['angular_velocity_rms_error_rad_s']:.3f} rad/s",
+        ),
+        (
+            "head tracking RMS error",
+            f"{metrics['tracking']['position_rms_error_m'] * 1000:.1f} mm, "
+            f"{metrics['tracking']['orientation_rms_error_rad']:.3f} rad",
+        ),
+        (
+            "cell max roll / pitch / tilt",
+            "{max_abs_roll_deg:.0f}° / {max_abs_pitch_deg:.0f}° / {max_tilt_deg:.0f}°".format(
+                **metrics["cell"]
+            ),
+        ),
+        (
+            "solve time median / p99",
+            f"{solver['solve_time_us']['median']:.0f} / {solver['solve_time_us']['p99']:.0f} µs",
+        ),
+        (
+            "infeasible / safe-stop steps",
+            f"{solver['infeasible_steps']} / {solver['safe_stop_steps']}",
+        ),
+        (
+            "dropped messages / deadline misses",
+            f"{bus['dropped_messages']} / {bus['deadline_misses']}",
+        ),
+        (
+            "bus hop median / p99",
+            f"{bus['latency_us']['median']:.0f} / {bus['latency_us']['p99']:.0f} µs",
+        ),
         ("recording", str(result.recording)),
     ]
     for row in rows:

@@ -86,8 +86,12 @@ def service_module(name: str) -> Any:
 
 
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
-    return RunClock(dt=scenario.sample_time_s, steps=scenario.steps, realtime=realtime,
-                    window_ticks=scenario.bus.window_ticks)
+    return RunClock(
+        dt=scenario.sample_time_s,
+        steps=scenario.steps,
+        realtime=realtime,
+        window_ticks=scenario.bus.window_ticks,
+    )
 
 
 def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
@@ -121,8 +125,13 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus)
-        workers.append(_ThreadWorker("recorder", lambda: recorder.run(
-            rec_shell, recording, clock, (*SERVICES, "launcher")), rec_shell))
+        workers.append(
+            _ThreadWorker(
+                "recorder",
+                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
+                rec_shell,
+            )
+        )
         if options.layout == "processes":
             workers += [_ProcessWorker(n, options, bus, port) for n in SERVICES]
         else:
@@ -143,8 +152,9 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     return RunResult(recording, completed, safe_stop, wall, failures)
 
 
-def _supervise(launcher: ServiceShell, clock: RunClock, workers: list[_Worker],
-               options: RunOptions) -> tuple[bool, bool]:
+def _supervise(
+    launcher: ServiceShell, clock: RunClock, workers: list[_Worker], options: RunOptions
+) -> tuple[bool, bool]:
     """Watch the run until it is over; return (completed, safe_stop).
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
@@ -197,8 +207,9 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
         if wanted <= alive:
             return
         time.sleep(0.02)
-    raise StartupError(f"services not ready after {STARTUP_TIMEOUT_S:g} s: "
-                       f"{', '.join(sorted(wanted))}")
+    raise StartupError(
+        f"services not ready after {STARTUP_TIMEOUT_S:g} s: {', '.join(sorted(wanted))}"
+    )
 
 
 def free_port() -> int:
@@ -250,8 +261,9 @@ class _ThreadWorker(_Worker):
         return str(self.error) if self.error else None
 
 
-def _thread_workers(scenario: Scenario, clock: RunClock, session: zenoh.Session,
-                    bus: BusConfig) -> list[_Worker]:
+def _thread_workers(
+    scenario: Scenario, clock: RunClock, session: zenoh.Session, bus: BusConfig
+) -> list[_Worker]:
     cores = {}
     for name in SERVICES:  # build every core first: a run starts cleanly or not at all
         cores[name] = service_module(name).make_core(scenario, clock)
@@ -259,8 +271,11 @@ def _thread_workers(scenario: Scenario, clock: RunClock, session: zenoh.Session,
     for name in SERVICES:
         shell = ServiceShell(name, session, bus)
         module, core = service_module(name), cores[name]
-        workers.append(_ThreadWorker(
-            name, lambda mod=module, c=core, sh=shell: mod.run(sh, c, scenario, clock), shell))
+        workers.append(
+            _ThreadWorker(
+                name, lambda mod=module, c=core, sh=shell: mod.run(sh, c, scenario, clock), shell
+            )
+        )
     return workers
 
 
@@ -269,14 +284,29 @@ class _ProcessWorker(_Worker):
         self.name = name
         if options.scenario_path is None:
             raise ValueError("layout 'processes' needs the scenario file path")
-        cmd = [sys.executable, "-m", "app", "service", name, str(options.scenario_path),
-               "--connect", f"tcp/127.0.0.1:{port}", "--run", bus.run]
+        cmd = [
+            sys.executable,
+            "-m",
+            "app",
+            "service",
+            name,
+            str(options.scenario_path),
+            "--connect",
+            f"tcp/127.0.0.1:{port}",
+            "--run",
+            bus.run,
+        ]
         cmd += [a for o in options.overrides for a in ("--set", o)]
         if options.realtime:
             cmd.append("--realtime")
         self._stderr = tempfile.TemporaryFile()
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                      stderr=self._stderr, env=dict(os.environ))
+        self._proc = subprocess.Popen(
+            cmd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=self._stderr,
+            env=dict(os.environ),
+        )
 
     def alive(self) -> bool:
         return self._proc.poll() is None

@@ -195,7 +195,9 @@ def _submodel(annotation: Any) -> type[BaseModel] | None:
 
 
 def _is_list(annotation: Any) -> bool:
-    return get_origin(annotation) is list or any(get_origin(a) is list for a in get_args(annotation))
+    return get_origin(annotation) is list or any(
+        get_origin(a) is list for a in get_args(annotation)
+    )
 
 
 def _explain(where: str, error: dict[str, Any], data: dict[str, Any]) -> str:
@@ -219,8 +221,12 @@ def _explain(where: str, error: dict[str, Any], data: dict[str, Any]) -> str:
 def _allowed(error: dict[str, Any]) -> str:
     ctx = error.get("ctx", {})
     kind = error["type"]
-    bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
-              "less_than_equal": "<="}
+    bounds = {
+        "greater_than": ">",
+        "greater_than_equal": ">=",
+        "less_than": "<",
+        "less_than_equal": "<=",
+    }
     if kind in bounds:
         limit = next(iter(ctx.values()))
         return f"must be {bounds[kind]} {limit}"
@@ -242,14 +248,22 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
     """Rows for `rms check`: what the run will do."""
     rows = [
         ("name", scenario.name),
-        ("duration", f"{scenario.duration_s:g} s, {scenario.steps} ticks of "
-                     f"{scenario.sample_time_s * 1000:g} ms"),
+        (
+            "duration",
+            f"{scenario.duration_s:g} s, {scenario.steps} ticks of "
+            f"{scenario.sample_time_s * 1000:g} ms",
+        ),
         ("cue source", scenario.cue_source),
     ]
     if scenario.cue_source == "jsbsim":
         ic = scenario.aircraft.initial
-        rows.append(("aircraft", f"{scenario.aircraft.model} at {ic.altitude_ft:g} ft, "
-                                 f"{ic.airspeed_kt:g} kt, heading {ic.heading_deg:g}°"))
+        rows.append(
+            (
+                "aircraft",
+                f"{scenario.aircraft.model} at {ic.altitude_ft:g} ft, "
+                f"{ic.airspeed_kt:g} kt, heading {ic.heading_deg:g}°",
+            )
+        )
         t = 0.0
         for seg in scenario.segments:
             rows.append((f"  {t:6.1f} s", f"{seg.name} ({seg.kind}, {seg.duration_s:g} s)"))
@@ -257,13 +271,26 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
     else:
         assert scenario.synthetic is not None
         for sig in scenario.synthetic.signals:
-            rows.append(("  signal", f"{sig.shape} of {sig.channel}, {sig.amplitude:g} at "
-                                     f"{sig.start_s:g} s"))
+            rows.append(
+                (
+                    "  signal",
+                    f"{sig.shape} of {sig.channel}, {sig.amplitude:g} at {sig.start_s:g} s",
+                )
+            )
     w = scenario.washout
-    rows.append(("washout", f"K_acc {w.k_acc:g}, ω_HP {w.omega_hp_rad_s:g} rad/s, tilt "
-                            f"{w.tilt_method}, negative-G compensation "
-                            f"{'on' if w.negative_g_compensation else 'off'}"))
+    rows.append(
+        (
+            "washout",
+            f"K_acc {w.k_acc:g}, ω_HP {w.omega_hp_rad_s:g} rad/s, tilt "
+            f"{w.tilt_method}, negative-G compensation "
+            f"{'on' if w.negative_g_compensation else 'off'}",
+        )
+    )
     p = scenario.planner
-    rows.append(("planner", f"K_P {p.kp:g}, K_D {p.kd:g}, K_I {p.ki:g}, K1 {p.k1:g}, "
-                            f"K2 {p.k2:g}, K3 {p.k3:g}"))
+    rows.append(
+        (
+            "planner",
+            f"K_P {p.kp:g}, K_D {p.kd:g}, K_I {p.ki:g}, K1 {p.k1:g}, K2 {p.k2:g}, K3 {p.k3:g}",
+        )
+    )
     return rows

@@ -16,9 +16,21 @@ ID = (1.0, 0.0, 0.0, 0.0)
 
 
 def cue(**changes: object) -> m.Cue:
-    fields = dict(tick=3, t_s=0.012, stamp_ns=1, f_A=(0.0, 0.0, 9.81), omega_A=Z3,
-                  omega_dot_A=Z3, q_LA=ID, euler_rad=Z3, euler_rate_rad_s=Z3, altitude_m=3048.0,
-                  airspeed_mps=180.0, load_factor=1.0, phase="level")
+    fields = dict(
+        tick=3,
+        t_s=0.012,
+        stamp_ns=1,
+        f_A=(0.0, 0.0, 9.81),
+        omega_A=Z3,
+        omega_dot_A=Z3,
+        q_LA=ID,
+        euler_rad=Z3,
+        euler_rate_rad_s=Z3,
+        altitude_m=3048.0,
+        airspeed_mps=180.0,
+        load_factor=1.0,
+        phase="level",
+    )
     fields.update(changes)
     return m.Cue(**fields)
 
@@ -26,17 +38,54 @@ def cue(**changes: object) -> m.Cue:
 def samples() -> list[m.Header]:
     return [
         cue(),
-        m.Reference(tick=1, t_s=0.004, stamp_ns=2, p_WH=(1.0, 2.0, 3.0), q_WH=ID, v_WH=Z3,
-                    omega_WH=Z3, f_H=(0.0, 0.0, 9.81)),
-        m.Command(tick=1, t_s=0.004, stamp_ns=3, q=Z7, qd=Z7, qdd=Z7, tau=Z7,
-                  status=m.PlannerStatus.BRAKING, solve_time_us=80.0,
-                  active_constraints=("torque[2]",)),
-        m.PlantState(tick=1, t_s=0.004, stamp_ns=4, q=Z7, qd=Z7, tau=Z7, p_WH=Z3, q_WH=ID,
-                     f_H=(0.0, 0.0, 9.81), omega_H=Z3),
+        m.Reference(
+            tick=1,
+            t_s=0.004,
+            stamp_ns=2,
+            p_WH=(1.0, 2.0, 3.0),
+            q_WH=ID,
+            v_WH=Z3,
+            omega_WH=Z3,
+            f_H=(0.0, 0.0, 9.81),
+        ),
+        m.Command(
+            tick=1,
+            t_s=0.004,
+            stamp_ns=3,
+            q=Z7,
+            qd=Z7,
+            qdd=Z7,
+            tau=Z7,
+            status=m.PlannerStatus.BRAKING,
+            solve_time_us=80.0,
+            active_constraints=("torque[2]",),
+        ),
+        m.PlantState(
+            tick=1,
+            t_s=0.004,
+            stamp_ns=4,
+            q=Z7,
+            qd=Z7,
+            tau=Z7,
+            p_WH=Z3,
+            q_WH=ID,
+            f_H=(0.0, 0.0, 9.81),
+            omega_H=Z3,
+        ),
         m.Control(tick=0, t_s=0.0, stamp_ns=5, action=m.ControlAction.EMERGENCY_STOP),
-        m.ServiceStats(tick=10, t_s=0.04, stamp_ns=6, service="planner", received=10,
-                       dropped=1, invalid=2, deadline_misses=0, latency_us_median=8.0,
-                       latency_us_p99=40.0, counters={"infeasible_steps": 0.0}),
+        m.ServiceStats(
+            tick=10,
+            t_s=0.04,
+            stamp_ns=6,
+            service="planner",
+            received=10,
+            dropped=1,
+            invalid=2,
+            deadline_misses=0,
+            latency_us_median=8.0,
+            latency_us_p99=40.0,
+            counters={"infeasible_steps": 0.0},
+        ),
     ]
 
 
@@ -50,8 +99,14 @@ def test_round_trip_bus_and_json(msg: m.Header) -> None:
 
 
 def test_every_topic_has_one_struct() -> None:
-    assert set(m.BY_TOPIC) == {"aircraft/cue", "washout/reference", "planner/command",
-                               "plant/state", "control", "stats"}
+    assert set(m.BY_TOPIC) == {
+        "aircraft/cue",
+        "washout/reference",
+        "planner/command",
+        "plant/state",
+        "control",
+        "stats",
+    }
     assert m.key("default", m.Cue.topic) == "rms/default/aircraft/cue"
 
 
@@ -64,8 +119,10 @@ def test_every_topic_has_one_struct() -> None:
         (m.encode(cue(q_LA=(0.9, 0.0, 0.0, 0.0))), "Cue.q_LA = (0.9, 0.0, 0.0, 0.0): norm 0.9"),
         (m.encode(cue(tick=-1)), "Cue.tick = -1: must be >= 0"),
         (msgspec.msgpack.encode({"tick": "x"}), "Cue: Expected `int`, got `str`"),
-        (msgspec.msgpack.encode({**msgspec.structs.asdict(cue()), "f_A": [0.0, 9.81]}),
-         "Expected `array` of length 3, got 2"),
+        (
+            msgspec.msgpack.encode({**msgspec.structs.asdict(cue()), "f_A": [0.0, 9.81]}),
+            "Expected `array` of length 3, got 2",
+        ),
         (os.urandom(64) + b"\xc1", "Cue: "),
         (b"", "Cue: Input data was truncated"),
     ],

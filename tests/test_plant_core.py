@@ -1,4 +1,4 @@
-"""Plant core: tracks a smooth command, never exceeds the torque limits, holds, refuses bad input."""
+"""Plant core: tracks a smooth command within the torque limits, holds, refuses bad input."""
 
 from __future__ import annotations
 
@@ -41,7 +41,9 @@ def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> No
         torques.append(out.tau)
     assert plant.refused_commands == 0
     rms = np.sqrt(np.mean(np.square(errors), axis=0))
-    print(f"tracking RMS: linear axis {rms[0]:.2e} m, A1–A6 {np.array2string(rms[1:], precision=2)}")
+    print(
+        f"tracking RMS: linear axis {rms[0]:.2e} m, A1–A6 {np.array2string(rms[1:], precision=2)}"
+    )
     assert rms[0] < 1e-3, f"linear axis tracking {rms[0]:.2e} m RMS, expected < 1 mm"
     assert np.all(rms[1:] < 1e-3), f"A1–A6 tracking {rms[1:]} rad RMS, expected < 1 mrad"
     peak = np.max(np.abs(torques), axis=0)

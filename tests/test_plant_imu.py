@@ -1,4 +1,4 @@
-"""Head IMU: gravity at rest upright and rolled, and agreement with Pinocchio kinematics in motion."""
+"""Head IMU: gravity at rest, upright and rolled; agreement with Pinocchio kinematics in motion."""
 
 from __future__ import annotations
 

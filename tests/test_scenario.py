@@ -38,69 +38,122 @@ def test_every_shipped_scenario_is_valid() -> None:
         # 2. required top-level field missing
         (GOOD.replace("duration_s = 10\n[[", "[["), [], "F: duration_s: required field is missing"),
         # 3. wrong type
-        (GOOD.replace("duration_s = 10\n[[", 'duration_s = "long"\n[['), [],
-         "F: duration_s = 'long': input should be a valid number, unable to parse string as a "
-         "number"),
+        (
+            GOOD.replace("duration_s = 10\n[[", 'duration_s = "long"\n[['),
+            [],
+            "F: duration_s = 'long': input should be a valid number, unable to parse string as a "
+            "number",
+        ),
         # 4. out of range
-        (GOOD.replace("duration_s = 10\n[[", "duration_s = -1\n[["), [],
-         "F: duration_s = -1: must be > 0.0"),
+        (
+            GOOD.replace("duration_s = 10\n[[", "duration_s = -1\n[["),
+            [],
+            "F: duration_s = -1: must be > 0.0",
+        ),
         # 5. unknown top-level key with a suggestion
-        ("duraton_s = 3\n" + GOOD, [], "F: duraton_s: unknown key in the top level; did you mean "
-         "'duration_s'?"),
+        (
+            "duraton_s = 3\n" + GOOD,
+            [],
+            "F: duraton_s: unknown key in the top level; did you mean 'duration_s'?",
+        ),
         # 6. sample time too small
         ("sample_time_s = 0.0001\n" + GOOD, [], "F: sample_time_s = 0.0001: must be >= 0.001"),
         # 7. plant substep not dividing the sample time
-        ("sample_time_s = 0.0045\n" + GOOD, [],
-         "F: plant.timestep_s = 0.001: must divide sample_time_s = 0.0045 into whole substeps"),
+        (
+            "sample_time_s = 0.0045\n" + GOOD,
+            [],
+            "F: plant.timestep_s = 0.001: must divide sample_time_s = 0.0045 into whole substeps",
+        ),
         # 8. unknown cue source
-        ('cue_source = "xplane"\n' + GOOD, [],
-         "F: cue_source = 'xplane': allowed: 'jsbsim' or 'synthetic'"),
+        (
+            'cue_source = "xplane"\n' + GOOD,
+            [],
+            "F: cue_source = 'xplane': allowed: 'jsbsim' or 'synthetic'",
+        ),
         # 9. synthetic without its table
-        ('cue_source = "synthetic"\nname = "s"\nduration_s = 5\n', [],
-         "F: cue_source 'synthetic' needs a [synthetic] table"),
+        (
+            'cue_source = "synthetic"\nname = "s"\nduration_s = 5\n',
+            [],
+            "F: cue_source 'synthetic' needs a [synthetic] table",
+        ),
         # 10. jsbsim without segments
-        ('name = "s"\nduration_s = 5\n', [],
-         "F: cue_source 'jsbsim' needs at least one [[segments]] entry"),
+        (
+            'name = "s"\nduration_s = 5\n',
+            [],
+            "F: cue_source 'jsbsim' needs at least one [[segments]] entry",
+        ),
         # 11. unknown aircraft
-        (GOOD + '[aircraft]\nmodel = "concorde"\n', [], "F: aircraft.model = 'concorde': no "
-         "aircraft/concorde.toml (allowed: "),
+        (
+            GOOD + '[aircraft]\nmodel = "concorde"\n',
+            [],
+            "F: aircraft.model = 'concorde': no aircraft/concorde.toml (allowed: ",
+        ),
         # 12. negative gain
         (GOOD + "[washout]\nk_acc = -1\n", [], "F: washout.k_acc = -1: must be > 0.0"),
         # 13. eta above 1
-        (GOOD + "[washout]\nnegative_g_eta = 1.5\n", [],
-         "F: washout.negative_g_eta = 1.5: must be <= 1.0"),
+        (
+            GOOD + "[washout]\nnegative_g_eta = 1.5\n",
+            [],
+            "F: washout.negative_g_eta = 1.5: must be < 1.0",
+        ),
         # 14. bool expected
-        (GOOD + '[washout]\nnegative_g_compensation = "maybe"\n', [],
-         "F: washout.negative_g_compensation = 'maybe': input should be a valid boolean, unable "
-         "to interpret input"),
+        (
+            GOOD + '[washout]\nnegative_g_compensation = "maybe"\n',
+            [],
+            "F: washout.negative_g_compensation = 'maybe': input should be a valid boolean, unable "
+            "to interpret input",
+        ),
         # 15. unknown key inside a table
-        (GOOD + "[washout]\nomega_hp = 2\n", [],
-         "F: washout.omega_hp: unknown key in washout; did you mean 'washout.omega_hp_rad_s'?"),
+        (
+            GOOD + "[washout]\nomega_hp = 2\n",
+            [],
+            "F: washout.omega_hp: unknown key in washout; did you mean 'washout.omega_hp_rad_s'?",
+        ),
         # 16. negative planner gain
         (GOOD + "[planner]\nkp = -8\n", [], "F: planner.kp = -8: must be >= 0.0"),
         # 17. bad run name
         (GOOD + '[bus]\nrun = "a/b"\n', [], "F: bus.run = 'a/b': string should match pattern"),
         # 18. override: unknown key, nearest suggested
-        (GOOD, ["washout.k_ac=1"], "--set washout.k_ac: unknown key; did you mean 'washout.k_acc'?"),
+        (
+            GOOD,
+            ["washout.k_ac=1"],
+            "--set washout.k_ac: unknown key; did you mean 'washout.k_acc'?",
+        ),
         # 19. override: no '='
-        (GOOD, ["washout.k_acc"], "--set 'washout.k_acc': expected KEY=VALUE, e.g. "
-         "washout.k_acc=0.5"),
+        (
+            GOOD,
+            ["washout.k_acc"],
+            "--set 'washout.k_acc': expected KEY=VALUE, e.g. washout.k_acc=0.5",
+        ),
         # 20. override: wrong type, typed by the schema
-        (GOOD, ["washout.negative_g_compensation=perhaps"],
-         "F: washout.negative_g_compensation = 'perhaps': input should be a valid boolean"),
+        (
+            GOOD,
+            ["washout.negative_g_compensation=perhaps"],
+            "F: washout.negative_g_compensation = 'perhaps': input should be a valid boolean",
+        ),
         # 21. override: out of range
         (GOOD, ["planner.watchdog_s=5"], "F: planner.watchdog_s = 5: must be <= 1.0"),
         # 22. override: list index out of range
-        (GOOD, ["segments.3.duration_s=1"], "F: --set segments.3.duration_s: segments has only 1 "
-         "entries"),
+        (
+            GOOD,
+            ["segments.3.duration_s=1"],
+            "F: --set segments.3.duration_s: segments has only 1 entries",
+        ),
         # 23. override: list entry without index
-        (GOOD, ["segments.duration_s=1"], "--set segments.duration_s: segments is a list; index it "
-         "with a number, e.g. segments.0.duration_s"),
+        (
+            GOOD,
+            ["segments.duration_s=1"],
+            "--set segments.duration_s: segments is a list; index it "
+            "with a number, e.g. segments.0.duration_s",
+        ),
         # 24. override: sub-key of a plain value
         (GOOD, ["duration_s.x=1"], "--set duration_s.x: unknown key"),
         # 25. tilt method misspelt
-        (GOOD + '[washout]\ntilt_method = "quat"\n', [],
-         "F: washout.tilt_method = 'quat': allowed: 'quaternion' or 'euler'"),
+        (
+            GOOD + '[washout]\ntilt_method = "quat"\n',
+            [],
+            "F: washout.tilt_method = 'quat': allowed: 'quaternion' or 'euler'",
+        ),
     ],
 )
 def test_malformed_scenario_gets_its_error(
@@ -117,8 +170,10 @@ def test_malformed_scenario_gets_its_error(
 def test_override_is_typed_by_the_schema(tmp_path: Path) -> None:
     path = tmp_path / "ok.toml"
     path.write_text(GOOD)
-    s = sc.load(path, ["washout.negative_g_compensation=false", "washout.k_acc=0.5",
-                       "segments.0.duration_s=3"])
+    s = sc.load(
+        path,
+        ["washout.negative_g_compensation=false", "washout.k_acc=0.5", "segments.0.duration_s=3"],
+    )
     assert s.washout.negative_g_compensation is False
     assert s.washout.k_acc == 0.5
     assert s.segments[0].duration_s == 3.0
@@ -138,15 +193,20 @@ def test_missing_file_is_an_error() -> None:
     ],
 )
 def test_cli_bad_input_exits_2_with_one_line(args: list[str], expected: str) -> None:
-    done = subprocess.run([sys.executable, "-m", "app", *args], cwd=REPO, capture_output=True,
-                          text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "app", *args], cwd=REPO, capture_output=True, text=True
+    )
     assert done.returncode == 2, done
     assert "Traceback" not in done.stderr
     assert done.stderr.startswith(expected), done.stderr
 
 
 def test_cli_check_prints_a_summary() -> None:
-    done = subprocess.run([sys.executable, "-m", "app", "check", str(SCENARIOS[0])], cwd=REPO,
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "app", "check", str(SCENARIOS[0])],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     assert "valid" in done.stdout and "washout" in done.stdout

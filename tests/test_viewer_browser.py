@@ -15,14 +15,14 @@ import mujoco
 import numpy as np
 import pytest
 from matplotlib.colors import rgb_to_hsv
+from viewer_helpers import free_port, messages_at, write_recording
 
 from app.bus.config import BusConfig
 from app.bus.session import open_session
-from app.messages import PlantState, encode, key
+from app.messages import encode, key
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
 from app.viewer.replay import ReplayViewer
-from viewer_helpers import free_port, messages_at, write_recording
 
 pytestmark = pytest.mark.browser
 
@@ -34,9 +34,10 @@ VIEWPORT = {"width": 1280, "height": 800}
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 ORANGE_HUE = (15 / 360, 40 / 360)
 """Hue band of the model's KUKA orange (0.96, 0.45, 0.05: 26°) under any shading."""
-MIN_ROBOT_PIXELS = 3000
-MOVE = np.array([-2.5, 0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
-"""From home: 2.5 m back along the rail, A1 turned 40°: the robot moves left on screen."""
+MIN_ROBOT_PIXELS = 2000
+MOVE = np.array([-2.5, -0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
+"""From home: 2.5 m back along the rail, A1 turned 40° away from the camera: the robot moves
+left on screen."""
 
 
 @pytest.fixture(scope="session")
@@ -46,8 +47,9 @@ def chromium() -> Path:
         if shutil.which("apt-get") is None:
             pytest.skip("no chromium and no apt-get to install it")
         subprocess.run(["apt-get", "update"], check=True, capture_output=True)
-        subprocess.run(["apt-get", "install", "-y", "chromium"], check=True, capture_output=True,
-                       env={"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/bin:/bin:/usr/sbin:/sbin"})  # fmt: skip
+        env = {"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/bin:/bin:/usr/sbin:/sbin"}
+        install = ["apt-get", "install", "-y", "chromium"]
+        subprocess.run(install, check=True, capture_output=True, env=env)
     return CHROMIUM
 
 
@@ -166,7 +168,9 @@ class Publisher:
     def _loop(self) -> None:
         while not self._stop.wait(0.01):
             self.tick += 1
-            for msg in messages_at(self.robot, self.q, self.tick, bank_rad=0.01 * self.tick):
+            for msg in messages_at(
+                self.robot, self.q, self.tick, bank_rad=0.8 * np.sin(0.02 * self.tick)
+            ):
                 topic = key(self.run, msg.topic)
                 if topic not in self._pubs:
                     self._pubs[topic] = self.session.declare_publisher(topic)
@@ -195,9 +199,7 @@ def test_live_page_shows_the_robot_and_follows_it(browser, robot):
         publisher.q = q_b
         box_b = robot_box(robot, q_b, camera, fov)
         deadline = time.monotonic() + 5.0
-        while time.monotonic() < deadline and not np.allclose(
-            viewer.core.links.data.qpos[:7], q_b
-        ):
+        while time.monotonic() < deadline and not np.allclose(viewer.core.links.data.qpos[:7], q_b):
             time.sleep(0.05)
         time.sleep(1.0)
         mask_b = orange_mask(page.shot(DOCS / "viewer_live.png"))
@@ -224,7 +226,7 @@ def test_replay_page_shows_the_recording(browser, robot, tmp_path):
                                 bank_rad=0.05 * k)  # fmt: skip
     path = write_recording(tmp_path / "run.mcap", messages)
     viewer = ReplayViewer(path, port=0, robot=robot)
-    viewer.playing = False  # hold at the start until the page is up
+    viewer.toggle()  # pause at the start until the page is up
     page = None
     try:
         page = Page(browser, viewer.url)

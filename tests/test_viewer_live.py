@@ -8,13 +8,13 @@ import uuid
 
 import numpy as np
 import pytest
+from viewer_helpers import free_port, messages_at
 
 from app.bus.config import BusConfig
 from app.bus.session import open_session
 from app.messages import Control, ControlAction, PlantState, decode, encode, key
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
-from viewer_helpers import free_port, messages_at
 
 
 def wait_for(condition, timeout_s: float = 5.0) -> bool:

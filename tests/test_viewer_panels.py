@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-from msgspec.structs import replace
 import pytest
 import viser
+from msgspec.structs import replace
+from viewer_helpers import messages_at
 
 from app.messages import PlannerStatus
 from app.robot import load_robot
 from app.viewer.panels import History, Panels, status_text
-from viewer_helpers import messages_at
 
 
 def test_history_keeps_the_newest_window_in_time_order():

@@ -9,11 +9,11 @@ import time
 import numpy as np
 import pytest
 from msgspec.structs import replace
+from viewer_helpers import messages_at, write_recording
 
 from app.messages import Cue, PlantState
 from app.robot import load_robot
 from app.viewer.replay import Recording, ReplayViewer
-from viewer_helpers import messages_at, write_recording
 
 DT_S = 0.04
 

@@ -58,6 +58,8 @@ def test_command_line_override_switches_compensation_off(tmp_path) -> None:
     path = tmp_path / "s.toml"
     path.write_text(SCENARIO)
     assert sc.load(path).washout.negative_g_compensation is True
-    scenario = sc.load(path, ["washout.negative_g_compensation=false", "washout.negative_g_eta=0.3"])
+    scenario = sc.load(
+        path, ["washout.negative_g_compensation=false", "washout.negative_g_eta=0.3"]
+    )
     assert scenario.washout.negative_g_compensation is False
     assert scenario.washout.negative_g_eta == 0.3

@@ -59,7 +59,7 @@ def test_reset_to_steady_state_holds_a_constant_input() -> None:
 
 def test_impulse_l1_norm_of_a_low_pass_is_its_dc_gain() -> None:
     low = LinearFilter(*low_pass_first_order(OMEGA), DT, channels=1)
-    assert low.impulse_l1_norm(0, 40.0, DT) == pytest.approx(1.0, abs=1e-9)
+    assert low.impulse_l1_norm(0, 40.0) == pytest.approx(1.0, abs=1e-9)
 
 
 def test_sigmoid_limit_keeps_direction_and_bound() -> None:

@@ -22,8 +22,9 @@ def test_push_over_is_scaled_to_the_share_eta() -> None:
     a = (1.0, 0.5, -2.0 * G0)
     limited = compensate_negative_g(a, UPRIGHT_G, 0.5)
     assert cancelled_share(limited, UPRIGHT_G) == pytest.approx(0.5, abs=1e-12)
-    np.testing.assert_allclose(np.array(limited) / np.linalg.norm(limited),
-                               np.array(a) / np.linalg.norm(a), atol=1e-12)
+    np.testing.assert_allclose(
+        np.array(limited) / np.linalg.norm(limited), np.array(a) / np.linalg.norm(a), atol=1e-12
+    )
     felt = np.array(limited) - np.array(UPRIGHT_G)
     assert felt[2] == pytest.approx(0.5 * G0), "the tilt input must keep (1 − η) g seat-ward"
 

@@ -40,8 +40,11 @@ def test_multiply_rotate_conjugate_match_pinocchio(trial: int) -> None:
 def test_exp_and_log_match_pinocchio(angle: float) -> None:
     axis = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
     q = quat.exp(axis * angle)
-    np.testing.assert_allclose(pin.Quaternion(np.array(q)[[1, 2, 3, 0]]).toRotationMatrix(),
-                               pin.exp3(axis * angle), atol=1e-12)
+    np.testing.assert_allclose(
+        pin.Quaternion(np.array(q)[[1, 2, 3, 0]]).toRotationMatrix(),
+        pin.exp3(axis * angle),
+        atol=1e-12,
+    )
     wrapped = (angle + math.pi) % (2 * math.pi) - math.pi
     if abs(abs(wrapped) - math.pi) > 1e-6:  # log is unique away from a half turn
         np.testing.assert_allclose(quat.log(q), pin.log3(pin.exp3(axis * angle)), atol=1e-9)
@@ -56,8 +59,11 @@ def test_exp_is_smooth_past_half_a_turn() -> None:
 def test_euler_zyx_matches_pinocchio_rpy() -> None:
     roll, pitch, yaw = 0.3, -1.1, 2.5
     q = quat.from_euler_zyx(roll, pitch, yaw)
-    np.testing.assert_allclose(pin.Quaternion(np.array(q)[[1, 2, 3, 0]]).toRotationMatrix(),
-                               pin.rpy.rpyToMatrix(roll, pitch, yaw), atol=1e-12)
+    np.testing.assert_allclose(
+        pin.Quaternion(np.array(q)[[1, 2, 3, 0]]).toRotationMatrix(),
+        pin.rpy.rpyToMatrix(roll, pitch, yaw),
+        atol=1e-12,
+    )
 
 
 def test_slerp_halfway_and_angle_between() -> None:

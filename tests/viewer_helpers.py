@@ -38,18 +38,50 @@ def messages_at(robot, q, tick: int, dt_s: float = 0.004, bank_rad: float = 0.0,
     head = dict(tick=tick, t_s=tick * dt_s, stamp_ns=0)
     joints = tuple(float(v) for v in q)
     zeros7 = (0.0,) * 7
+    bank_rad = float(bank_rad)
     half = bank_rad / 2
     return [
-        Cue(**head, f_A=(0.0, 0.0, 9.81), omega_A=(0.3, 0.0, 0.0), omega_dot_A=ZERO3,
-            q_LA=(math.cos(half), math.sin(half), 0.0, 0.0), euler_rad=(bank_rad, 0.0, 0.0),
-            euler_rate_rad_s=(0.3, 0.0, 0.0), altitude_m=1500.0, airspeed_mps=120.0,
-            load_factor=1.0, phase="roll"),  # fmt: skip
-        Reference(**head, p_WH=(p_WH[0], p_WH[1], p_WH[2] + 0.3), q_WH=q_WH, v_WH=ZERO3,
-                  omega_WH=ZERO3, f_H=(0.0, 0.0, 9.81)),  # fmt: skip
-        Command(**head, q=joints, qd=zeros7, qdd=zeros7, tau=zeros7, status=status,
-                solve_time_us=120.0, active_constraints=()),  # fmt: skip
-        PlantState(**head, q=joints, qd=(0.5,) * 7, tau=(1000.0,) * 7, p_WH=p_WH,
-                   q_WH=q_WH, f_H=(0.0, 0.1, 9.8), omega_H=(0.25, 0.0, 0.0)),  # fmt: skip
+        Cue(
+            **head,
+            f_A=(0.0, 0.0, 9.81),
+            omega_A=(0.3, 0.0, 0.0),
+            omega_dot_A=ZERO3,
+            q_LA=(math.cos(half), math.sin(half), 0.0, 0.0),
+            euler_rad=(bank_rad, 0.0, 0.0),
+            euler_rate_rad_s=(0.3, 0.0, 0.0),
+            altitude_m=1500.0,
+            airspeed_mps=120.0,
+            load_factor=1.0,
+            phase="roll",
+        ),  # fmt: skip
+        Reference(
+            **head,
+            p_WH=(p_WH[0], p_WH[1], p_WH[2] + 0.3),
+            q_WH=q_WH,
+            v_WH=ZERO3,
+            omega_WH=ZERO3,
+            f_H=(0.0, 0.0, 9.81),
+        ),  # fmt: skip
+        Command(
+            **head,
+            q=joints,
+            qd=zeros7,
+            qdd=zeros7,
+            tau=zeros7,
+            status=status,
+            solve_time_us=120.0,
+            active_constraints=(),
+        ),  # fmt: skip
+        PlantState(
+            **head,
+            q=joints,
+            qd=(0.5,) * 7,
+            tau=(1000.0,) * 7,
+            p_WH=p_WH,
+            q_WH=q_WH,
+            f_H=(0.0, 0.1, 9.8),
+            omega_H=(0.25, 0.0, 0.0),
+        ),  # fmt: skip
     ]
 
 
@@ -70,4 +102,3 @@ def write_recording(path: Path, messages: list[Header]) -> Path:
             writer.add_message(channels[cls], log_time=t_ns, data=to_json(msg), publish_time=t_ns)
         writer.finish()
     return path
-

@@ -38,7 +38,7 @@ class RunClock:
 
 
 class Pacer:
-    """Wall-clock pacing of the real-time flight service: sleep to tick k's time, measure lateness."""
+    """Wall-clock pacing of the real-time flight service: sleep to tick k, measure lateness."""
 
     def __init__(self, dt: float) -> None:
         self.dt = dt

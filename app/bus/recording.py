@@ -29,7 +29,8 @@ class RecordingWriter:
         self.count = 0
         for cls in m.MESSAGE_TYPES:
             schema = self._writer.register_schema(
-                name=cls.__name__, encoding="jsonschema",
+                name=cls.__name__,
+                encoding="jsonschema",
                 data=json.dumps(m.json_schema(cls)).encode(),
             )
             self._channels[cls.topic] = self._writer.register_channel(
@@ -39,8 +40,11 @@ class RecordingWriter:
     def write(self, msg: m.Header) -> None:
         self.count += 1
         self._writer.add_message(
-            channel_id=self._channels[msg.topic], log_time=round(msg.t_s * 1e9),
-            data=m.to_json(msg), publish_time=msg.stamp_ns, sequence=self.count,
+            channel_id=self._channels[msg.topic],
+            log_time=round(msg.t_s * 1e9),
+            data=m.to_json(msg),
+            publish_time=msg.stamp_ns,
+            sequence=self.count,
         )
 
     def close(self) -> None:

@@ -109,7 +109,11 @@ class ServiceShell:
         topic = msg.topic
         pub = self._publishers.get(topic)
         if pub is None:
-            pub = self.session.declare_publisher(m.key(self.bus.run, topic), express=True)
+            pub = self.session.declare_publisher(
+                m.key(self.bus.run, topic), express=True,
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE,
+            )
             self._publishers[topic] = pub
         pub.put(m.encode(msg))
 

@@ -19,9 +19,11 @@ class PlannerConfig(Config):
     k1: float = Field(1.0, gt=0.0)
     """Weight K1 of the Cartesian tracking rows (eq. 35), dimensionless."""
     k2: float = Field(0.05, ge=0.0)
-    """Weight of the null-space damping of axis 1 (eq. 32, K2 = k2·diag[1, 0, …]), dimensionless."""
+    """Weight of the null-space damping of axis 1 (eq. 32, K2 = k2·diag[1, 0, …]),
+    dimensionless."""
     k3: float = Field(0.01, ge=0.0)
-    """Weight of the posture potential toward q_ref (eqs. 33–34, K3 = k3·I), 1/rad² (1/m² axis 1)."""
+    """Weight of the posture potential toward q_ref (eqs. 33–34, K3 = k3·I),
+    1/rad² (1/m² for axis 1)."""
     watchdog_s: float = Field(0.025, gt=0.0, le=1.0)
     """No fresh valid reference for this long: brake to standstill (safe_stop), s."""
     q_ref: list[float] | None = None

@@ -148,6 +148,8 @@ class Planner:
         self.safe_stop_steps = 0
         """Ticks spent in safe_stop."""
         self.in_safe_stop = False
+        self.timing_us = np.zeros(3)
+        """Last `step`: Pinocchio terms, QP assembly (bounds, rows, criteria), solve, µs."""
         self.restart()
 
     # ----------------------------------------------------------------------------- public
@@ -173,7 +175,10 @@ class Planner:
         self._prepare()
         self.tracking.set_reference(p_ref_WH, q_ref_WH, v_ref_WH, omega_ref_WH)
         stack_criteria(self.criteria, self.state, self.A, self.b)
+        t_assembled = time.perf_counter()
         solved = self.qp.solve(self.A, self.b, self.G, self.h_l, self.h_u, self.lower, self.upper)
+        self.timing_us[1] = (t_assembled - t0) * 1e6 - self.timing_us[0]
+        self.timing_us[2] = self.qp.solve_time_us
         if solved:
             step, active = self.qp.step, self._active(self.qp)
             status = "braking" if any(a.startswith("stop") for a in active) else "tracking"
@@ -198,7 +203,12 @@ class Planner:
             if np.all(self.lower <= self.upper):
                 self._brake_target[:] = target
                 solved = self.brake_qp.solve(
-                    self._eye, self._brake_target, self.G, self.h_l, self.h_u, self.lower,
+                    self._eye,
+                    self._brake_target,
+                    self.G,
+                    self.h_l,
+                    self.h_u,
+                    self.lower,
                     self.upper,
                 )
                 if solved:
@@ -217,7 +227,9 @@ class Planner:
     def _prepare(self) -> None:
         """Model terms at the commanded state, box bounds and torque rows."""
         state = self.state
+        t0 = time.perf_counter()
         self.terms.update(state.q, state.dq / self.dt)
+        self.timing_us[0] = (time.perf_counter() - t0) * 1e6
         for k, limit in enumerate(self.box_limits):
             limit.compute_bounds(state, self._lowers[k], self._uppers[k])
         np.max(self._lowers, axis=0, out=self.lower)
@@ -244,9 +256,7 @@ class Planner:
         names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows))
         return names
 
-    def _commit(
-        self, step: np.ndarray, status: str, active: list[str], t0: float
-    ) -> PlannerOutput:
+    def _commit(self, step: np.ndarray, status: str, active: list[str], t0: float) -> PlannerOutput:
         """Integrate the step (eqs. 4, 11) and report it."""
         state, dt = self.state, self.dt
         tau = self.torque.predicted_torque(state, step)

@@ -30,8 +30,10 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
     shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
     shell.ready()
-    shell.extra_stats = lambda: {"infeasible_steps": planner.infeasible_steps,
-                                 "safe_stop_steps": planner.safe_stop_steps}
+    shell.extra_stats = lambda: {
+        "infeasible_steps": planner.infeasible_steps,
+        "safe_stop_steps": planner.safe_stop_steps,
+    }
     timeout = clock.input_timeout_s(scenario.planner.watchdog_s)
     armed = paused = halted = False
     tick = 0
@@ -54,16 +56,21 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         armed = True
         tick = msg.tick
-        out = planner.step(np.asarray(msg.p_WH), np.asarray(msg.q_WH), np.asarray(msg.v_WH),
-                           np.asarray(msg.omega_WH))
+        out = planner.step(
+            np.asarray(msg.p_WH),
+            np.asarray(msg.q_WH),
+            np.asarray(msg.v_WH),
+            np.asarray(msg.omega_WH),
+        )
         shell.publish(_command(tick, msg.t_s, out))
         shell.last_tick = tick
         shell.maybe_publish_stats(tick, msg.t_s)
     shell.maybe_publish_stats(tick, clock.t_s(tick), force=True)
 
 
-def _safe_stop(shell: ServiceShell, planner: Planner, clock: RunClock, tick: int,
-               reason: str) -> int:
+def _safe_stop(
+    shell: ServiceShell, planner: Planner, clock: RunClock, tick: int, reason: str
+) -> int:
     """Brake every joint to standstill at the base period of the wall clock; return the last tick.
 
     The commands go on at ΔT until every joint is at rest; then the planner publishes nothing
@@ -84,7 +91,14 @@ def _safe_stop(shell: ServiceShell, planner: Planner, clock: RunClock, tick: int
 
 def _command(tick: int, t_s: float, out: PlannerOutput) -> m.Command:
     return m.Command(
-        tick=tick, t_s=t_s, stamp_ns=time.time_ns(), q=out.q.tolist(), qd=out.qd.tolist(),
-        qdd=out.qdd.tolist(), tau=out.tau.tolist(), status=m.PlannerStatus(out.status),
-        solve_time_us=float(out.solve_time_us), active_constraints=tuple(out.active_constraints),
+        tick=tick,
+        t_s=t_s,
+        stamp_ns=time.time_ns(),
+        q=out.q.tolist(),
+        qd=out.qd.tolist(),
+        qdd=out.qdd.tolist(),
+        tau=out.tau.tolist(),
+        status=m.PlannerStatus(out.status),
+        solve_time_us=float(out.solve_time_us),
+        active_constraints=tuple(out.active_constraints),
     )

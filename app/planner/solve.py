@@ -8,8 +8,9 @@ divided by `τ_max`): `P = σ SAᵀAS`, `c = −σ SAᵀb`, with `σ` normalisin
 of `P` to 1. The solver is set up once and updated each tick with the same dimensions.
 
 After a SOLVED status with no active row, the exact unconstrained minimiser replaces the
-interior-point iterate (so it equals `lstsq(A, b)` to rounding). The step is then clipped into the box (by at most the solver tolerance), which
-makes the position, speed and acceleration limits hold exactly.
+interior-point iterate (so it equals `lstsq(A, b)` to rounding). The step is then clipped
+into the box (by at most the solver tolerance), which makes the position, speed and
+acceleration limits hold exactly.
 Every status but SOLVED (MAX_ITER_REACHED, PRIMAL_INFEASIBLE, NUMERICS, …) is a failure.
 """
 
@@ -134,8 +135,10 @@ class QpSolver:
             return
         g = self.G @ z
         inside = (
-            (z > self.x_l).all() and (z < self.x_u).all()
-            and (g > self.h_l).all() and (g < self.h_u).all()
+            (z > self.x_l).all()
+            and (z < self.x_u).all()
+            and (g > self.h_l).all()
+            and (g < self.h_u).all()
         )
         if inside:
             self._z[:] = z

@@ -29,8 +29,9 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
     tick = 0
     while True:
         hold = started and (clock.realtime or "planner" in shell.vanished)
-        msg = shell.receive(2 * clock.dt if hold else clock.input_timeout_s(clock.dt) if started
-                            else None)
+        msg = shell.receive(
+            2 * clock.dt if hold else clock.input_timeout_s(clock.dt) if started else None
+        )
         if isinstance(msg, m.Control):
             if msg.action is m.ControlAction.STOP:
                 break
@@ -51,7 +52,15 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
 
 def _state(tick: int, t_s: float, out: PlantOutput, refused: int) -> m.PlantState:
     return m.PlantState(
-        tick=tick, t_s=t_s, stamp_ns=time.time_ns(), q=out.q.tolist(), qd=out.qd.tolist(),
-        tau=out.tau.tolist(), p_WH=out.p_WH.tolist(), q_WH=out.q_WH.tolist(), f_H=out.f_H.tolist(),
-        omega_H=out.omega_H.tolist(), refused_commands=refused,
+        tick=tick,
+        t_s=t_s,
+        stamp_ns=time.time_ns(),
+        q=out.q.tolist(),
+        qd=out.qd.tolist(),
+        tau=out.tau.tolist(),
+        p_WH=out.p_WH.tolist(),
+        q_WH=out.q_WH.tolist(),
+        f_H=out.f_H.tolist(),
+        omega_H=out.omega_H.tolist(),
+        refused_commands=refused,
     )

@@ -7,6 +7,16 @@ expected torque, from exact inverse dynamics of the commanded trajectory while e
 M, N, G of the previous tick, may exceed by up to `PLANNER_TORQUE_TOLERANCE`; the plant's
 acceleration is the finite difference of measured speeds, which carries the PD controller's
 transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`.
+
+Cueing fidelity (`fidelity` block, docs/fidelity.md), per channel `f_x, f_y, f_z` (specific force
+in A against the head IMU's in H, m/s²) and `omega_x, omega_y, omega_z` (rad/s), over the ticks
+both the cue and the plant state have, with a the aircraft cue and d the delivered one:
+
+- `rms_error`: sqrt(mean((d − a)²)), in the channel's unit;
+- `correlation`: Pearson's r = cov(a, d) / (σ_a σ_d), NaN when either signal is constant;
+- `false_cues`: intervals of at least `min_duration_s` in which d·a < 0 and |d| exceeds the
+  perception threshold (`force_threshold_mps2`, `rate_threshold_rad_s`): `count`, `total_s`,
+  `longest_s`.
 """
 
 from __future__ import annotations
@@ -23,9 +33,26 @@ EXACT_TOLERANCE = 1e-9
 PLANNER_TORQUE_TOLERANCE = 0.01
 PLANT_ACCELERATION_TOLERANCE = 0.10
 INVERTED_BANK_DEG = 150.0
+FORCE_THRESHOLD_MPS2 = 0.17
+"""Perception threshold of specific force, m/s² (issue 10)."""
+RATE_THRESHOLD_RAD_S = math.radians(3.0)
+"""Perception threshold of angular rate, rad/s (3°/s)."""
+FALSE_CUE_MIN_DURATION_S = 0.1
+CHANNELS = ("f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z")
 
 
-def compute_metrics(run: RunData, limits: Limits, scenario: str, wall_time_s: float) -> dict:
+def compute_metrics(
+    run: RunData,
+    limits: Limits,
+    scenario: str,
+    wall_time_s: float,
+    *,
+    force_threshold_mps2: float = FORCE_THRESHOLD_MPS2,
+    rate_threshold_rad_s: float = RATE_THRESHOLD_RAD_S,
+    min_duration_s: float = FALSE_CUE_MIN_DURATION_S,
+) -> dict:
+    """Every metric of a run (DESIGN.md keys plus `fidelity`); the keyword arguments are the
+    false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted (s)."""
     dt = run.sample_time_s
     return {
         "scenario": scenario,
@@ -35,10 +62,12 @@ def compute_metrics(run: RunData, limits: Limits, scenario: str, wall_time_s: fl
         "speed_factor": (len(run.state) * dt / wall_time_s) if wall_time_s > 0 else 0.0,
         "limit_violations": {
             "planner": _violations(run.command, limits, dt, PLANNER_TORQUE_TOLERANCE, 0.0),
-            "plant": _violations(run.state, limits, dt, EXACT_TOLERANCE,
-                                 PLANT_ACCELERATION_TOLERANCE),
+            "plant": _violations(
+                run.state, limits, dt, EXACT_TOLERANCE, PLANT_ACCELERATION_TOLERANCE
+            ),
         },
         "cue": _cue_errors(run),
+        "fidelity": fidelity(run, force_threshold_mps2, rate_threshold_rad_s, min_duration_s),
         "tracking": _tracking_errors(run),
         "cell": _cell_attitude(run.state["q_WH"]) if len(run.state) else {},
         "solver": _solver(run),
@@ -65,8 +94,12 @@ def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: f
         qdd[1:][consecutive] = np.diff(qd, axis=0)[consecutive] / dt
     acceleration = np.any(np.abs(qdd) > limits.qdd_max * (1 + eps + acc_tol), axis=1)
     torque = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
-    return {"position": int(position.sum()), "velocity": int(velocity.sum()),
-            "acceleration": int(acceleration.sum()), "torque": int(torque.sum())}
+    return {
+        "position": int(position.sum()),
+        "velocity": int(velocity.sum()),
+        "acceleration": int(acceleration.sum()),
+        "torque": int(torque.sum()),
+    }
 
 
 def _rms(x: np.ndarray) -> float:
@@ -76,11 +109,67 @@ def _rms(x: np.ndarray) -> float:
 def _cue_errors(run: RunData) -> dict:
     ticks = run.common_ticks(run.cue, run.state)
     if not len(ticks):
-        return {"specific_force_rms_error_mps2": math.nan,
-                "angular_velocity_rms_error_rad_s": math.nan}
+        return {
+            "specific_force_rms_error_mps2": math.nan,
+            "angular_velocity_rms_error_rad_s": math.nan,
+        }
     f = run.state.at(ticks, "f_H") - run.cue.at(ticks, "f_A")
     w = run.state.at(ticks, "omega_H") - run.cue.at(ticks, "omega_A")
     return {"specific_force_rms_error_mps2": _rms(f), "angular_velocity_rms_error_rad_s": _rms(w)}
+
+
+def cue_channels(run: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ticks both the cue and the state have, and the aircraft and delivered cues there, (n, 6):
+    columns f_x, f_y, f_z (m/s², f_A and f_H) and ω_x, ω_y, ω_z (rad/s, ω_A and ω_H)."""
+    ticks = run.common_ticks(run.cue, run.state)
+    if not len(ticks):
+        return ticks, np.zeros((0, 6)), np.zeros((0, 6))
+    aircraft = np.hstack([run.cue.at(ticks, "f_A"), run.cue.at(ticks, "omega_A")])
+    delivered = np.hstack([run.state.at(ticks, "f_H"), run.state.at(ticks, "omega_H")])
+    return ticks, aircraft, delivered
+
+
+def pearson(a: np.ndarray, d: np.ndarray) -> float:
+    """Pearson's correlation coefficient of two signals; NaN when either is constant."""
+    a, d = a - a.mean(), d - d.mean()
+    norm = math.sqrt(float(a @ a) * float(d @ d))
+    return float(a @ d) / norm if norm > 1e-12 * len(a) else math.nan
+
+
+def false_cue_intervals(
+    aircraft: np.ndarray, delivered: np.ndarray, threshold: float, dt: float, min_duration_s: float
+) -> list[tuple[int, int]]:
+    """[start, end) index ranges, at least `min_duration_s` long, where the delivered cue has the
+    opposite sign of the aircraft's and |delivered| > threshold."""
+    false = (aircraft * delivered < 0.0) & (np.abs(delivered) > threshold)
+    edges = np.diff(np.concatenate([[0], false.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    shortest = max(1, math.ceil(min_duration_s / dt - 1e-9)) if dt > 0 else 1
+    return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True) if b - a >= shortest]
+
+
+def fidelity(
+    run: RunData, force_threshold_mps2: float, rate_threshold_rad_s: float, min_duration_s: float
+) -> dict:
+    """Per channel: RMS error, Pearson correlation and false cues of the head IMU against the
+    aircraft cue (module docstring)."""
+    _, aircraft, delivered = cue_channels(run)
+    dt = run.sample_time_s
+    out: dict = {"thresholds": {"force_mps2": force_threshold_mps2,
+                                "rate_rad_s": rate_threshold_rad_s,
+                                "min_duration_s": min_duration_s}}
+    for i, name in enumerate(CHANNELS):
+        a, d = aircraft[:, i], delivered[:, i]
+        threshold = force_threshold_mps2 if i < 3 else rate_threshold_rad_s
+        lengths = [(e - s) * dt for s, e in false_cue_intervals(a, d, threshold, dt,
+                                                                 min_duration_s)]
+        out[name] = {
+            "rms_error": float(np.sqrt(np.mean((d - a) ** 2))) if len(a) else math.nan,
+            "correlation": pearson(a, d) if len(a) > 1 else math.nan,
+            "false_cues": {"count": len(lengths), "total_s": float(sum(lengths)),
+                           "longest_s": float(max(lengths, default=0.0))},
+        }
+    return out
 
 
 def _tracking_errors(run: RunData) -> dict:
@@ -89,8 +178,10 @@ def _tracking_errors(run: RunData) -> dict:
         return {"position_rms_error_m": math.nan, "orientation_rms_error_rad": math.nan}
     p = run.state.at(ticks, "p_WH") - run.reference.at(ticks, "p_WH")
     angle = _quaternion_angle(run.state.at(ticks, "q_WH"), run.reference.at(ticks, "q_WH"))
-    return {"position_rms_error_m": _rms(p),
-            "orientation_rms_error_rad": float(np.sqrt(np.mean(angle**2))) if len(angle) else 0.0}
+    return {
+        "position_rms_error_m": _rms(p),
+        "orientation_rms_error_rad": float(np.sqrt(np.mean(angle**2))) if len(angle) else 0.0,
+    }
 
 
 def _quaternion_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -112,25 +203,33 @@ def cell_roll_pitch_tilt_deg(q_WH: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 def _cell_attitude(q_WH: np.ndarray) -> dict:
     roll, pitch, tilt = cell_roll_pitch_tilt_deg(q_WH)
-    return {"max_abs_roll_deg": float(np.max(np.abs(roll))),
-            "max_abs_pitch_deg": float(np.max(np.abs(pitch))),
-            "max_tilt_deg": float(np.max(tilt))}
+    return {
+        "max_abs_roll_deg": float(np.max(np.abs(roll))),
+        "max_abs_pitch_deg": float(np.max(np.abs(pitch))),
+        "max_tilt_deg": float(np.max(tilt)),
+    }
 
 
 def _percentiles(x: np.ndarray) -> dict:
     if not len(x):
         return {"median": 0.0, "p99": 0.0, "max": 0.0}
-    return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)),
-            "max": float(np.max(x))}
+    return {
+        "median": float(np.median(x)),
+        "p99": float(np.percentile(x, 99)),
+        "max": float(np.max(x)),
+    }
 
 
 def _solver(run: RunData) -> dict:
     planner = run.stats.get("planner")
     counters = planner.counters if planner else {}
-    return {"solve_time_us": _percentiles(run.command["solve_time_us"]) if len(run.command)
-            else _percentiles(np.zeros(0)),
-            "infeasible_steps": int(counters.get("infeasible_steps", 0)),
-            "safe_stop_steps": int(counters.get("safe_stop_steps", 0))}
+    return {
+        "solve_time_us": _percentiles(run.command["solve_time_us"])
+        if len(run.command)
+        else _percentiles(np.zeros(0)),
+        "infeasible_steps": int(counters.get("infeasible_steps", 0)),
+        "safe_stop_steps": int(counters.get("safe_stop_steps", 0)),
+    }
 
 
 def _bus(run: RunData) -> dict:
@@ -139,15 +238,19 @@ def _bus(run: RunData) -> dict:
     stats = list(run.stats.values())
     hops = [s for s in stats if s.received > 0]
     flight = run.stats.get("flight")
-    lateness = {k.removeprefix("lateness_"): v for k, v in (flight.counters if flight else {}).items()
-                if k.startswith("lateness_")}
+    lateness = {
+        k.removeprefix("lateness_"): v
+        for k, v in (flight.counters if flight else {}).items()
+        if k.startswith("lateness_")
+    }
     return {
         "dropped_messages": int(sum(s.dropped for s in stats)),
         "invalid_messages": int(sum(s.invalid for s in stats)),
         "deadline_misses": int(sum(s.deadline_misses for s in stats)),
-        "latency_us": {"median": float(np.median([s.latency_us_median for s in hops])) if hops
-                       else 0.0,
-                       "p99": float(max((s.latency_us_p99 for s in hops), default=0.0))},
+        "latency_us": {
+            "median": float(np.median([s.latency_us_median for s in hops])) if hops else 0.0,
+            "p99": float(max((s.latency_us_p99 for s in hops), default=0.0)),
+        },
         "flight_lateness": lateness,
         "services_reporting": sorted(run.stats),
     }
@@ -158,9 +261,12 @@ def _aircraft(cue: Series, dt: float) -> dict:
         return {}
     n = cue["load_factor"]
     roll_deg = np.degrees(cue["euler_rad"][:, 0])
-    return {"min_load_factor": float(n.min()), "max_load_factor": float(n.max()),
-            "roll_total_deg": float(np.sum(np.abs(np.degrees(cue["euler_rate_rad_s"][:, 0]))) * dt),
-            "time_inverted_s": float(np.sum(np.abs(roll_deg) > INVERTED_BANK_DEG) * dt)}
+    return {
+        "min_load_factor": float(n.min()),
+        "max_load_factor": float(n.max()),
+        "roll_total_deg": float(np.sum(np.abs(np.degrees(cue["euler_rate_rad_s"][:, 0]))) * dt),
+        "time_inverted_s": float(np.sum(np.abs(roll_deg) > INVERTED_BANK_DEG) * dt),
+    }
 
 
 def _status_counts(command: Series) -> dict:

@@ -72,9 +72,12 @@ def load_run(path: str | Path) -> RunData:
         else:
             rows[type(msg)].append(msg)
     return RunData(
-        cue=_series(rows[m.Cue], m.Cue), reference=_series(rows[m.Reference], m.Reference),
-        command=_series(rows[m.Command], m.Command), state=_series(rows[m.PlantState], m.PlantState),
-        stats=stats, controls=controls,
+        cue=_series(rows[m.Cue], m.Cue),
+        reference=_series(rows[m.Reference], m.Reference),
+        command=_series(rows[m.Command], m.Command),
+        state=_series(rows[m.PlantState], m.PlantState),
+        stats=stats,
+        controls=controls,
     )
 
 

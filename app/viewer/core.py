@@ -102,8 +102,12 @@ class ViewerCore:
             if cue is not None:
                 self.aircraft.update(cue.q_LA)
             self.panels.show_status(
-                status_text(self.latest[Cue], self.latest[Command], self.latest[PlantState],
-                            extra=self.extra_status())  # fmt: skip
+                status_text(
+                    self.latest[Cue],
+                    self.latest[Command],
+                    self.latest[PlantState],
+                    extra=self.extra_status(),
+                )  # fmt: skip
             )
             if self.frames % PLOT_EVERY == 0:
                 self.panels.redraw()

@@ -107,6 +107,11 @@ class ReplayViewer:
         if t_s < self.t_s:
             self.core.reset()
         self.t_s = t_s
+        self._show_time()
+
+    def _show_time(self) -> None:
+        self._slider_set = round(self.t_s, 3)
+        self.slider.value = self._slider_set
 
     def _on_slider(self) -> None:
         if self.slider.value != self._slider_set:  # moved by the user, not by _step
@@ -119,8 +124,7 @@ class ReplayViewer:
             if self.t_s >= self.recording.end_s:
                 self.playing = False
                 self.play_button.label = "Play"
-            self._slider_set = round(self.t_s, 3)
-            self.slider.value = self._slider_set
+            self._show_time()
         self._last_wall = now
         for msg in self.recording.at(self.t_s):
             self.core.receive(msg)

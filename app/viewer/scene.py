@@ -4,11 +4,11 @@ the reference head pose, and the aircraft's attitude.
 Every piece is a small class that adds its nodes to a `viser.SceneApi` once and then only moves
 them (`update`), so a frame sends a handful of poses, never geometry.
 
-The robot, its rail, the cell and the pilot are drawn from the MuJoCo model's own geoms (boxes, spheres, ellipsoids, capsules,
-cylinders, meshes; planes are the floor and are skipped): each body is a scene frame posed from
-`mj_kinematics`, each geom a mesh fixed in its body at `geom_pos`, `geom_quat` (MuJoCo: capsules
-and cylinders along the geom's z axis, `size = (radius, half-length)`; boxes `size` = half
-extents). So the viewer follows the model file.
+The robot, its rail, the cell and the pilot are drawn from the MuJoCo model's own geoms (boxes,
+spheres, ellipsoids, capsules, cylinders, meshes; planes are the floor and are skipped): each
+body is a scene frame posed from `mj_kinematics`, each geom a mesh fixed in its body at
+`geom_pos`, `geom_quat` (MuJoCo: capsules and cylinders along the geom's z axis,
+`size = (radius, half-length)`; boxes `size` = half extents). So the viewer follows the model file.
 
 Frames (DESIGN.md): world W z up; head H FLU; poses are `(p_WH [m], q_WH [w, x, y, z])`.
 The aircraft display draws the local-level frame L (x north, y west, z up) with W's axes, so a
@@ -147,8 +147,16 @@ def visible_geoms(model: mujoco.MjModel, bodies=None) -> list[int]:
     ]
 
 
-def add_geom(scene: viser.SceneApi, name: str, model: mujoco.MjModel, geom: int, position,
-             wxyz, color=None, opacity: float | None = None) -> viser.MeshHandle | None:  # fmt: skip
+def add_geom(
+    scene: viser.SceneApi,
+    name: str,
+    model: mujoco.MjModel,
+    geom: int,
+    position,
+    wxyz,
+    color=None,
+    opacity: float | None = None,
+) -> viser.MeshHandle | None:
     """Add geom `geom` as a mesh at `position`, `wxyz` in its parent node, in its own colour
     unless `color` (0–255 RGB) and `opacity` are given."""
     mesh = geom_mesh(model, geom)

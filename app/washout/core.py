@@ -32,6 +32,11 @@ _GRAVITY_L = (0.0, 0.0, -G0)
 """Gravity in L and in W (both z up), m/s²."""
 
 
+def _floats(v: Sequence[float]) -> list[float]:
+    """Python floats: the per-tick arithmetic is scalar and numpy scalars are slow at it."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+
+
 @dataclass
 class WashoutOutput:
     p_WH: np.ndarray
@@ -89,15 +94,20 @@ class Washout:
         rates, rad/s.
         """
         del omega_A
-        f = (float(f_A[0]), float(f_A[1]), float(f_A[2]))
+        f, q_LA, euler, rates = (
+            _floats(f_A),
+            _floats(q_LA),
+            _floats(euler_rad),
+            _floats(euler_rate_rad_s),
+        )
         g_A = quat.rotate(quat.conjugate(q_LA), _GRAVITY_L)
-        low = self._low_pass.step(f + g_A)[:, 0].tolist()
+        low = self._low_pass.step([*f, *g_A])[:, 0].tolist()
         f_lp, g_lp = low[:3], low[3:]
         a_lp = (f_lp[0] + g_lp[0], f_lp[1] + g_lp[1], f_lp[2] + g_lp[2])
         if self.config.negative_g_compensation:
             a_lp = compensate_negative_g(a_lp, g_lp, self.config.negative_g_eta)  # (53, 54)
         q_lp = self._tilt.step((a_lp[0] - g_lp[0], a_lp[1] - g_lp[1], a_lp[2] - g_lp[2]))  # (39)
-        q_hp, _ = self._rotational.step(euler_rad, euler_rate_rad_s)
+        q_hp, _ = self._rotational.step(euler, rates)
         q = quat.same_hemisphere(quat.multiply(q_hp, q_lp), self._q)  # (52)
         omega = quat.log(quat.multiply(q, quat.conjugate(self._q)))
         self._q = q

@@ -43,42 +43,43 @@ class LinearFilter:
     def __init__(self, num: np.ndarray, den: np.ndarray, dt: float, channels: int) -> None:
         a, b, c, d = signal.tf2ss(np.atleast_2d(num), den)
         ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="bilinear")
+        self.dt = dt
+        """Sample time ΔT, s."""
         self.system = (ad, bd, cd, dd)
         """Discrete (A, B, C, D) of one channel."""
-        self._at, self._bt = ad.T.copy(), bd.T.copy()
-        self._ct, self._dt = cd.T.copy(), dd.T.copy()
         n = ad.shape[0]
+        self._n = n
+        # One product per step: [x[k+1] | y[k]] = [x[k] | u[k]] @ [[Aᵀ, Cᵀ], [Bᵀ, Dᵀ]].
+        self._m = np.block([[ad.T, cd.T], [bd.T, dd.T]])
         # Steady state per unit constant input: x = (I − A)⁻¹ B u.
         self._x_per_unit = np.linalg.solve(np.eye(n) - ad, bd).T
-        self._x = np.zeros((channels, n))
-        self._x_next = np.zeros((channels, n))
-        self._y = np.zeros((channels, cd.shape[0]))
-        self._u = np.zeros((channels, 1))
+        self._z = np.zeros((channels, n + 1))
+        self._out = np.zeros((channels, n + cd.shape[0]))
 
     def reset(self, u0: Sequence[float] | None = None) -> None:
-        """States at rest (zero), or in the steady state of a constant input u0 (one per channel)."""
+        """States at rest (zero), or steady for a constant input u0 (one value per channel)."""
         if u0 is None:
-            self._x[:] = 0.0
+            self._z[:, : self._n] = 0.0
         else:
-            self._x[:] = np.asarray(u0, float)[:, None] * self._x_per_unit
+            self._z[:, : self._n] = np.asarray(u0, float)[:, None] * self._x_per_unit
 
     def step(self, u: Sequence[float]) -> np.ndarray:
-        """Outputs y[k] (channels × outputs, a buffer overwritten by the next step) of input u[k]."""
-        self._u[:, 0] = u
-        np.matmul(self._x, self._ct, out=self._y)
-        self._y += self._u * self._dt
-        np.matmul(self._x, self._at, out=self._x_next)
-        self._x_next += self._u * self._bt
-        self._x, self._x_next = self._x_next, self._x
-        return self._y
+        """Outputs y[k] (channels × outputs; a view the next step overwrites) of input u[k]."""
+        z, n = self._z, self._n
+        z[:, n] = u
+        np.matmul(z, self._m, out=self._out)
+        z[:, :n] = self._out[:, :n]
+        return self._out[:, n:]
 
-    def impulse_l1_norm(self, output: int, horizon_s: float, dt: float) -> float:
+    def impulse_l1_norm(self, output: int, horizon_s: float) -> float:
         """Σ|h[k]| of one output's impulse response over horizon_s: the largest |y| a channel
         reaches for any input bounded by 1 (the ℓ1 norm, the ℓ∞-induced gain)."""
         ad, bd, cd, dd = self.system
+        dt = self.dt
         steps = int(math.ceil(horizon_s / dt))
-        _, (h,) = signal.dimpulse((ad, bd, cd[output : output + 1], dd[output : output + 1], dt),
-                                  n=steps)
+        _, (h,) = signal.dimpulse(
+            (ad, bd, cd[output : output + 1], dd[output : output + 1], dt), n=steps
+        )
         return float(np.abs(h).sum())
 
 

@@ -40,7 +40,7 @@ class TranslationalChannel:
         self._filter = LinearFilter(outputs, den, dt, channels=3)
         self._k_acc = config.k_acc
         horizon_s = _L1_HORIZON_S_PER_RAD / config.omega_hp_rad_s
-        self.position_gain_s2 = self._filter.impulse_l1_norm(0, horizon_s, dt)
+        self.position_gain_s2 = self._filter.impulse_l1_norm(0, horizon_s)
         """ℓ1 gain from acceleration (m/s²) to position (m) of the discrete filter, s²."""
         self.acceleration_limit_mps2 = config.max_excursion_m / self.position_gain_s2
         """Sigmoid bound L of the transformed acceleration, m/s²."""

@@ -1,0 +1,99 @@
+"""Planner tick time: Pinocchio terms, QP assembly, solve; PIQP against quadprog.
+
+Runs ≥ 10,000 ticks of a scenario-like head reference (sway, heave, surge, roll and pitch
+sines plus a 0.3 m lateral step every 8 s) and prints median, p99 and max of each part, µs.
+Then solves the same QPs (recorded at every 10th tick) with quadprog for comparison.
+
+    .venv/bin/python benchmarks/planner_tick.py [--ticks N]
+"""
+
+import argparse
+import time
+
+import numpy as np
+import pinocchio as pin
+import quadprog
+
+from app.planner.config import PlannerConfig
+from app.planner.core import Planner
+from app.robot import load_robot
+
+DT = 0.004
+
+
+def reference(k, p0, R0):
+    t = k * DT
+    step = 0.3 * ((k * DT) % 16.0 > 8.0)
+    p = p0 + np.array([0.15 * np.sin(0.9 * t), 0.2 * np.sin(0.6 * t) + step, 0.1 * np.sin(1.4 * t)])
+    v = np.array([0.135 * np.cos(0.9 * t), 0.12 * np.cos(0.6 * t), 0.14 * np.cos(1.4 * t)])
+    rot = np.array([0.2 * np.sin(0.5 * t), 0.15 * np.sin(0.7 * t), 0.0])
+    x, y, z, w = pin.Quaternion(pin.exp3(rot) @ R0).coeffs()
+    omega = np.array([0.1 * np.cos(0.5 * t), 0.105 * np.cos(0.7 * t), 0.0])
+    return p, np.array([w, x, y, z]), v, omega
+
+
+def stats(name, values):
+    v = np.asarray(values)
+    print(
+        f"{name:<22} median {np.median(v):7.1f}  p99 {np.percentile(v, 99):7.1f}"
+        f"  max {v.max():8.1f}"
+    )
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ticks", type=int, default=10_000)
+    ticks = parser.parse_args().ticks
+    robot = load_robot()
+    planner = Planner(robot, PlannerConfig(), DT)
+    p0, quat0 = robot.head_pose(robot.q_home)
+    R0 = pin.Quaternion(quat0[0], *quat0[1:]).matrix()
+    refs = [reference(k, p0, R0) for k in range(ticks)]
+    terms_us, assembly_us, solve_us, tick_us, recorded = [], [], [], [], []
+    for k, ref in enumerate(refs):
+        out = planner.step(*ref)
+        terms_us.append(planner.timing_us[0])
+        assembly_us.append(planner.timing_us[1])
+        solve_us.append(planner.timing_us[2])
+        tick_us.append(out.solve_time_us)
+        if k % 10 == 0:  # the QP this tick solved, for the solver comparison
+            recorded.append(
+                tuple(
+                    a.copy()
+                    for a in (
+                        planner.A,
+                        planner.b,
+                        planner.G,
+                        planner.h_l,
+                        planner.h_u,
+                        planner.lower,
+                        planner.upper,
+                    )
+                )
+            )
+    print(f"{ticks} ticks, ΔT = {DT} s, infeasible_steps {planner.infeasible_steps}")
+    stats("pinocchio terms", terms_us)
+    stats("QP assembly", assembly_us)
+    stats("PIQP (scale+solve)", solve_us)
+    stats("whole tick", tick_us)
+
+    piqp_us, quadprog_us, diff = [], [], []
+    for A, b, G, h_l, h_u, lower, upper in recorded:
+        t0 = time.perf_counter()
+        planner.qp.solve(A, b, G, h_l, h_u, lower, upper)
+        piqp_us.append((time.perf_counter() - t0) * 1e6)
+        t0 = time.perf_counter()
+        finite_l, finite_u = np.isfinite(lower), np.isfinite(upper)
+        C = np.hstack([G.T, -G.T, np.eye(7)[:, finite_l], -np.eye(7)[:, finite_u]])
+        d = np.concatenate([h_l, -h_u, lower[finite_l], -upper[finite_u]])
+        x = quadprog.solve_qp(A.T @ A, A.T @ b, C, d, 0)[0]
+        quadprog_us.append((time.perf_counter() - t0) * 1e6)
+        diff.append(np.max(np.abs(x - planner.qp.step) / planner.qp.scale))
+    print(f"same {len(recorded)} QPs (incl. building each solver's input):")
+    stats("PIQP dense", piqp_us)
+    stats("quadprog", quadprog_us)
+    print(f"max |Δq_piqp − Δq_quadprog| / (q̇_max ΔT) = {max(diff):.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""Shared fixtures: headless runs of the real pipeline, each run once per test session.
+
+`headless_run(scenario, *overrides)` runs `scenarios/<scenario>.toml` headless over real Zenoh
+(layout 'threads') and returns its output directory with `run.mcap` and `metrics.json`. Runs are
+cached by their arguments in a directory shared by the xdist workers (a file lock keeps two
+workers from running the same one), so every test that needs the overhead flight reads the same
+recording.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from app.report.metrics import compute_metrics
+from app.report.run_data import load_run
+from app.robot import load_robot
+from app.runtime import RunOptions, run_scenario
+from app.scenario import load
+
+REPO = Path(__file__).resolve().parent.parent
+RunFn = Callable[..., Path]
+
+
+def _cache_root(factory: pytest.TempPathFactory) -> Path:
+    """A directory of this test session, shared by its xdist workers (their basetemp's parent)."""
+    base = factory.getbasetemp()
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "headless-runs"
+    root.mkdir(parents=True, exist_ok=True)
+    return root
+
+
+def run_headless(
+    out: Path, scenario: str, overrides: tuple[str, ...] = (), layout: str = "threads"
+) -> Path:
+    path = REPO / "scenarios" / f"{scenario}.toml"
+    loaded = load(path, overrides)
+    result = run_scenario(
+        loaded, RunOptions(out_dir=out, layout=layout, scenario_path=path, overrides=overrides)
+    )
+    assert not result.failures, result.failures
+    metrics = compute_metrics(load_run(out), load_robot().limits, loaded.name, result.wall_time_s)
+    metrics["completed"] = result.completed
+    metrics["safe_stop"] = result.safe_stop
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return out
+
+
+@pytest.fixture(scope="session")
+def headless_run(tmp_path_factory: pytest.TempPathFactory) -> RunFn:
+    root = _cache_root(tmp_path_factory)
+
+    def run(scenario: str, *overrides: str) -> Path:
+        digest = hashlib.sha1(json.dumps([scenario, overrides]).encode()).hexdigest()[:12]
+        out = root / f"{scenario}-{digest}"
+        with open(root / f"{digest}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if not (out / "metrics.json").is_file():
+                run_headless(out, scenario, tuple(overrides))
+        return out
+
+    return run
+
+
+def read_metrics(run_dir: Path) -> dict:
+    return json.loads((run_dir / "metrics.json").read_text())

@@ -1,0 +1,55 @@
+"""Command guard: every limit refuses just beyond it and accepts at it; refusals are counted."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.plant.guard import CommandGuard
+from app.robot import load_robot
+
+DT = 0.004
+TOL = 1e-6
+
+
+@pytest.fixture()
+def setup():
+    limits = load_robot().limits
+    q = 0.5 * (limits.q_min + limits.q_max)
+    return CommandGuard(limits, DT, TOL), limits, q
+
+
+def test_a_command_at_every_limit_is_accepted(setup) -> None:
+    guard, limits, q = setup
+    assert guard.accept(limits.q_max, limits.qd_max, -limits.qdd_max, limits.q_max)
+    assert guard.accept(q + limits.qd_max * DT, -limits.qd_max, limits.qdd_max, q)
+    assert guard.refused == 0
+
+
+@pytest.mark.parametrize("row", ["q", "qd", "qdd", "step"])
+@pytest.mark.parametrize("joint", [0, 3, 6])
+def test_just_beyond_a_limit_is_refused(setup, row: str, joint: int) -> None:
+    guard, limits, q = setup
+    cmd = {"q": q.copy(), "qd": np.zeros(7), "qdd": np.zeros(7)}
+    over = 1.0 + 10 * TOL
+    if row == "q":
+        cmd["q"][joint] = limits.q_max[joint] + 10 * TOL * (limits.q_max - limits.q_min)[joint]
+        q_ref = cmd["q"]
+    elif row == "step":
+        cmd["q"][joint] += over * limits.qd_max[joint] * DT
+        q_ref = q
+    else:
+        cmd[row][joint] = -over * getattr(limits, f"{row}_max")[joint]
+        q_ref = q
+    assert not guard.accept(cmd["q"], cmd["qd"], cmd["qdd"], q_ref)
+    assert guard.refused == 1
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_is_refused(setup, bad: float) -> None:
+    guard, _, q = setup
+    qdd = np.zeros(7)
+    qdd[2] = bad
+    assert not guard.accept(q, np.zeros(7), qdd, q)
+    assert not guard.accept(np.zeros(3), np.zeros(3), np.zeros(3), q)  # wrong shape
+    assert guard.refused == 2

@@ -1,0 +1,69 @@
+"""The pipeline on the bus: every scenario end to end over real Zenoh, deterministic lockstep,
+the same trajectories in one process and in one process per service, and a real-time run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.report.run_data import load_run
+from app.scenario import load
+from conftest import REPO, read_metrics, run_headless
+
+SHORT = ("duration_s=6",)
+
+
+@pytest.mark.parametrize("scenario", ["dive", "roll", "overhead", "lateral_step"])
+def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> None:
+    metrics = read_metrics(headless_run(scenario))
+    assert metrics["completed"], metrics
+    assert metrics["steps"] == load(REPO / "scenarios" / f"{scenario}.toml").steps
+    for side in ("planner", "plant"):
+        assert metrics["limit_violations"][side] == {
+            "position": 0, "velocity": 0, "acceleration": 0, "torque": 0
+        }, (side, metrics["limit_violations"])
+    assert metrics["bus"]["dropped_messages"] == 0, metrics["bus"]
+    assert set(metrics["bus"]["services_reporting"]) >= {
+        "flight", "washout", "planner", "plant", "recorder"
+    }
+
+
+def _trajectories(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    run = load_run(run_dir)
+    return run.command["q"], run.state["q"]
+
+
+def test_lockstep_is_deterministic(tmp_path: Path, headless_run) -> None:
+    first = _trajectories(headless_run("overhead", *SHORT))
+    second = _trajectories(run_headless(tmp_path, "overhead", SHORT))
+    assert first[0].shape == (1500, 7)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+
+
+def test_one_process_per_service_gives_the_same_trajectories(tmp_path: Path, headless_run) -> None:
+    embedded = _trajectories(headless_run("overhead", *SHORT))
+    distributed = _trajectories(run_headless(tmp_path, "overhead", SHORT, layout="processes"))
+    np.testing.assert_array_equal(embedded[0], distributed[0])
+    np.testing.assert_array_equal(embedded[1], distributed[1])
+    assert read_metrics(tmp_path)["bus"]["dropped_messages"] == 0
+
+
+def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "app", "run", "scenarios/lateral_step.toml", "--headless",
+         "--realtime", "--out", str(tmp_path)],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    metrics = read_metrics(tmp_path)
+    assert 9.5 < metrics["wall_time_s"] < 13.0, metrics["wall_time_s"]
+    bus = metrics["bus"]
+    assert isinstance(bus["deadline_misses"], int)
+    assert bus["latency_us"]["median"] > 0.0
+    assert {"us_p50", "us_p99", "us_max"} <= set(bus["flight_lateness"]), bus
+    assert "deadline misses" in done.stdout + done.stderr
