@@ -141,6 +141,7 @@ def _read_counterbalance() -> Counterbalance:
 def load_robot() -> Robot:
     """Load the model once: Pinocchio and MuJoCo from the same MJCF, limits from limits.toml.
 
+    Pinocchio's gravity is set from the MJCF's ``<option gravity>`` (its parser leaves 9.81).
     Writes ``tau_max`` into MuJoCo's actuator ctrlrange and forcerange and into Pinocchio's
     ``effortLimit`` (with ``velocityLimit = qd_max``), so neither model file duplicates them.
     """
@@ -160,6 +161,7 @@ def load_robot() -> Robot:
     mj_model.actuator_forcerange[:] = mj_model.actuator_ctrlrange
     mj_model.actuator_ctrllimited[:] = 1
     mj_model.actuator_forcelimited[:] = 1
+    pin_model.gravity.linear = mj_model.opt.gravity.copy()  # the MJCF's <option gravity>, for both
     pin_model.effortLimit = limits.tau_max.copy()
     pin_model.velocityLimit = limits.qd_max.copy()
 

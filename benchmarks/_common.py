@@ -63,9 +63,9 @@ def header(title: str) -> None:
     print(title)
 
 
-def figure(name: str, value: float, unit: str = "", digits: int = 1) -> None:
-    """Print one figure line `name = value unit`."""
-    text = f"{name} = {value:.{digits}f}" + (f" {unit}" if unit else "")
+def figure(name: str, value: float, unit: str = "", fmt: str = ".1f") -> None:
+    """Print one figure line `name = value unit`, the value formatted with `fmt`."""
+    text = f"{name} = {value:{fmt}}" + (f" {unit}" if unit else "")
     assert FIGURE_LINE.match(text), text
     print(text, flush=True)
 

@@ -109,7 +109,7 @@ def main() -> None:
     header(f"bus hop: Command publish -> receive (decoded), {n} hops after {WARMUP} warm-up")
     percentiles("bus hop in-process", in_process(n))
     percentiles("bus hop TCP loopback", tcp_loopback(n))
-    figure("bus hop Command size", len(m.encode(command(1))), "bytes", digits=0)
+    figure("bus hop Command size", len(m.encode(command(1))), "bytes", fmt=".0f")
 
 
 if __name__ == "__main__":

@@ -4,15 +4,17 @@ Runs ≥ 10,000 ticks of a scenario-like head reference (sway, heave, surge, rol
 sines plus a 0.3 m lateral step every 8 s) and prints median, p99 and max of each part, µs.
 Then solves the same QPs (recorded at every 10th tick) with quadprog for comparison.
 
-    .venv/bin/python benchmarks/planner_tick.py [--ticks N]
+    .venv/bin/python benchmarks/planner_tick.py [--ticks N] [--quick]
+
+--quick: 100 ticks. Targets: whole tick p99 ≤ 250 µs, median ≤ 150 µs.
 """
 
-import argparse
 import time
 
 import numpy as np
 import pinocchio as pin
 import quadprog
+from _common import figure, header, parser, percentiles
 
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner
@@ -32,18 +34,12 @@ def reference(k, p0, R0):
     return p, np.array([w, x, y, z]), v, omega
 
 
-def stats(name, values):
-    v = np.asarray(values)
-    print(
-        f"{name:<22} median {np.median(v):7.1f}  p99 {np.percentile(v, 99):7.1f}"
-        f"  max {v.max():8.1f}"
-    )
-
-
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ticks", type=int, default=10_000)
-    ticks = parser.parse_args().ticks
+    p = parser(__doc__)
+    p.add_argument("--ticks", type=int, default=10_000)
+    args = p.parse_args()
+    ticks = 100 if args.quick else args.ticks
+    header(f"planner tick: {ticks} ticks, ΔT = {DT} s; then the same QPs with quadprog")
     robot = load_robot()
     planner = Planner(robot, PlannerConfig(), DT)
     p0, quat0 = robot.head_pose(robot.q_home)
@@ -71,11 +67,11 @@ def main():
                     )
                 )
             )
-    print(f"{ticks} ticks, ΔT = {DT} s, infeasible_steps {planner.infeasible_steps}")
-    stats("pinocchio terms", terms_us)
-    stats("QP assembly", assembly_us)
-    stats("PIQP (scale+solve)", solve_us)
-    stats("whole tick", tick_us)
+    figure("planner infeasible steps", planner.infeasible_steps, "ticks", fmt=".0f")
+    percentiles("planner pinocchio terms", terms_us)
+    percentiles("planner QP assembly", assembly_us)
+    percentiles("planner PIQP scale+solve", solve_us)
+    percentiles("planner tick", tick_us)
 
     piqp_us, quadprog_us, diff = [], [], []
     for A, b, G, h_l, h_u, lower, upper in recorded:
@@ -90,9 +86,10 @@ def main():
         quadprog_us.append((time.perf_counter() - t0) * 1e6)
         diff.append(np.max(np.abs(x - planner.qp.step) / planner.qp.scale))
     print(f"same {len(recorded)} QPs (incl. building each solver's input):")
-    stats("PIQP dense", piqp_us)
-    stats("quadprog", quadprog_us)
-    print(f"max |Δq_piqp − Δq_quadprog| / (q̇_max ΔT) = {max(diff):.2e}")
+    percentiles("planner same QPs PIQP dense", piqp_us)
+    percentiles("planner same QPs quadprog", quadprog_us)
+    print("max |Δq_piqp − Δq_quadprog| / (q̇_max ΔT), the solvers' disagreement:")
+    figure("planner PIQP vs quadprog max relative step difference", max(diff), fmt=".2e")
 
 
 if __name__ == "__main__":

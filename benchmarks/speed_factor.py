@@ -55,7 +55,7 @@ def main() -> None:
             print(f"{name} ({layout}): {simulated:g} s simulated in {wall:.2f} s wall, "
                   f"start-up {startup:.2f} s")
             figure(f"speed factor {name} {layout}", simulated / wall, "×")
-            figure(f"start-up {name} {layout}", startup, "s", digits=2)
+            figure(f"start-up {name} {layout}", startup, "s", fmt=".2f")
 
 
 if __name__ == "__main__":

@@ -1,19 +1,18 @@
 """µs per washout step (median, p99) over an aerobatic-like cue: roll into inverted flight and
 out, a push-over, a turn with a lateral force and noise. Target: p99 ≤ 50 µs.
 
-    .venv/bin/python benchmarks/washout_step.py [--steps 20000]
+    .venv/bin/python benchmarks/washout_step.py [--steps 20000] [--quick]
+
+--quick: 200 steps.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import math
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
+from _common import header, parser, percentiles
 
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
@@ -21,15 +20,6 @@ from app.washout.core import Washout
 from app.washout.negative_g import G0
 
 DT = 0.004
-
-
-def cpu_model() -> str:
-    info = Path("/proc/cpuinfo")
-    if info.exists():
-        for line in info.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
 
 
 def cues(steps: int) -> list[tuple]:
@@ -53,30 +43,24 @@ def cues(steps: int) -> list[tuple]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20000)
-    args = parser.parse_args()
+    p = parser(__doc__)
+    p.add_argument("--steps", type=int, default=20000)
+    args = p.parse_args()
+    steps = 200 if args.quick else args.steps
+    header(f"washout step: {steps} steps of an aerobatic-like cue after a warm-up of 500")
     washout = Washout(WashoutConfig(), DT, np.array([2.0, 0.0, 1.6]))
-    inputs = cues(args.steps)
+    inputs = cues(max(steps, 500))
     for cue in inputs[:500]:  # warm up
         washout.step(*cue)
     washout.reset()
+    inputs = inputs[:steps]
     times = np.empty(len(inputs))
     clock = time.perf_counter_ns
     for i, cue in enumerate(inputs):
         start = clock()
         washout.step(*cue)
         times[i] = clock() - start
-    us = times / 1000.0
-    print(
-        f"washout step: {len(us)} steps, median {np.median(us):.1f} µs, "
-        f"p99 {np.percentile(us, 99):.1f} µs, max {us.max():.1f} µs"
-    )
-    print(
-        f"CPU: {cpu_model()}; Python {platform.python_version()}; "
-        f"{datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z}"
-    )
-
+    percentiles("washout step", times / 1000.0)
 
 if __name__ == "__main__":
     main()

@@ -11,7 +11,7 @@
 -->
 <mujoco model="kr500_cell">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <option timestep="0.001" gravity="0 0 -9.81">
+  <option timestep="0.001" gravity="0 0 -9.80665">
     <flag contact="disable"/>
   </option>
 

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.constants import G0
 from app.flight.core import JSBSimCueSource, make_cue_source
-from app.flight.cue import G0
 from app.flight.synthetic import SyntheticCueSource
 from app.scenario import ScenarioError, load
 

@@ -6,8 +6,9 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
+from app.constants import G0
 from app.flight.core import JSBSimCueSource
-from app.flight.cue import G0, quaternion_la, rotation_la
+from app.flight.cue import quaternion_la, rotation_la
 from app.flight.synthetic import euler_from_quaternion_la
 from app.scenario import REPO, load
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from app.constants import G0
 from app.flight.config import SyntheticConfig, SyntheticSignal
-from app.flight.cue import G0
 from app.flight.synthetic import SyntheticCueSource, signal_value
 from app.scenario import REPO, load
 

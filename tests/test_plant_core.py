@@ -1,4 +1,9 @@
-"""Plant core: tracks a smooth command within the torque limits, holds, refuses bad input."""
+"""Plant core: tracks a smooth command within the torque limits, keeps a planner's stream at the
+speed and acceleration limits within them, holds, refuses bad input.
+
+Tracking is measured against the command delayed by half a tick, q − ΔT·q̇/2: where the plant's
+reference is at the tick's end (eq. 11, `app/plant/reference.py`).
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ import pytest
 
 from app.plant.config import PlantConfig
 from app.plant.core import Plant
-from app.plant.trajectory import CosineTrajectory
+from app.plant.trajectory import CosineTrajectory, planner_commands, trapezoid_speeds
 from app.robot import Robot, load_robot
 
 DT = 0.004
@@ -37,7 +42,7 @@ def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> No
     for k in range(750):
         q, qd, qdd = traj.sample((k + 1) * DT)
         out = plant.step(q, qd, qdd)
-        errors.append(out.q - q)
+        errors.append(out.q - (q - 0.5 * DT * qd))
         torques.append(out.tau)
     assert plant.refused_commands == 0
     rms = np.sqrt(np.mean(np.square(errors), axis=0))
@@ -49,6 +54,42 @@ def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> No
     peak = np.max(np.abs(torques), axis=0)
     assert np.all(peak <= robot.limits.tau_max), f"torque {peak} above {robot.limits.tau_max}"
     assert np.all(peak > 0.05 * robot.limits.tau_max), f"the motion hardly loads the motors: {peak}"
+
+
+def test_a_planner_stream_at_the_limits_is_measured_within_them(robot: Robot) -> None:
+    """Commands per eq. 11 that run every joint at its acceleration limit, and every joint with
+    the room for it at its speed limit (A2 and A3 cannot reach it within their range)."""
+    limits = robot.limits
+    cruise = 50  # ticks at the peak speed
+    up = limits.q_max - robot.q_home >= robot.q_home - limits.q_min
+    room = 0.95 * np.where(up, limits.q_max - robot.q_home, robot.q_home - limits.q_min)
+    # excursion p²/q̈_max + p·T_cruise (+ one tick at p of rounding) ≤ room
+    t = (cruise + 1) * DT
+    feasible = 0.5 * limits.qdd_max * (np.sqrt(t**2 + 4 * room / limits.qdd_max) - t)
+    peak = np.minimum(limits.qd_max, feasible)
+    assert np.sum(peak == limits.qd_max) == 5, f"peaks {peak / limits.qd_max} of q̇_max"
+    speeds = trapezoid_speeds(np.where(up, peak, -peak), limits.qdd_max, DT, cruise)
+    q, qd, qdd = planner_commands(robot.q_home, speeds, DT)
+    assert np.all((limits.q_min < q) & (q < limits.q_max)), "test stream leaves the q range"
+    plant = Plant(robot, PlantConfig(), DT)
+    measured, torques = [np.zeros(7)], []
+    for k in range(len(q)):
+        out = plant.step(q[k], qd[k], qdd[k])
+        measured.append(out.qd)
+        torques.append(out.tau)
+    assert plant.refused_commands == 0
+    speed = np.max(np.abs(measured), axis=0) / limits.qd_max
+    acceleration = np.max(np.abs(np.diff(measured, axis=0)), axis=0) / DT / limits.qdd_max
+    torque = np.max(np.abs(torques), axis=0) / limits.tau_max
+    print(
+        f"planner stream at the limits, {len(q)} ticks: max |q̇|/q̇_max "
+        f"{np.array2string(speed, precision=6)}, max |Δq̇/ΔT|/q̈_max "
+        f"{np.array2string(acceleration, precision=4)}, max |τ|/τ_max "
+        f"{np.array2string(torque, precision=2)}"
+    )
+    assert np.all(speed <= 1 + 1e-3), f"measured speed {speed} of q̇_max"
+    assert np.all(acceleration <= 1 + 0.05), f"measured acceleration {acceleration} of q̈_max"
+    assert np.all(acceleration > 0.95), f"the stream does not reach q̈_max: {acceleration}"
 
 
 def test_without_commands_it_holds_the_start_position(robot: Robot) -> None:

@@ -1,37 +1,66 @@
-"""Joint reference: the quintic reproduces a quintic exactly; the hold brake stops within limits."""
+"""Joint reference: the cubic reproduces constant acceleration exactly, stays within the limits of
+the commands it follows, re-joins after a hold; the hold brake stops within limits."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from app.plant.reference import JointReference
+from app.plant.trajectory import planner_commands, trapezoid_speeds
 
 DT = 0.004
 N = 4
 BRAKE = np.array([1.0, 2.0, 2.0, 2.0, 4.0, 4.0, 4.0])
 
 
-def quintic(t: float, c: np.ndarray) -> np.ndarray:
-    """Rows (q, q̇, q̈) at time t of Σ c_m t^m, c of shape (6, 7)."""
-    m = np.arange(6)
-    q = (t**m) @ c
-    qd = (m[1:] * t ** (m[1:] - 1)) @ c[1:]
-    qdd = (m[2:] * (m[2:] - 1) * t ** (m[2:] - 2)) @ c[2:]
-    return np.stack([q, qd, qdd])
-
-
-def test_follow_reproduces_a_quintic_at_every_substep() -> None:
+def test_follow_reproduces_constant_acceleration_at_every_substep() -> None:
     rng = np.random.default_rng(7)
-    c = rng.normal(size=(6, 7)) * np.array([1.0, 1.0, 10.0, 1e3, 1e5, 1e7])[:, None]
-    start = quintic(0.0, c)
-    reference = JointReference(start[0], DT, N, BRAKE)
-    reference.state[:] = start
-    end = quintic(DT, c)
-    reference.follow(end[0], end[1], end[2])
-    for j in range(N):
-        expected = quintic(j * DT / N, c)
-        np.testing.assert_allclose(reference.substeps[j], expected, rtol=1e-9, atol=1e-9)
-    np.testing.assert_array_equal(reference.state, end)
+    p0, v0, a = rng.normal(size=(3, 7)) * np.array([[1.0], [1.0], [3.0]])
+    reference = JointReference(p0, DT, N, BRAKE)
+    reference.state[:] = [p0, v0, a]
+    v1 = v0 + a * DT
+    p1 = p0 + v0 * DT + 0.5 * a * DT**2
+    reference.follow(p1 + 0.5 * DT * v1, v1)  # the planner's q_k = p1 + ΔT·q̇_k/2 (eq. 11)
+    for j in range(N + 1):
+        tau = j * DT / N
+        expected = [p0 + v0 * tau + 0.5 * a * tau**2, v0 + a * tau, a]
+        row = reference.substeps[j] if j < N else reference.state
+        np.testing.assert_allclose(row, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_a_planner_stream_at_the_limits_keeps_the_reference_within_them() -> None:
+    qd_max = np.array([2.0, 1.7, 1.4, 1.6, 1.6, 1.7, 2.8])
+    qdd_max = np.array([3.0, 1.4, 0.8, 0.6, 3.9, 4.0, 4.5])
+    q, qd, qdd = planner_commands(np.zeros(7), trapezoid_speeds(qd_max, qdd_max, DT, 20), DT)
+    reference = JointReference(np.zeros(7), DT, N, BRAKE)
+    speed, acceleration = np.zeros(7), np.zeros(7)
+    previous = np.zeros(7)
+    for k in range(len(q)):
+        reference.follow(q[k], qd[k])
+        speed = np.maximum(speed, np.abs(reference.substeps[:, 1]).max(axis=0))
+        acceleration = np.maximum(acceleration, np.abs(reference.substeps[:, 2]).max(axis=0))
+        np.testing.assert_allclose(reference.substeps[:, 2], np.tile(qdd[k], (N, 1)), atol=1e-9)
+        # at the tick's end: the midpoint of the step, at its mean speed
+        np.testing.assert_allclose(reference.state[0], 0.5 * (previous + q[k]), atol=1e-12)
+        np.testing.assert_allclose(reference.state[1], qd[k], atol=1e-12)
+        previous = q[k]
+    # both limits are reached and never exceeded beyond rounding (q̈ from positions: ~1e-9)
+    assert np.all(speed <= qd_max * (1 + 1e-12)) and np.all(speed >= qd_max * (1 - 1e-12))
+    assert np.all(acceleration <= qdd_max * (1 + 1e-8)), acceleration / qdd_max - 1
+    assert np.all(acceleration >= qdd_max * (1 - 1e-8)), acceleration / qdd_max - 1
+
+
+def test_after_a_hold_follow_rejoins_without_a_jump() -> None:
+    reference = JointReference(np.zeros(7), DT, N, BRAKE)
+    v = np.full(7, 0.4)
+    reference.state[1] = v
+    for _ in range(3):
+        reference.hold()
+    start = reference.state.copy()
+    q = start[0] + 1.5 * DT * v  # the planner went on at speed v
+    reference.follow(q, v)
+    np.testing.assert_array_equal(reference.substeps[0, :2], start[:2])
+    np.testing.assert_allclose(reference.state[:2], [q - 0.5 * DT * v, v], atol=1e-12)
 
 
 def test_hold_from_rest_keeps_the_position() -> None:

@@ -7,6 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from app.constants import G0
 from app.robot import load_robot
 
 STATIC_TORQUE_SHARE = 0.75  # static |tau| <= 75 % of the rating: 25 % left for motion
@@ -89,8 +90,8 @@ def test_home_pose_holds_the_cell_upright(robot):
     np.testing.assert_allclose(d.qacc, 0.0, atol=1e-9)
     np.testing.assert_allclose(d.sensor("head_pos").data, p, atol=1e-12)
     np.testing.assert_allclose(abs(d.sensor("head_quat").data @ quat), 1.0, atol=1e-12)
-    # at rest the accelerometer reads f = a - g = (0, 0, +9.81) in H (DESIGN.md)
-    np.testing.assert_allclose(d.sensor("head_accel").data, [0.0, 0.0, 9.81], atol=1e-9)
+    # at rest the accelerometer reads f = a - g = (0, 0, +g) in H (DESIGN.md)
+    np.testing.assert_allclose(d.sensor("head_accel").data, [0.0, 0.0, G0], atol=1e-9)
     np.testing.assert_allclose(d.sensor("head_gyro").data, 0.0, atol=1e-12)
 
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO, read_metrics, run_headless
 
 from app.report.run_data import load_run
 from app.scenario import load
-from conftest import REPO, read_metrics, run_headless
 
 SHORT = ("duration_s=6",)
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
 from app.washout.core import Washout, WashoutOutput
-from app.washout.negative_g import G0
 
 DT = 0.004
 NEUTRAL = np.array([2.0, 0.0, 1.6])

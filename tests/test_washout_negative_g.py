@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.washout.negative_g import G0, cancelled_share, compensate_negative_g
+from app.constants import G0
+from app.washout.negative_g import cancelled_share, compensate_negative_g
 
 UPRIGHT_G = (0.0, 0.0, -G0)  # gravity in A, aircraft upright
 INVERTED_G = (0.0, 0.0, G0)  # gravity in A, aircraft inverted

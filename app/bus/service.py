@@ -4,7 +4,8 @@ A shell subscribes to its input topics; every sample lands in one FIFO inbox (a 
 only enqueues), so the shell's loop can wait on several topics with a timeout (watchdogs). A
 received payload is decoded and validated (app.messages), checked for a forward-going tick per
 topic, and counted: gaps in the tick sequence and refused payloads are `dropped`, refusals are
-also `invalid`. Nothing that fails a check reaches the core.
+also `invalid`. Nothing that fails a check reaches the core. A run's `[bus.faults]` table
+(app/bus/faults.py) may lose or hold samples before those checks, as a faulty network would.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import zenoh
 
 from app import messages as m
 from app.bus.config import BusConfig
+from app.bus.faults import ReceiveFaults
 
 STATS_PERIOD_S = 1.0
 LATENCY_WINDOW = 20000
@@ -42,7 +44,12 @@ class ServiceShell:
         self.session = session
         self.bus = bus
         self.counters = Counters()
-        self._inbox: queue.SimpleQueue[tuple[type[m.Header], bytes, int]] = queue.SimpleQueue()
+        self._inbox: queue.SimpleQueue[tuple[type[m.Header] | None, bytes, int]] = (
+            queue.SimpleQueue()
+        )
+        self._faults = ReceiveFaults(bus.faults, name) if bus.faults.active else None
+        self._held: tuple[type[m.Header], bytes, int] | None = None
+        self._release_at = 0.0
         self._guards: dict[type[m.Header], m.TickGuard] = {}
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._subscribers: list[zenoh.Subscriber] = []
@@ -52,6 +59,8 @@ class ServiceShell:
         self.last_tick = 0
         self.vanished: set[str] = set()
         """Services whose liveliness token disappeared (dead or disconnected)."""
+        self.wake_on: frozenset[str] = frozenset()
+        """Services whose vanishing makes a waiting `receive` return None at once."""
         self.extra_stats: Callable[[], dict[str, float]] = dict
         """Service-specific figures computed when stats are published (not per tick)."""
         self._token: zenoh.LivelinessToken | None = None
@@ -73,17 +82,41 @@ class ServiceShell:
         self._subscribers.append(self.session.declare_subscriber(key, enqueue))
 
     def receive(self, timeout_s: float | None) -> m.Header | None:
-        """Next valid input message, or None after `timeout_s` (None: wait forever)."""
+        """Next valid input message, or None after `timeout_s` (None: wait forever) or when a
+        service of `wake_on` has vanished."""
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
-            remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
-            try:
-                cls, payload, received_ns = self._inbox.get(timeout=remaining)
-            except queue.Empty:
+            if self._held is None:
+                remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
+                try:
+                    cls, payload, received_ns = self._inbox.get(timeout=remaining)
+                except queue.Empty:
+                    return None
+                if cls is None:  # a wake-up from _on_liveliness
+                    return None
+                if self._faults is not None:
+                    verdict = self._faults.admit(cls.topic)
+                    if verdict.drop:
+                        continue
+                    self._release_at = verdict.release_at
+                self._held = (cls, payload, received_ns)
+            if not self._wait_release(deadline):
                 return None
+            (cls, payload, received_ns), self._held = self._held, None
             msg = self._accept(cls, payload, received_ns)
             if msg is not None:
                 return msg
+
+    def _wait_release(self, deadline: float | None) -> bool:
+        """Sleep out a fault-injected delay burst; False if `deadline` comes first."""
+        wait = self._release_at - time.monotonic()
+        if wait <= 0.0:
+            return True
+        if deadline is not None and deadline < self._release_at:
+            time.sleep(max(0.0, deadline - time.monotonic()))
+            return False
+        time.sleep(wait)
+        return True
 
     def _accept(self, cls: type[m.Header], payload: bytes, received_ns: int) -> m.Header | None:
         guard = self._guards.get(cls)
@@ -145,7 +178,10 @@ class ServiceShell:
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         if sample.kind == zenoh.SampleKind.DELETE:
-            self.vanished.add(str(sample.key_expr).rsplit("/", 1)[-1])
+            name = str(sample.key_expr).rsplit("/", 1)[-1]
+            self.vanished.add(name)
+            if name in self.wake_on:
+                self._inbox.put((None, b"", 0))
 
     def close(self) -> None:
         for sub in self._subscribers:

@@ -15,8 +15,11 @@ from app.bus.config import BusConfig
 
 
 def zenoh_config(bus: BusConfig) -> zenoh.Config:
-    """The Zenoh configuration of a session of this project."""
-    config = zenoh.Config()
+    """The Zenoh configuration of a session of this project.
+
+    `bus.zenoh_config`, a Zenoh json5 file (TLS certificates, access control; docs/security.md),
+    is read first; mode, scouting and the endpoints of `bus` are then set over it."""
+    config = zenoh.Config.from_file(bus.zenoh_config) if bus.zenoh_config else zenoh.Config()
     config.insert_json5("mode", json.dumps("peer"))
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("listen/endpoints", json.dumps(bus.listen or ["tcp/127.0.0.1:0"]))

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import math
 
+from app.constants import G0
 from app.flight.config import AircraftFile, Segment
-from app.flight.cue import G0
 from app.flight.model import Controls, FlightState
 
 BANK_REACHED_RAD = math.radians(2.0)

@@ -22,7 +22,6 @@ import numpy as np
 
 from app.flight.model import FlightState
 
-G0 = 9.80665
 """Standard gravity, m/s² (load factors in g)."""
 _S = np.array([1.0, -1.0, -1.0])
 

@@ -51,7 +51,7 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
                 plant_tick = max(plant_tick, msg.tick)
             was_paused = control.paused
             control.handle(msg)
-            if control.stopped:
+            if control.stopped or control.halted:
                 return
             if was_paused and not control.paused:
                 pacer.restart(tick)
@@ -99,10 +99,13 @@ def _lateness_figures(lateness_s: np.ndarray) -> dict[str, float]:
 
 
 class _Control:
-    """The control topic as the flight service sees it: start, pause/resume, stop."""
+    """The control topic as the flight service sees it: start, pause/resume, stop.
+
+    An emergency stop halts the cues but not the service: its liveliness stays until the run's
+    stop, so nobody mistakes the halt for a dead flight."""
 
     def __init__(self) -> None:
-        self.started = self.paused = self.stopped = False
+        self.started = self.paused = self.stopped = self.halted = False
 
     def handle(self, msg: m.Header | None) -> None:
         if not isinstance(msg, m.Control):
@@ -114,5 +117,7 @@ class _Control:
             self.paused = True
         elif action is m.ControlAction.RESUME:
             self.paused = False
-        else:  # stop or emergency stop: no more cues
+        elif action is m.ControlAction.EMERGENCY_STOP:
+            self.halted = True
+        else:
             self.stopped = True

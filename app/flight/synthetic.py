@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
+from app.constants import G0
 from app.flight.config import SyntheticConfig, SyntheticSignal
-from app.flight.cue import G0, CueSample
+from app.flight.cue import CueSample
 
 _CHANNEL = {"f_x": 0, "f_y": 1, "f_z": 2, "p": 3, "q": 4, "r": 5}
 _RATE_SIGN = np.array([1.0, -1.0, -1.0])  # (p, q, r) → ω_A

@@ -29,6 +29,7 @@ def make_core(scenario: Scenario, clock: RunClock) -> Planner:
 def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> None:
     shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
+    shell.wake_on = frozenset(UPSTREAM)  # a vanished upstream is noticed at once, not by timeout
     shell.ready()
     shell.extra_stats = lambda: {
         "infeasible_steps": planner.infeasible_steps,
@@ -49,7 +50,7 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
         if halted:
             continue
         if msg is None or shell.vanished & UPSTREAM:
-            reason = "watchdog" if msg is None else "upstream_vanished"
+            reason = "upstream_vanished" if shell.vanished & UPSTREAM else "watchdog"
             tick, halted = _safe_stop(shell, planner, clock, tick, reason), True
             continue
         if not isinstance(msg, m.Reference):

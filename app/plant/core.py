@@ -2,9 +2,11 @@
 
 One `Plant.step` is one sample time ΔT = n·h of n MuJoCo substeps of h = `timestep_s`:
 
-1. the guard (`guard.py`) accepts the command or refuses it; no command or a refused one holds
-   (`reference.py`: brake to standstill within the acceleration limit, then hold the position;
-   from rest that is the last accepted command position, DESIGN.md safety rules);
+1. the guard (`guard.py`) accepts the command or refuses it. An accepted command is read as
+   eq. 11 defines it (q̇ the mean speed over the tick): the reference (`reference.py`) runs from
+   its state to q − ΔT·q̇/2 with speed q̇ at the tick's end, the planner's motion delayed by half
+   a tick, within the speed and acceleration limits. No command or a refused one holds (brake to
+   standstill within the acceleration limit, then hold the position, DESIGN.md safety rules);
 2. at each substep the joint controllers (`controller.py`) compute the motor torque from the
    measured state and the reference, the A2 counterbalance acts as a generalised force at the
    measured position, and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new
@@ -107,12 +109,17 @@ class Plant:
         qd_cmd: np.ndarray | None = None,
         qdd_cmd: np.ndarray | None = None,
     ) -> PlantOutput:
-        """Advance one sample time ΔT toward the command, the desired state at the tick's end.
+        """Advance one sample time ΔT toward the command of this tick (eq. 11).
+
+        The joints track the command delayed by half a tick: at the tick's end the reference is
+        at q_cmd − ΔT·qd_cmd/2 with speed qd_cmd (see `reference.py`).
 
         Args:
-            q_cmd: Commanded position (7,), m and rad; None (no fresh command) holds.
-            qd_cmd: Commanded speed (7,), m/s and rad/s; None means zero.
-            qdd_cmd: Commanded acceleration (7,), m/s² and rad/s²; None means zero.
+            q_cmd: Commanded position at the tick's end (7,), m and rad; None (no fresh command)
+                holds.
+            qd_cmd: Commanded mean speed over the tick Δq/ΔT (7,), m/s and rad/s; None means zero.
+            qdd_cmd: Commanded acceleration (7,), m/s² and rad/s², checked by the guard only;
+                None means zero.
         """
         reference = self._reference
         if q_cmd is not None and self._guard.accept(
@@ -121,7 +128,7 @@ class Plant:
             qdd := self._zeros if qdd_cmd is None else np.asarray(qdd_cmd, dtype=float),
             reference.state[0],
         ):
-            reference.follow(q, qd, qdd)
+            reference.follow(q, qd)
         else:
             reference.hold()
         model, data = self._model, self._data

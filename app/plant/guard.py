@@ -5,11 +5,13 @@ A command `(q, q̇, q̈)` is accepted only if every entry is finite and
     q_min − ε·(q_max − q_min) ≤ q ≤ q_max + ε·(q_max − q_min)      hardware stops
     |q̇| ≤ (1 + ε)·q̇_max                                            speed (eq. 15)
     |q̈| ≤ (1 + ε)·q̈_max                                            acceleration (eq. 16)
-    |q − q_ref| ≤ (1 + ε)·q̇_max·ΔT                                  step per tick (eqs. 17–18)
+    |(q − ΔT·q̇/2) − q_ref| ≤ (1 + ε)·q̇_max·ΔT                       step per tick (eqs. 17–18)
 
 with ε = `PlantConfig.guard_tolerance` and `q_ref` the plant's reference position at the start of
-the tick (the last accepted command, or where the hold brake has brought it). The last row refuses
-position jumps a joint could not make at its speed limit within one sample time ΔT.
+the tick. Within a tick the reference moves from q_ref to q − ΔT·q̇/2 (the command delayed by
+half a tick, eq. 11, `reference.py`); the last row refuses reference steps a joint could not make
+at its speed limit within one sample time ΔT. For consistent commands the step is
+ΔT·(q̇_{k−1} + q̇_k)/2, inside the bound whenever the speeds are.
 """
 
 from __future__ import annotations
@@ -33,10 +35,11 @@ class CommandGuard:
         qd_max = (1.0 + tolerance) * limits.qd_max
         qdd_max = (1.0 + tolerance) * limits.qdd_max
         step_max = qd_max * dt
-        # rows: q, q̇, q̈, q − q_ref
+        # rows: q, q̇, q̈, (q − ΔT·q̇/2) − q_ref
         self._upper = np.stack([limits.q_max + slack, qd_max, qdd_max, step_max])
         self._lower = np.stack([limits.q_min - slack, -qd_max, -qdd_max, -step_max])
         self._rows = np.zeros_like(self._upper)
+        self._half_dt = 0.5 * dt
         self._inside = np.zeros(self._upper.shape, dtype=bool)
         self.refused = 0
 
@@ -51,7 +54,9 @@ class CommandGuard:
             rows[0] = q
             rows[1] = qd
             rows[2] = qdd
-            np.subtract(q, q_ref, out=rows[3])
+            np.multiply(qd, -self._half_dt, out=rows[3])
+            rows[3] += q
+            rows[3] -= q_ref
             np.less_equal(self._lower, rows, out=inside)
             ok = bool(inside.all())
             np.less_equal(rows, self._upper, out=inside)

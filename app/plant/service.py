@@ -23,6 +23,7 @@ def make_core(scenario: Scenario, clock: RunClock) -> Plant:
 def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> None:
     shell.subscribe(m.Command)
     shell.subscribe(m.Control)
+    shell.wake_on = frozenset({"planner"})  # hold at once when the planner vanishes
     shell.ready()
     shell.extra_stats = lambda: {"refused_commands": plant.refused_commands}
     started = False

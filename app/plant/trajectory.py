@@ -1,11 +1,17 @@
-"""A smooth joint test trajectory with consistent q, q̇, q̈: for benchmarks and plant tests.
+"""Joint test trajectories with consistent q, q̇, q̈: for benchmarks and plant tests.
+
+`CosineTrajectory`, per joint, starting at rest in q_0, peak speed |A|·ω, peak acceleration |A|·ω²:
 
     q(t) = q_0 + A·(1 − cos ωt),   q̇(t) = A·ω·sin ωt,   q̈(t) = A·ω²·cos ωt
 
-per joint, starting at rest in q_0. Peak speed |A|·ω and peak acceleration |A|·ω².
+`planner_commands` is a command stream as the planner sends it (eq. 11): from the per-tick steps
+Δq_k = ΔT·v_k it commands q_k = q_{k−1} + Δq_k, q̇_k = Δq_k/ΔT, q̈_k = (Δq_k − Δq_{k−1})/ΔT².
+`trapezoid_speeds` gives v_k running each joint at given peak speeds and accelerations.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -41,3 +47,52 @@ class CosineTrajectory:
         qd = self.amplitude * self.omega * np.sin(phase)
         qdd = self.amplitude * self.omega**2 * np.cos(phase)
         return q, qd, qdd
+
+
+def _ramp(v_from: float, v_to: float, step: float) -> list[float]:
+    """Speeds after each tick from v_from to v_to, changing by `step` a tick (the last by less)."""
+    change = v_to - v_from
+    ticks = math.ceil(abs(change) / step)
+    return [v_from + math.copysign(min(j * step, abs(change)), change) for j in range(1, ticks + 1)]
+
+
+def trapezoid_speeds(
+    peak: np.ndarray, acceleration: np.ndarray, dt: float, cruise_ticks: int
+) -> np.ndarray:
+    """Per-tick speeds v_k (K, 7): 0 → +peak, cruise, → −peak, cruise, → 0, then rest.
+
+    Each joint changes speed by acceleration·ΔT a tick (the last tick of a ramp by less) and
+    holds ±peak for `cruise_ticks` ticks; it ends where it started. Joints that finish early
+    rest until the slowest one is done.
+
+    Args:
+        peak: Peak speed per joint (7,), signed (the first motion's direction), m/s and rad/s.
+        acceleration: |q̈| of the ramps per joint (7,), m/s² and rad/s².
+        dt: Sample time ΔT, s.
+        cruise_ticks: Ticks at ±peak.
+    """
+    profiles = []
+    for p, a in zip(peak, acceleration, strict=True):
+        step = a * dt
+        profile = _ramp(0.0, p, step) + [p] * cruise_ticks + _ramp(p, -p, step)
+        profile += [-p] * cruise_ticks + _ramp(-p, 0.0, step)
+        profiles.append(profile)
+    speeds = np.zeros((max(len(p) for p in profiles) + 1, len(profiles)))
+    for i, profile in enumerate(profiles):
+        speeds[: len(profile), i] = profile
+    return speeds
+
+
+def planner_commands(
+    q0: np.ndarray, speeds: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The planner's commands (q_k, q̇_k, q̈_k), each (K, 7), for the steps Δq_k = ΔT·v_k (eq. 11).
+
+    Args:
+        q0: Start position, at rest (7,), m and rad.
+        speeds: Mean speeds v_k over each tick (K, 7), m/s and rad/s.
+        dt: Sample time ΔT, s.
+    """
+    q = q0 + dt * np.cumsum(speeds, axis=0)
+    qdd = np.diff(speeds, axis=0, prepend=0.0) / dt
+    return q, speeds.copy(), qdd

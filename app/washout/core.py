@@ -20,10 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
 from app.washout.filters import LinearFilter, low_pass_first_order
-from app.washout.negative_g import G0, compensate_negative_g
+from app.washout.negative_g import compensate_negative_g
 from app.washout.rotational import RotationalChannel
 from app.washout.tilt_coordination import TiltCoordination
 from app.washout.translational import TranslationalChannel

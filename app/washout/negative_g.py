@@ -11,8 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-G0 = 9.80665
-"""Standard gravity, m/s²."""
+from app.constants import G0
 
 
 def cancelled_share(a_lp: Sequence[float], g_A: Sequence[float]) -> float:

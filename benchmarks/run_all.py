@@ -1,0 +1,169 @@
+"""Run every benchmark, one after the other, and write the Markdown table of docs/performance.md.
+
+    .venv/bin/python benchmarks/run_all.py [--quick] [--only SCRIPT ...] [--out docs/performance.md]
+
+Each script runs in its own process (`python benchmarks/<script>.py`, `--quick` passed on); its
+output is echoed and its figure lines (`name = value unit`, benchmarks/_common.py) collected. The
+targets (issue 12, this 2-core machine) are checked against them: the table gives the CPU, the
+date, each figure's target, the measured value and whether it is met or missed, and by how much.
+
+The table is written between the markers `<!-- run_all:begin -->` and `<!-- run_all:end -->` of
+the output file (the text around them, e.g. the notes on how to close a missed target, is kept);
+a new file gets a title and the markers. Exit status: 0 every script ran, 1 one failed (its
+figures are then missing from the table and marked "not measured").
+"""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from _common import FIGURE_LINE, REPO, machine, parser
+
+SCRIPTS = (
+    "flight_tick",
+    "washout_step",
+    "planner_tick",
+    "plant_tick",
+    "bus_hop",
+    "speed_factor",
+    "realtime_lateness",
+    "peak_rss",
+)
+"""Quick micro-benchmarks first; the whole runs (the real-time one most sensitive) after."""
+BEGIN, END = "<!-- run_all:begin -->", "<!-- run_all:end -->"
+
+
+@dataclass(frozen=True)
+class Figure:
+    script: str
+    name: str
+    value: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class Target:
+    figure: str
+    """Name of the figure line it is checked against."""
+    bound: float
+    unit: str
+    at_least: bool = False
+    """True: the figure must be ≥ bound (speed); False: ≤ bound (time, memory, counts)."""
+
+    def text(self) -> str:
+        return f"{'≥' if self.at_least else '≤'} {self.bound:g} {self.unit}".rstrip()
+
+    def verdict(self, value: float) -> str:
+        """'met' or 'missed', with the margin: how far from the bound, absolute and relative."""
+        excess = (self.bound - value) if self.at_least else (value - self.bound)
+        word = "missed by" if excess > 0 else "met, margin"
+        amount = f"{abs(excess):.3g} {self.unit}".rstrip()
+        if self.bound:
+            amount += f" ({abs(excess) / self.bound:.0%})"
+        return f"{word} {amount}"
+
+
+TARGETS = (
+    Target("planner tick median", 150.0, "µs"),
+    Target("planner tick p99", 250.0, "µs"),
+    Target("washout step p99", 50.0, "µs"),
+    Target("plant tick p99", 150.0, "µs"),
+    Target("flight tick p99", 100.0, "µs"),
+    Target("bus hop in-process p99", 50.0, "µs"),
+    Target("bus hop TCP loopback p99", 300.0, "µs"),
+    Target("speed factor overhead threads", 20.0, "×", at_least=True),
+    Target("real-time run completed", 1.0, "", at_least=True),
+    Target("real-time deadline misses", 0.0, "ticks"),
+    Target("real-time lateness p99", 1000.0, "µs"),
+    Target("peak RSS overhead threads process tree", 600.0, "MB"),
+    Target("peak PSS overhead processes process tree", 600.0, "MB"),
+)
+
+
+def run_script(name: str, quick: bool) -> tuple[list[Figure], str | None]:
+    """Run one benchmark, echoing its output; its figures, and an error line if it failed."""
+    cmd = [sys.executable, str(REPO / "benchmarks" / f"{name}.py"), *(["--quick"] if quick else [])]
+    print(f"\n$ {shlex.join(cmd)}", flush=True)
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, text=True)
+    figures, lines = [], []
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        print(line, end="", flush=True)
+        lines.append(line.rstrip("\n"))
+        match = FIGURE_LINE.match(lines[-1])
+        if match:
+            figures.append(Figure(name, match["name"], float(match["value"]),
+                                  match["unit"] or ""))
+    if proc.wait() != 0:
+        last = next((s for s in reversed(lines) if s.strip()), "no output")
+        return figures, f"`{name}` exit status {proc.returncode}: {last}"
+    return figures, None
+
+
+def table(figures: list[Figure], errors: list[str], command: str, wall_s: float,
+          quick: bool) -> str:
+    """The Markdown block: machine, command, targets with verdicts, then every figure."""
+    by_name = {f.name: f for f in figures}
+    out = [BEGIN, ""]
+    out += [f"- {key}: {value}" for key, value in machine().items()]
+    out += [f"- command: `{command}` ({wall_s:.0f} s)"]
+    if quick:
+        out += ["- **--quick: a smoke test of the scripts; these figures measure nothing**"]
+    out += [""]
+    out += ["| figure | target | measured | verdict |", "|---|---|---|---|"]
+    for t in TARGETS:
+        f = by_name.get(t.figure)
+        measured = _value(f) if f else "—"
+        verdict = t.verdict(f.value) if f else "not measured"
+        out.append(f"| {t.figure} | {t.text()} | {measured} | {verdict} |")
+    out += ["", "Every figure:", "", "| script | figure | value |", "|---|---|---|"]
+    out += [f"| {f.script} | {f.name} | {_value(f)} |" for f in figures]
+    if errors:
+        out += ["", "Failed:", ""] + [f"- {e}" for e in errors]
+    return "\n".join([*out, "", END])
+
+
+def _value(f: Figure) -> str:
+    return f"{f.value:g} {f.unit}".rstrip()
+
+
+def write(path: Path, block: str) -> None:
+    """Put `block` between the markers of `path`, keeping the rest; create the file if needed."""
+    text = path.read_text() if path.is_file() else ""
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + block + rest.split(END, 1)[1]
+    else:
+        text = (text or "# Performance\n\nMeasured by `benchmarks/run_all.py`.\n") + "\n" + block
+        text += "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def main() -> int:
+    p = parser(__doc__)
+    p.add_argument("--only", nargs="+", choices=SCRIPTS, default=list(SCRIPTS),
+                   metavar="SCRIPT", help=f"run these only (of {', '.join(SCRIPTS)})")
+    p.add_argument("--out", type=Path, default=REPO / "docs" / "performance.md")
+    args = p.parse_args()
+    command = shlex.join([".venv/bin/python", "benchmarks/run_all.py", *sys.argv[1:]])
+    t0 = time.perf_counter()
+    figures, errors = [], []
+    for name in (s for s in SCRIPTS if s in args.only):
+        found, error = run_script(name, args.quick)
+        figures += found
+        errors += [error] if error else []
+    block = table(figures, errors, command, time.perf_counter() - t0, args.quick)
+    write(args.out, block)
+    print(f"\nwrote {args.out}\n\n{block}")
+    return 1 if errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,75 @@
+"""Smoke test of benchmarks/: every script runs in its tiny mode (`--quick`) and prints the
+machine header first and its figure lines; run_all writes the table. No timing is asserted."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+BENCHMARKS = REPO / "benchmarks"
+sys.path.insert(0, str(BENCHMARKS))
+
+from _common import FIGURE_LINE  # noqa: E402
+
+FIGURES = {
+    "flight_tick": ["flight tick median", "flight tick p99", "flight tick max"],
+    "washout_step": ["washout step median", "washout step p99"],
+    "planner_tick": ["planner pinocchio terms p99", "planner QP assembly p99",
+                     "planner PIQP scale+solve p99", "planner tick median", "planner tick p99",
+                     "planner same QPs PIQP dense p99", "planner same QPs quadprog p99"],
+    "plant_tick": ["plant tick median", "plant tick p99"],
+    "bus_hop": ["bus hop in-process median", "bus hop in-process p99",
+                "bus hop TCP loopback median", "bus hop TCP loopback p99"],
+    "speed_factor": ["speed factor overhead threads", "start-up overhead threads"],
+    "realtime_lateness": ["real-time run completed", "real-time lateness p50",
+                          "real-time lateness p99", "real-time lateness max",
+                          "real-time deadline misses"],
+    "peak_rss": ["peak RSS overhead threads process tree", "peak PSS overhead threads process tree",
+                 "peak RSS overhead threads largest process"],
+}
+
+
+def run(script: str, *args: str) -> list[str]:
+    proc = subprocess.run([sys.executable, str(BENCHMARKS / f"{script}.py"), *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout.splitlines()
+
+
+def test_every_script_is_smoke_tested() -> None:
+    scripts = {p.stem for p in BENCHMARKS.glob("*.py") if not p.stem.startswith("_")}
+    assert scripts - {"run_all"} == set(FIGURES)
+
+
+@pytest.mark.parametrize("script", sorted(FIGURES))
+def test_script_prints_machine_then_figures(script: str) -> None:
+    lines = run(script, "--quick")
+    assert lines[0].startswith("CPU: ") and len(lines[0]) > len("CPU: ")
+    assert lines[1].startswith("date: 20")
+    figures = {}
+    for line in lines:
+        if match := FIGURE_LINE.match(line):
+            figures[match["name"]] = float(match["value"])
+    missing = [name for name in FIGURES[script] if name not in figures]
+    assert not missing, "\n".join(lines)
+    assert all(v >= 0.0 for v in figures.values()), figures
+
+
+def test_run_all_writes_the_table_between_its_markers(tmp_path: Path) -> None:
+    out = tmp_path / "performance.md"
+    out.write_text("# Performance\n\nnotes before\n\n<!-- run_all:begin -->\nold\n"
+                   "<!-- run_all:end -->\n\nnotes after\n")
+    lines = run("run_all", "--quick", "--only", "washout_step", "bus_hop", "--out", str(out))
+    text = out.read_text()
+    assert text.startswith("# Performance\n\nnotes before\n") and text.endswith("notes after\n")
+    assert "old" not in text and lines[-1] == "<!-- run_all:end -->"
+    rows = {row.split(" | ")[0].lstrip("| "): row for row in text.splitlines()
+            if row.startswith("| ")}
+    assert "met" in rows["washout step p99"] or "missed by" in rows["washout step p99"]
+    assert rows["bus hop TCP loopback p99"].count("µs") == 2
+    assert rows["planner tick p99"].endswith("| not measured |")
+    assert "- CPU: " in text and "- date: 20" in text

@@ -1,0 +1,43 @@
+"""An emergency stop on the control topic during the overhead roll brings the cell to rest within
+the braking time, every joint within its limits."""
+
+from __future__ import annotations
+
+from app import messages as m
+from app.planner.config import PlannerConfig
+from app.robot import load_robot
+from tests.reliability_helpers import (
+    ZERO_VIOLATIONS,
+    assert_braked_to_rest,
+    faulted_run,
+    first_safe_stop_tick,
+    poisoner_and_overrides,
+    violations_from,
+)
+
+STOP_AT_S = 26.0
+
+
+def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
+    poisoner, overrides = poisoner_and_overrides("estop")
+    pressed: list[int] = []
+
+    def on_progress(msg: m.Header) -> None:
+        if not pressed and isinstance(msg, m.PlantState) and msg.t_s >= STOP_AT_S:
+            poisoner.control(m.ControlAction.EMERGENCY_STOP, msg.tick, msg.t_s)
+            pressed.append(msg.tick)
+
+    try:
+        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides),
+                          on_progress=on_progress)  # fmt: skip
+    finally:
+        poisoner.close()
+    assert run.result.safe_stop and not run.result.completed and not run.result.failures
+    data = run.data
+    assert data.stats["planner"].counters.get("safe_stop_reason_emergency_stop") == 1.0
+    assert any(c.action is m.ControlAction.EMERGENCY_STOP for c in data.controls)
+    # the planner stopped within a window of the press (lockstep: the flight leads by W ticks)
+    assert 0 < first_safe_stop_tick(data) - pressed[0] <= 64
+    assert_braked_to_rest(data, load_robot().limits, PlannerConfig().brake_share)
+    after = violations_from(data, first_safe_stop_tick(data) - 1)
+    assert after == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}

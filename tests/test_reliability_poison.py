@@ -1,0 +1,71 @@
+"""Poisoned and random payloads on the real keys of a running pipeline: dropped, counted, unused.
+
+A poisoner session publishes every hostile variant (app.bus.faults.POISON_KINDS) of a valid
+message on the cue, reference, command and state keys once the run is under way; each receiving
+service refuses every one (`invalid`, `dropped`), none reaches a core or the recording, and the
+run completes within the limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app import messages as m
+from app.bus.faults import POISON_KINDS, poisoned_payloads
+from tests.reliability_helpers import ZERO_VIOLATIONS, faulted_run, poisoner_and_overrides
+
+POISON_AT_S = 2.0
+RECEIVERS = {m.Cue: "washout", m.Reference: "planner", m.Command: "plant", m.PlantState: "flight"}
+
+
+def test_every_poison_kind_is_refused_by_decode_or_tick_guard():
+    msg = m.Reference(tick=5, t_s=0.02, stamp_ns=1, p_WH=(1.0, 0.0, 2.0), q_WH=(1.0, 0, 0, 0),
+                      v_WH=(0.0, 0.0, 0.0), omega_WH=(0.0, 0.0, 0.0), f_H=(0.0, 0.0, 9.81))
+    payloads = poisoned_payloads(msg)
+    assert set(payloads) == set(POISON_KINDS)
+    for kind, payload in payloads.items():
+        guard = m.TickGuard()
+        guard.last_tick = msg.tick - 1
+        try:
+            guard.check(m.decode(m.Reference, payload))
+        except m.InvalidMessage:
+            continue
+        raise AssertionError(f"{kind} payload accepted")
+
+
+def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
+    poisoner, overrides = poisoner_and_overrides("poison")
+    latest: dict[type, m.Header] = {}
+    sent = {}
+
+    def on_progress(msg: m.Header) -> None:
+        latest[type(msg)] = msg
+        if sent or msg.t_s < POISON_AT_S or len(latest) < 3:
+            return
+        ref = m.Reference(tick=msg.tick, t_s=msg.t_s, stamp_ns=msg.stamp_ns,
+                          p_WH=(1.0, 0.0, 2.0), q_WH=(1.0, 0.0, 0.0, 0.0), v_WH=(0.0, 0.0, 0.0),
+                          omega_WH=(0.0, 0.0, 0.0), f_H=(0.0, 0.0, 9.81))  # fmt: skip
+        for template in (latest[m.Cue], ref, latest[m.Command], latest[m.PlantState]):
+            sent[type(template)] = poisoner.poison(template)
+        poisoner.put("aircraft/cue", b"")  # an empty sample too
+
+    try:
+        run = faulted_run(tmp_path, "overhead", ("duration_s=5", *overrides),
+                          on_progress=on_progress)  # fmt: skip
+    finally:
+        poisoner.close()
+    sent[m.Cue] += 1
+    assert run.result.completed and not run.result.failures, run.result.failures
+    stats = run.data.stats
+    for cls, service in RECEIVERS.items():
+        assert stats[service].invalid == sent[cls], (service, stats[service])
+        assert stats[service].dropped == sent[cls], (service, stats[service])
+    # nothing hostile reached the recording or the cores' outputs
+    for series in (run.data.cue, run.data.reference, run.data.command, run.data.state):
+        assert np.all(np.diff(series.tick) == 1)
+        for name, values in series.fields.items():
+            if name == "stamp_ns":
+                continue
+            assert np.all(np.isfinite(values)) and np.all(np.abs(values) < 1e9)
+    assert run.metrics["limit_violations"]["plant"] == ZERO_VIOLATIONS
+    assert run.metrics["limit_violations"]["planner"] == ZERO_VIOLATIONS

@@ -1,0 +1,81 @@
+"""Fidelity metrics: Pearson correlation, false cues, the per-channel block of metrics.json."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app.report.metrics import (
+    CHANNELS,
+    compute_metrics,
+    false_cue_intervals,
+    fidelity,
+    pearson,
+)
+from app.report.run_data import RunData, Series
+from app.robot import load_robot
+
+DT = 0.004
+
+
+def _run(f_A: np.ndarray, f_H: np.ndarray) -> RunData:
+    """A run of n ticks whose cue and head IMU differ only in specific force."""
+    n = len(f_A)
+    tick = np.arange(1, n + 1)
+    cue = Series(tick, {"t_s": tick * DT, "f_A": f_A, "omega_A": np.zeros((n, 3))}, {})
+    state = Series(tick, {"f_H": f_H, "omega_H": np.zeros((n, 3))}, {})
+    empty = Series(np.zeros(0, dtype=np.int64), {}, {})
+    return RunData(cue=cue, reference=empty, command=empty, state=state)
+
+
+def test_pearson_of_scaled_shifted_and_inverted_signals() -> None:
+    a = np.sin(np.linspace(0.0, 6.0, 200))
+    assert pearson(a, 3.0 * a + 1.0) == pytest.approx(1.0)
+    assert pearson(a, -a) == pytest.approx(-1.0)
+    assert math.isnan(pearson(a, np.full_like(a, 2.0)))
+
+
+def test_false_cue_needs_opposite_sign_threshold_and_duration() -> None:
+    aircraft = np.ones(100)
+    delivered = np.ones(100)
+    delivered[10:40] = -0.5  # 30 ticks = 0.12 s: a false cue
+    delivered[50:70] = -0.1  # opposite, but under the threshold
+    delivered[80:90] = -0.5  # 10 ticks = 0.04 s: too short
+    assert false_cue_intervals(aircraft, delivered, 0.17, DT, 0.1) == [(10, 40)]
+    assert false_cue_intervals(aircraft, delivered, 0.05, DT, 0.1) == [(10, 40), (50, 70)]
+    assert false_cue_intervals(aircraft, delivered, 0.17, DT, 0.01) == [(10, 40), (80, 90)]
+
+
+def test_fidelity_per_channel() -> None:
+    n = 500
+    f_A = np.zeros((n, 3))
+    f_A[:, 1] = np.sin(np.arange(n) * 0.02)
+    f_A[:, 2] = 9.81
+    f_H = f_A.copy()
+    f_H[:, 1] = -0.5 * f_A[:, 1]  # inverted and scaled: the whole positive half-wave is false
+    block = fidelity(_run(f_A, f_H), 0.17, math.radians(3.0), 0.1)
+    assert set(CHANNELS) <= set(block)
+    assert block["f_y"]["correlation"] == pytest.approx(-1.0)
+    assert block["f_y"]["rms_error"] == pytest.approx(1.5 * np.sqrt(np.mean(f_A[:, 1] ** 2)))
+    assert block["f_y"]["false_cues"]["count"] >= 1
+    assert block["f_z"]["rms_error"] == pytest.approx(0.0)
+    assert block["f_x"]["false_cues"]["count"] == 0
+
+
+def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> None:
+    from app.report.run_data import load_run
+
+    run = load_run(headless_run("lateral_step"))
+    metrics = compute_metrics(run, load_robot().limits, "lateral_step", 1.0)
+    for key in ("scenario", "steps", "sample_time_s", "wall_time_s", "limit_violations", "cue",
+                "tracking", "cell", "solver", "bus", "aircraft"):
+        assert key in metrics
+    assert set(metrics["cell"]) == {"max_abs_roll_deg", "max_abs_pitch_deg", "max_tilt_deg"}
+    f_y = metrics["fidelity"]["f_y"]
+    assert f_y["correlation"] > 0.5
+    strict = compute_metrics(run, load_robot().limits, "lateral_step", 1.0,
+                             force_threshold_mps2=100.0)
+    assert strict["fidelity"]["f_y"]["false_cues"]["count"] == 0
+    assert strict["fidelity"]["thresholds"]["force_mps2"] == 100.0
