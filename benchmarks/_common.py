@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import platform
 import os
+import platform
 import re
 from collections.abc import Sequence
 from pathlib import Path

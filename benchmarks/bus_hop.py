@@ -37,8 +37,15 @@ def command(tick: int) -> m.Command:
     """A real-sized planner command (7 joints, two active constraints)."""
     q = tuple(0.1 * i + 1e-4 * tick for i in range(m.N_JOINTS))
     return m.Command(
-        tick=tick, t_s=0.004 * tick, stamp_ns=time.time_ns(), q=q, qd=q, qdd=q, tau=q,
-        status=m.PlannerStatus.TRACKING, solve_time_us=120.0,
+        tick=tick,
+        t_s=0.004 * tick,
+        stamp_ns=time.time_ns(),
+        q=q,
+        qd=q,
+        qdd=q,
+        tau=q,
+        status=m.PlannerStatus.TRACKING,
+        solve_time_us=120.0,
         active_constraints=("torque[2]", "stop[0]"),
     )
 

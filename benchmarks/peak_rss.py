@@ -54,12 +54,23 @@ def peak_memory(scenario: str, layout: str, overrides: list[str]) -> tuple[float
     """Peaks of the tree's summed RSS and PSS, the largest process's peak RSS (MB), and the wall
     time (s) of one headless run."""
     with tempfile.TemporaryDirectory(prefix="bench-rss-") as out, tempfile.TemporaryFile() as err:
-        cmd = [sys.executable, "-m", "app", "run", str(REPO / "scenarios" / f"{scenario}.toml"),
-               "--headless", "--out", out, "--layout", layout]
+        cmd = [
+            sys.executable,
+            "-m",
+            "app",
+            "run",
+            str(REPO / "scenarios" / f"{scenario}.toml"),
+            "--headless",
+            "--out",
+            out,
+            "--layout",
+            layout,
+        ]
         cmd += [a for o in overrides for a in ("--set", o)]
         t0 = time.perf_counter()
-        child = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL,
-                                 stdout=subprocess.DEVNULL, stderr=err)
+        child = subprocess.Popen(
+            cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err
+        )
         proc = psutil.Process(child.pid)
         peak_rss = peak_pss = 0
         while True:  # wait4: this child's own rusage, its waited-for descendants included
@@ -83,14 +94,17 @@ def peak_memory(scenario: str, layout: str, overrides: list[str]) -> tuple[float
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenario", default="overhead")
-    p.add_argument("--layouts", nargs="+", default=["threads", "processes"],
-                   choices=["threads", "processes"])
+    p.add_argument(
+        "--layouts", nargs="+", default=["threads", "processes"], choices=["threads", "processes"]
+    )
     args = p.parse_args()
     layouts, overrides = args.layouts, []
     if args.quick:
         layouts, overrides = ["threads"], ["duration_s=1.0"]
-    header(f"peak memory of `rms run {args.scenario} --headless` (psutil every {PERIOD_S:g} s; "
-           "wait4 ru_maxrss)")
+    header(
+        f"peak memory of `rms run {args.scenario} --headless` (psutil every {PERIOD_S:g} s; "
+        "wait4 ru_maxrss)"
+    )
     for layout in layouts:
         rss, pss, largest, wall = peak_memory(args.scenario, layout, overrides)
         print(f"{args.scenario} ({layout}): {wall:.1f} s wall including start-up and outputs")

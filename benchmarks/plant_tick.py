@@ -30,8 +30,10 @@ def main() -> None:
     robot = load_robot()
     config = PlantConfig()
     substeps = round(DT / config.timestep_s)
-    header(f"plant tick, dt = {DT * 1e3:g} ms, {substeps} substeps of "
-           f"{config.timestep_s * 1e3:g} ms, {ticks} ticks after {WARMUP} warm-up")
+    header(
+        f"plant tick, dt = {DT * 1e3:g} ms, {substeps} substeps of "
+        f"{config.timestep_s * 1e3:g} ms, {ticks} ticks after {WARMUP} warm-up"
+    )
     plant = Plant(robot, config, DT)
     omega = np.array([1.2, 1.0, 0.9, 0.8, 1.5, 1.4, 1.6])
     trajectory = CosineTrajectory(robot.q_home, 0.2 * robot.limits.qdd_max / omega**2, omega)

@@ -33,33 +33,49 @@ def realtime_run(duration_s: float, layout: str, extra: tuple[str, ...]) -> tupl
     overrides = (f"duration_s={duration_s:g}", *extra)
     scenario = load(path, overrides)
     with tempfile.TemporaryDirectory(prefix="bench-realtime-") as out:
-        result = run_scenario(scenario, RunOptions(realtime=True, layout=layout,
-                                                   out_dir=Path(out), overrides=overrides,
-                                                   scenario_path=path))
+        result = run_scenario(
+            scenario,
+            RunOptions(
+                realtime=True,
+                layout=layout,
+                out_dir=Path(out),
+                overrides=overrides,
+                scenario_path=path,
+            ),
+        )
         if result.failures:
             raise RuntimeError(f"real-time run failed: {result.failures}")
-        return result, compute_metrics(load_run(Path(out)), load_robot().limits, scenario.name,
-                                       result.wall_time_s)
+        return result, compute_metrics(
+            load_run(Path(out)), load_robot().limits, scenario.name, result.wall_time_s
+        )
 
 
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration", type=float, default=60.0, help="simulated = wall seconds")
     p.add_argument("--layout", default="threads", choices=["threads", "processes"])
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="scenario override, as for `rms run`")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scenario override, as for `rms run`",
+    )
     args = p.parse_args()
     duration = 2.0 if args.quick else args.duration
-    header(f"real-time lateness: overhead, ΔT = 4 ms (250 Hz), {duration:g} s, "
-           f"layout {args.layout}")
+    header(
+        f"real-time lateness: overhead, ΔT = 4 ms (250 Hz), {duration:g} s, layout {args.layout}"
+    )
     result, metrics = realtime_run(duration, args.layout, tuple(args.overrides))
     bus = metrics["bus"]
     lateness = bus["flight_lateness"]
     if not lateness:
         raise RuntimeError("the flight service reported no lateness figures")
-    print(f"{metrics['steps']} ticks in {metrics['wall_time_s']:.2f} s wall"
-          + (" (ended by a safe stop: figures cover the ticks before it)"
-             if result.safe_stop else ""))
+    print(
+        f"{metrics['steps']} ticks in {metrics['wall_time_s']:.2f} s wall"
+        + (" (ended by a safe stop: figures cover the ticks before it)" if result.safe_stop else "")
+    )
     figure("real-time run completed", float(result.completed), fmt=".0f")
     figure("real-time ticks flown", metrics["steps"], "ticks", fmt=".0f")
     figure("real-time lateness p50", lateness["us_p50"], "µs")

@@ -89,8 +89,14 @@ def run_script(name: str, quick: bool) -> tuple[list[Figure], str | None]:
     """Run one benchmark, echoing its output; its figures, and an error line if it failed."""
     cmd = [sys.executable, str(REPO / "benchmarks" / f"{name}.py"), *(["--quick"] if quick else [])]
     print(f"\n$ {shlex.join(cmd)}", flush=True)
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, text=True)
+    proc = subprocess.Popen(
+        cmd,
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        text=True,
+    )
     figures, lines = [], []
     assert proc.stdout is not None
     for line in proc.stdout:
@@ -98,16 +104,16 @@ def run_script(name: str, quick: bool) -> tuple[list[Figure], str | None]:
         lines.append(line.rstrip("\n"))
         match = FIGURE_LINE.match(lines[-1])
         if match:
-            figures.append(Figure(name, match["name"], float(match["value"]),
-                                  match["unit"] or ""))
+            figures.append(Figure(name, match["name"], float(match["value"]), match["unit"] or ""))
     if proc.wait() != 0:
         last = next((s for s in reversed(lines) if s.strip()), "no output")
         return figures, f"`{name}` exit status {proc.returncode}: {last}"
     return figures, None
 
 
-def table(figures: list[Figure], errors: list[str], command: str, wall_s: float,
-          quick: bool) -> str:
+def table(
+    figures: list[Figure], errors: list[str], command: str, wall_s: float, quick: bool
+) -> str:
     """The Markdown block: machine, command, targets with verdicts, then every figure."""
     by_name = {f.name: f for f in figures}
     out = [BEGIN, ""]
@@ -148,8 +154,14 @@ def write(path: Path, block: str) -> None:
 
 def main() -> int:
     p = parser(__doc__)
-    p.add_argument("--only", nargs="+", choices=SCRIPTS, default=list(SCRIPTS),
-                   metavar="SCRIPT", help=f"run these only (of {', '.join(SCRIPTS)})")
+    p.add_argument(
+        "--only",
+        nargs="+",
+        choices=SCRIPTS,
+        default=list(SCRIPTS),
+        metavar="SCRIPT",
+        help=f"run these only (of {', '.join(SCRIPTS)})",
+    )
     p.add_argument("--out", type=Path, default=REPO / "docs" / "performance.md")
     args = p.parse_args()
     command = shlex.join([".venv/bin/python", "benchmarks/run_all.py", *sys.argv[1:]])

@@ -24,14 +24,18 @@ from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
 
-def speed(scenario_name: str, layout: str, overrides: tuple[str, ...]) -> tuple[float, float, float]:
+def speed(
+    scenario_name: str, layout: str, overrides: tuple[str, ...]
+) -> tuple[float, float, float]:
     """(simulated s, wall s from start to the last tick, start-up s) of one headless run."""
     path = REPO / "scenarios" / f"{scenario_name}.toml"
     scenario = load(path, overrides)
     with tempfile.TemporaryDirectory(prefix=f"bench-speed-{scenario_name}-") as out:
         t0 = time.perf_counter()
-        result = run_scenario(scenario, RunOptions(layout=layout, out_dir=Path(out),
-                                                   overrides=overrides, scenario_path=path))
+        result = run_scenario(
+            scenario,
+            RunOptions(layout=layout, out_dir=Path(out), overrides=overrides, scenario_path=path),
+        )
         total = time.perf_counter() - t0
     if result.failures or not result.completed:
         raise RuntimeError(f"{scenario_name} ({layout}) did not complete: {result.failures}")
@@ -41,8 +45,9 @@ def speed(scenario_name: str, layout: str, overrides: tuple[str, ...]) -> tuple[
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenarios", nargs="+", default=["dive", "roll", "overhead"])
-    p.add_argument("--layouts", nargs="+", default=["threads", "processes"],
-                   choices=["threads", "processes"])
+    p.add_argument(
+        "--layouts", nargs="+", default=["threads", "processes"], choices=["threads", "processes"]
+    )
     args = p.parse_args()
     scenarios, layouts = args.scenarios, args.layouts
     overrides: tuple[str, ...] = ()
@@ -52,8 +57,10 @@ def main() -> None:
     for name in scenarios:
         for layout in layouts:
             simulated, wall, startup = speed(name, layout, overrides)
-            print(f"{name} ({layout}): {simulated:g} s simulated in {wall:.2f} s wall, "
-                  f"start-up {startup:.2f} s")
+            print(
+                f"{name} ({layout}): {simulated:g} s simulated in {wall:.2f} s wall, "
+                f"start-up {startup:.2f} s"
+            )
             figure(f"speed factor {name} {layout}", simulated / wall, "×")
             figure(f"start-up {name} {layout}", startup, "s", fmt=".2f")
 

@@ -62,5 +62,6 @@ def main() -> None:
         times[i] = clock() - start
     percentiles("washout step", times / 1000.0)
 
+
 if __name__ == "__main__":
     main()

@@ -18,24 +18,46 @@ from _common import FIGURE_LINE  # noqa: E402
 FIGURES = {
     "flight_tick": ["flight tick median", "flight tick p99", "flight tick max"],
     "washout_step": ["washout step median", "washout step p99"],
-    "planner_tick": ["planner pinocchio terms p99", "planner QP assembly p99",
-                     "planner PIQP scale+solve p99", "planner tick median", "planner tick p99",
-                     "planner same QPs PIQP dense p99", "planner same QPs quadprog p99"],
+    "planner_tick": [
+        "planner pinocchio terms p99",
+        "planner QP assembly p99",
+        "planner PIQP scale+solve p99",
+        "planner tick median",
+        "planner tick p99",
+        "planner same QPs PIQP dense p99",
+        "planner same QPs quadprog p99",
+    ],
     "plant_tick": ["plant tick median", "plant tick p99"],
-    "bus_hop": ["bus hop in-process median", "bus hop in-process p99",
-                "bus hop TCP loopback median", "bus hop TCP loopback p99"],
+    "bus_hop": [
+        "bus hop in-process median",
+        "bus hop in-process p99",
+        "bus hop TCP loopback median",
+        "bus hop TCP loopback p99",
+    ],
     "speed_factor": ["speed factor overhead threads", "start-up overhead threads"],
-    "realtime_lateness": ["real-time run completed", "real-time lateness p50",
-                          "real-time lateness p99", "real-time lateness max",
-                          "real-time deadline misses"],
-    "peak_rss": ["peak RSS overhead threads process tree", "peak PSS overhead threads process tree",
-                 "peak RSS overhead threads largest process"],
+    "realtime_lateness": [
+        "real-time run completed",
+        "real-time lateness p50",
+        "real-time lateness p99",
+        "real-time lateness max",
+        "real-time deadline misses",
+    ],
+    "peak_rss": [
+        "peak RSS overhead threads process tree",
+        "peak PSS overhead threads process tree",
+        "peak RSS overhead threads largest process",
+    ],
 }
 
 
 def run(script: str, *args: str) -> list[str]:
-    proc = subprocess.run([sys.executable, str(BENCHMARKS / f"{script}.py"), *args], cwd=REPO,
-                          capture_output=True, text=True, timeout=180)
+    proc = subprocess.run(
+        [sys.executable, str(BENCHMARKS / f"{script}.py"), *args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return proc.stdout.splitlines()
 
@@ -61,15 +83,25 @@ def test_script_prints_machine_then_figures(script: str) -> None:
 
 def test_run_all_writes_the_table_between_its_markers(tmp_path: Path) -> None:
     out = tmp_path / "performance.md"
-    out.write_text("# Performance\n\nnotes before\n\n<!-- run_all:begin -->\nold\n"
-                   "<!-- run_all:end -->\n\nnotes after\n")
+    out.write_text(
+        "# Performance\n\nnotes before\n\n<!-- run_all:begin -->\nold\n"
+        "<!-- run_all:end -->\n\nnotes after\n"
+    )
     lines = run("run_all", "--quick", "--only", "washout_step", "bus_hop", "--out", str(out))
     text = out.read_text()
     assert text.startswith("# Performance\n\nnotes before\n") and text.endswith("notes after\n")
-    assert "old" not in text and lines[-1] == "<!-- run_all:end -->"
-    rows = {row.split(" | ")[0].lstrip("| "): row for row in text.splitlines()
-            if row.startswith("| ")}
-    assert "met" in rows["washout step p99"] or "missed by" in rows["washout step p99"]
-    assert rows["bus hop TCP loopback p99"].count("µs") == 2
-    assert rows["planner tick p99"].endswith("| not measured |")
+    assert "\nold\n" not in text and lines[-1] == "<!-- run_all:end -->"
+    rows = {
+        cells[0]: cells
+        for cells in (
+            [c.strip() for c in row.strip("|").split("|")]
+            for row in text.splitlines()
+            if row.startswith("| ")
+        )
+    }
+    target, measured, verdict = rows["bus hop TCP loopback p99"][1:]
+    assert target == "≤ 300 µs" and measured.endswith(" µs") and float(measured.split()[0]) > 0
+    assert verdict.startswith(("met, margin ", "missed by "))
+    assert rows["planner tick p99"][1:] == ["≤ 250 µs", "—", "not measured"]
+    assert "| washout_step | washout step median | " in text
     assert "- CPU: " in text and "- date: 20" in text

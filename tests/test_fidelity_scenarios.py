@@ -9,21 +9,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import read_metrics
 
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.report.run_data import load_run
-from conftest import read_metrics
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
 SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",))
 
 # scenario: {channel: (max RMS error m/s², min Pearson correlation)}, measured values in the docs
 FIDELITY_LIMITS = {
-    "lateral_step": {"f_y": (0.70, 0.60)},
-    "dive": {"f_x": (2.3, 0.50), "f_z": (13.5, 0.30)},
-    "overhead": {"f_y": (3.5, 0.18), "f_z": (4.1, 0.85)},
+    "lateral_step": {"f_y": (0.40, 0.85)},
+    "dive": {"f_x": (2.0, 0.62), "f_z": (13.5, 0.19)},
+    "overhead": {"f_y": (2.3, 0.38), "f_z": (3.8, 0.89)},
 }
-SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.75, "dive": 13.7, "overhead": 5.7}
+SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 4.6}
 
 
 def _cell_roll(run) -> tuple[np.ndarray, np.ndarray]:
@@ -67,8 +67,10 @@ def test_overhead_cell_rolls_over_and_the_pilot_hangs_in_the_straps(headless_run
 @pytest.mark.parametrize("args", SCENARIOS, ids=lambda a: "-".join(a))
 def test_no_limit_violations(headless_run, args: tuple[str, ...]) -> None:
     violations = read_metrics(headless_run(*args))["limit_violations"]
-    assert violations == {side: dict.fromkeys(("position", "velocity", "acceleration", "torque"),
-                                              0) for side in ("planner", "plant")}
+    assert violations == {
+        side: dict.fromkeys(("position", "velocity", "acceleration", "torque"), 0)
+        for side in ("planner", "plant")
+    }
 
 
 @pytest.mark.parametrize("scenario", sorted(FIDELITY_LIMITS))

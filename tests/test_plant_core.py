@@ -39,8 +39,7 @@ def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> No
     traj = trajectory(robot, 0.3)
     plant = Plant(robot, PlantConfig(), DT)
     errors, torques = [], []
-    for k in range(750):
-        q, qd, qdd = traj.sample((k + 1) * DT)
+    for q, qd, qdd in zip(*traj.commands(750, DT), strict=True):
         out = plant.step(q, qd, qdd)
         errors.append(out.q - (q - 0.5 * DT * qd))
         torques.append(out.tau)
@@ -58,7 +57,10 @@ def test_tracks_a_smooth_trajectory_within_the_torque_limits(robot: Robot) -> No
 
 def test_a_planner_stream_at_the_limits_is_measured_within_them(robot: Robot) -> None:
     """Commands per eq. 11 that run every joint at its acceleration limit, and every joint with
-    the room for it at its speed limit (A2 and A3 cannot reach it within their range)."""
+    the room for it at its speed limit (A2 and A3 cannot reach it within their range).
+
+    The joints move one after the other: all of them at their acceleration limits at once would
+    need more than τ_max on A3 and A6, a command the planner never sends (eqs. 12–13)."""
     limits = robot.limits
     cruise = 50  # ticks at the peak speed
     up = limits.q_max - robot.q_home >= robot.q_home - limits.q_min
@@ -68,7 +70,13 @@ def test_a_planner_stream_at_the_limits_is_measured_within_them(robot: Robot) ->
     feasible = 0.5 * limits.qdd_max * (np.sqrt(t**2 + 4 * room / limits.qdd_max) - t)
     peak = np.minimum(limits.qd_max, feasible)
     assert np.sum(peak == limits.qd_max) == 5, f"peaks {peak / limits.qd_max} of q̇_max"
-    speeds = trapezoid_speeds(np.where(up, peak, -peak), limits.qdd_max, DT, cruise)
+    signed = np.where(up, peak, -peak)
+    speeds = np.concatenate(
+        [
+            trapezoid_speeds(np.where(np.arange(7) == i, signed, 0.0), limits.qdd_max, DT, cruise)
+            for i in range(7)
+        ]
+    )
     q, qd, qdd = planner_commands(robot.q_home, speeds, DT)
     assert np.all((limits.q_min < q) & (q < limits.q_max)), "test stream leaves the q range"
     plant = Plant(robot, PlantConfig(), DT)
@@ -104,8 +112,8 @@ def test_without_commands_it_holds_the_start_position(robot: Robot) -> None:
 def test_when_commands_stop_it_brakes_within_the_limits_and_holds(robot: Robot) -> None:
     traj = trajectory(robot, 0.3)
     plant = Plant(robot, PlantConfig(), DT)
-    for k in range(150):  # 0.6 s: every joint is moving
-        out = plant.step(*traj.sample((k + 1) * DT))
+    for command in zip(*traj.commands(150, DT), strict=True):  # 0.6 s: every joint is moving
+        out = plant.step(*command)
     assert np.all(np.abs(out.qd) > 0.01), f"not moving at the stop: {out.qd}"
     speeds, positions = [], []
     for _ in range(250):

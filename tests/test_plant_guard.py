@@ -22,11 +22,20 @@ def setup():
 def test_a_command_at_every_limit_is_accepted(setup) -> None:
     guard, limits, q = setup
     assert guard.accept(limits.q_max, limits.qd_max, -limits.qdd_max, limits.q_max)
-    assert guard.accept(q + limits.qd_max * DT, -limits.qd_max, limits.qdd_max, q)
+    # at the speed limit the reference moves q̇_max·ΔT a tick, to q − ΔT·q̇/2 (eq. 11)
+    assert guard.accept(q + 1.5 * limits.qd_max * DT, limits.qd_max, limits.qdd_max, q)
+    assert guard.accept(q - 1.5 * limits.qd_max * DT, -limits.qd_max, -limits.qdd_max, q)
     assert guard.refused == 0
 
 
-@pytest.mark.parametrize("row", ["q", "qd", "qdd", "step"])
+def test_the_step_is_taken_to_the_half_tick_delayed_command(setup) -> None:
+    guard, limits, q = setup
+    # a step of q̇_max·ΔT at q̇ = −q̇_max puts the reference 1.5·q̇_max·ΔT away
+    assert not guard.accept(q + limits.qd_max * DT, -limits.qd_max, np.zeros(7), q)
+    assert guard.refused == 1
+
+
+@pytest.mark.parametrize("row", ["q", "qd", "qdd", "step", "step at speed"])
 @pytest.mark.parametrize("joint", [0, 3, 6])
 def test_just_beyond_a_limit_is_refused(setup, row: str, joint: int) -> None:
     guard, limits, q = setup
@@ -37,6 +46,10 @@ def test_just_beyond_a_limit_is_refused(setup, row: str, joint: int) -> None:
         q_ref = cmd["q"]
     elif row == "step":
         cmd["q"][joint] += over * limits.qd_max[joint] * DT
+        q_ref = q
+    elif row == "step at speed":
+        cmd["qd"][joint] = limits.qd_max[joint]
+        cmd["q"][joint] += (0.5 + over) * limits.qd_max[joint] * DT
         q_ref = q
     else:
         cmd[row][joint] = -over * getattr(limits, f"{row}_max")[joint]

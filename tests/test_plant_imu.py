@@ -61,7 +61,7 @@ def test_imu_agrees_with_pinocchio_kinematics_of_the_measured_motion(robot: Robo
     omega = np.array([1.2, 1.0, 0.9, 0.8, 1.5, 1.4, 1.6])
     trajectory = CosineTrajectory(robot.q_home, 0.3 * robot.limits.qdd_max / omega**2, omega)
     plant = Plant(robot, PlantConfig(), DT)
-    outs = [plant.step(*trajectory.sample((k + 1) * DT)) for k in range(500)]
+    outs = [plant.step(*command) for command in zip(*trajectory.commands(500, DT), strict=True)]
     qd = np.array([o.qd for o in outs])
     errors, gyro_errors = [], []
     for k in range(1, len(outs) - 1):

@@ -41,11 +41,11 @@ def test_false_cue_needs_opposite_sign_threshold_and_duration() -> None:
     aircraft = np.ones(100)
     delivered = np.ones(100)
     delivered[10:40] = -0.5  # 30 ticks = 0.12 s: a false cue
-    delivered[50:70] = -0.1  # opposite, but under the threshold
-    delivered[80:90] = -0.5  # 10 ticks = 0.04 s: too short
+    delivered[50:80] = -0.1  # opposite, but under the threshold
+    delivered[85:95] = -0.5  # 10 ticks = 0.04 s: too short
     assert false_cue_intervals(aircraft, delivered, 0.17, DT, 0.1) == [(10, 40)]
-    assert false_cue_intervals(aircraft, delivered, 0.05, DT, 0.1) == [(10, 40), (50, 70)]
-    assert false_cue_intervals(aircraft, delivered, 0.17, DT, 0.01) == [(10, 40), (80, 90)]
+    assert false_cue_intervals(aircraft, delivered, 0.05, DT, 0.1) == [(10, 40), (50, 80)]
+    assert false_cue_intervals(aircraft, delivered, 0.17, DT, 0.01) == [(10, 40), (85, 95)]
 
 
 def test_fidelity_per_channel() -> None:
@@ -69,13 +69,25 @@ def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> Non
 
     run = load_run(headless_run("lateral_step"))
     metrics = compute_metrics(run, load_robot().limits, "lateral_step", 1.0)
-    for key in ("scenario", "steps", "sample_time_s", "wall_time_s", "limit_violations", "cue",
-                "tracking", "cell", "solver", "bus", "aircraft"):
+    for key in (
+        "scenario",
+        "steps",
+        "sample_time_s",
+        "wall_time_s",
+        "limit_violations",
+        "cue",
+        "tracking",
+        "cell",
+        "solver",
+        "bus",
+        "aircraft",
+    ):
         assert key in metrics
     assert set(metrics["cell"]) == {"max_abs_roll_deg", "max_abs_pitch_deg", "max_tilt_deg"}
     f_y = metrics["fidelity"]["f_y"]
     assert f_y["correlation"] > 0.5
-    strict = compute_metrics(run, load_robot().limits, "lateral_step", 1.0,
-                             force_threshold_mps2=100.0)
+    strict = compute_metrics(
+        run, load_robot().limits, "lateral_step", 1.0, force_threshold_mps2=100.0
+    )
     assert strict["fidelity"]["f_y"]["false_cues"]["count"] == 0
     assert strict["fidelity"]["thresholds"]["force_mps2"] == 100.0

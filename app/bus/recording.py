@@ -9,7 +9,7 @@ Foxglove Studio and the `mcap` CLI open it as is.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO
 
@@ -52,14 +52,24 @@ class RecordingWriter:
         self._file.close()
 
 
-def read_recording(path: str | Path) -> Iterator[m.Header]:
-    """Every message of a recording, in file order, decoded into its struct."""
+def read_recording(
+    path: str | Path, on_invalid: Callable[[str], None] | None = None
+) -> Iterator[m.Header]:
+    """Every valid message of a recording (a .mcap file or a run directory), in file order.
+
+    A message that does not decode into its struct or fails `messages.validate` is skipped and
+    reported to `on_invalid` with the reason."""
     decoders = {cls.topic: msgspec.json.Decoder(cls) for cls in m.MESSAGE_TYPES}
-    with open(path, "rb") as f:
+    with open(find_recording(path), "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
             decoder = decoders.get(channel.topic)
-            if decoder is not None:
-                yield decoder.decode(message.data)
+            if decoder is None:
+                continue
+            try:
+                yield m.validate(decoder.decode(message.data))
+            except (msgspec.DecodeError, msgspec.ValidationError, m.InvalidMessage) as err:
+                if on_invalid is not None:
+                    on_invalid(f"{channel.topic}: {err}")
 
 
 def find_recording(path: str | Path) -> Path:

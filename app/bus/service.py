@@ -79,7 +79,9 @@ class ServiceShell:
         if cls in m.PIPELINE_TYPES:
             self._guards[cls] = m.TickGuard()
         key = m.key(self.bus.run, cls.topic)
-        self._subscribers.append(self.session.declare_subscriber(key, enqueue))
+        self._subscribers.append(
+            self.session.declare_subscriber(key, zenoh.handlers.Callback(enqueue, indirect=False))
+        )
 
     def receive(self, timeout_s: float | None) -> m.Header | None:
         """Next valid input message, or None after `timeout_s` (None: wait forever) or when a

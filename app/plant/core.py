@@ -125,7 +125,7 @@ class Plant:
         if q_cmd is not None and self._guard.accept(
             q := np.asarray(q_cmd, dtype=float),
             qd := self._zeros if qd_cmd is None else np.asarray(qd_cmd, dtype=float),
-            qdd := self._zeros if qdd_cmd is None else np.asarray(qdd_cmd, dtype=float),
+            self._zeros if qdd_cmd is None else np.asarray(qdd_cmd, dtype=float),
             reference.state[0],
         ):
             reference.follow(q, qd)

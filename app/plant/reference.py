@@ -61,15 +61,15 @@ class JointReference:
         d2 = np.zeros((n + 1, 4))
         d2[:, 2:] = m[2:] * (m[2:] - 1) * s[:, None] ** (m[2:] - 2)
         rows = np.stack([powers, d1 / dt, d2 / dt**2], axis=1).reshape(3 * (n + 1), 4)
-        scale = np.diag([1.0, dt, 1.0, dt])
-        self._weights = rows @ np.linalg.solve(_HERMITE_CONSTRAINTS, scale)  # (3(n + 1), 4)
-        self._ends = np.zeros((4, q0.size))  # rows p0, v0, p1, v1
+        # [p0, ΔT·v0, p1, ΔT·v1] from the rows [p0, v0, q, q̇] with p1 = q − ΔT·q̇/2, v1 = q̇
+        ends = np.array([[1, 0, 0, 0], [0, dt, 0, 0], [0, 0, 1, -0.5 * dt], [0, 0, 0, dt]])
+        self._weights = rows @ np.linalg.solve(_HERMITE_CONSTRAINTS, ends)  # (3(n + 1), 4)
+        self._ends = np.zeros((4, q0.size))  # rows p0, v0, q, q̇
         self._samples = np.zeros((n + 1, 3, q0.size))  # substeps 0…n−1, then the tick's end
         self._flat = self._samples.reshape(3 * (n + 1), q0.size)
         self._samples[:, 0] = q0
         self.substeps = self._samples[:n]
         self.state = self._samples[n]
-        self._half_dt = 0.5 * dt
         self._tau = np.arange(n + 1) * (dt / n)
         self._brake_rate = brake_rate
 
@@ -77,8 +77,7 @@ class JointReference:
         """Interpolate from the current state to (q − ΔT·q̇/2, q̇) at the tick's end (eq. 11)."""
         ends = self._ends
         ends[0:2] = self.state[0:2]
-        np.multiply(qd, -self._half_dt, out=ends[2])
-        ends[2] += q
+        ends[2] = q
         ends[3] = qd
         np.matmul(self._weights, ends, out=self._flat)
 

@@ -4,6 +4,8 @@
 
     q(t) = q_0 + A·(1 − cos ωt),   q̇(t) = A·ω·sin ωt,   q̈(t) = A·ω²·cos ωt
 
+Its `commands` are the planner's commands (eq. 11) for the positions q((k + 1)·ΔT).
+
 `planner_commands` is a command stream as the planner sends it (eq. 11): from the per-tick steps
 Δq_k = ΔT·v_k it commands q_k = q_{k−1} + Δq_k, q̇_k = Δq_k/ΔT, q̈_k = (Δq_k − Δq_{k−1})/ΔT².
 `trapezoid_speeds` gives v_k running each joint at given peak speeds and accelerations.
@@ -47,6 +49,11 @@ class CosineTrajectory:
         qd = self.amplitude * self.omega * np.sin(phase)
         qdd = self.amplitude * self.omega**2 * np.cos(phase)
         return q, qd, qdd
+
+    def commands(self, ticks: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The planner's commands (eq. 11), each (ticks, 7), for q_k = q((k + 1)·ΔT)."""
+        positions = np.array([self.sample((k + 1) * dt)[0] for k in range(ticks)])
+        return planner_commands(self.q0, np.diff(positions, axis=0, prepend=[self.q0]) / dt, dt)
 
 
 def _ramp(v_from: float, v_to: float, step: float) -> list[float]:

@@ -66,20 +66,38 @@ def overview_figure(run: RunData, limits: Limits, title: str) -> Figure:
     for i, axis in enumerate(AXES):
         ax = axes[0, i]
         ax.plot(tc, run.cue["f_A"][:, i], color=AIRCRAFT, label=f"aircraft $f_{{A,{axis}}}$")
-        ax.plot(tr, run.reference["f_H"][:, i], color=REFERENCE, lw=0.8,
-                label=f"washout reference $f_{{H,{axis}}}$")
-        ax.plot(ts, run.state["f_H"][:, i], color=DELIVERED, lw=0.8,
-                label=f"head IMU $f_{{H,{axis}}}$")
+        ax.plot(
+            tr,
+            run.reference["f_H"][:, i],
+            color=REFERENCE,
+            lw=0.8,
+            label=f"washout reference $f_{{H,{axis}}}$",
+        )
+        ax.plot(
+            ts, run.state["f_H"][:, i], color=DELIVERED, lw=0.8, label=f"head IMU $f_{{H,{axis}}}$"
+        )
         _finish(ax, f"$f_{axis}$ (m/s²)", f"specific force, {axis}")
         ax = axes[1, i]
-        ax.plot(tc, np.degrees(run.cue["omega_A"][:, i]), color=AIRCRAFT,
-                label=f"aircraft $\\omega_{{A,{axis}}}$")
-        ax.plot(ts, np.degrees(run.state["omega_H"][:, i]), color=DELIVERED, lw=0.8,
-                label=f"head IMU $\\omega_{{H,{axis}}}$")
+        ax.plot(
+            tc,
+            np.degrees(run.cue["omega_A"][:, i]),
+            color=AIRCRAFT,
+            label=f"aircraft $\\omega_{{A,{axis}}}$",
+        )
+        ax.plot(
+            ts,
+            np.degrees(run.state["omega_H"][:, i]),
+            color=DELIVERED,
+            lw=0.8,
+            label=f"head IMU $\\omega_{{H,{axis}}}$",
+        )
         _finish(ax, f"$\\omega_{axis}$ (°/s)", f"angular velocity, {axis}")
     usage = (
-        ("position", 2 * (run.state["q"] - limits.q_min) / (limits.q_max - limits.q_min) - 1,
-         "position in range (−1 … 1)"),
+        (
+            "position",
+            2 * (run.state["q"] - limits.q_min) / (limits.q_max - limits.q_min) - 1,
+            "position in range (−1 … 1)",
+        ),
         ("speed", run.state["qd"] / limits.qd_max, "$\\dot q / \\dot q_{max}$"),
         ("torque", run.state["tau"] / limits.tau_max, "$\\tau / \\tau_{max}$"),
     )
@@ -106,16 +124,34 @@ def lateral_step_figure(run: RunData) -> Figure:
     _finish(ax, "$f_y$ (m/s²)", "lateral specific force")
     ax = axes[1]
     y0 = run.reference["p_WH"][0, 1]
-    ax.plot(tr, 1000 * (run.reference["p_WH"][:, 1] - y0), color=REFERENCE,
-            label="washout reference $y_{WH}$")
-    ax.plot(ts, 1000 * (run.state["p_WH"][:, 1] - y0), color=DELIVERED, lw=0.8,
-            label="robot head $y_{WH}$")
+    ax.plot(
+        tr,
+        1000 * (run.reference["p_WH"][:, 1] - y0),
+        color=REFERENCE,
+        label="washout reference $y_{WH}$",
+    )
+    ax.plot(
+        ts,
+        1000 * (run.state["p_WH"][:, 1] - y0),
+        color=DELIVERED,
+        lw=0.8,
+        label="robot head $y_{WH}$",
+    )
     _finish(ax, "head position y (mm)", "lateral head displacement from neutral")
     ax = axes[2]
-    ax.plot(tr, cell_roll_pitch_tilt_deg(run.reference["q_WH"])[0], color=REFERENCE,
-            label="washout reference")
-    ax.plot(ts, cell_roll_pitch_tilt_deg(run.state["q_WH"])[0], color=DELIVERED, lw=0.8,
-            label="robot head")
+    ax.plot(
+        tr,
+        cell_roll_pitch_tilt_deg(run.reference["q_WH"])[0],
+        color=REFERENCE,
+        label="washout reference",
+    )
+    ax.plot(
+        ts,
+        cell_roll_pitch_tilt_deg(run.state["q_WH"])[0],
+        color=DELIVERED,
+        lw=0.8,
+        label="robot head",
+    )
     ax.set_xlabel("time (s)")
     _finish(ax, "cell roll (°)", "tilt coordination: cell roll")
     fig.suptitle("Fig. 6: lateral specific-force step")
@@ -128,14 +164,23 @@ def overhead_figure(run: RunData) -> Figure:
     tc, ts = _time(run, "cue"), _time(run, "state")
     ax = axes[0]
     ax.plot(tc, np.degrees(run.cue["euler_rad"][:, 0]), color=AIRCRAFT, label="aircraft roll φ")
-    ax.plot(ts, cell_roll_pitch_tilt_deg(run.state["q_WH"])[0], color=DELIVERED,
-            label="cell roll (head, ZYX)")
+    ax.plot(
+        ts,
+        cell_roll_pitch_tilt_deg(run.state["q_WH"])[0],
+        color=DELIVERED,
+        label="cell roll (head, ZYX)",
+    )
     _finish(ax, "roll (°)", "roll angle")
     for ax, i in ((axes[1], 2), (axes[2], 1)):
         axis = AXES[i]
         ax.plot(tc, run.cue["f_A"][:, i], color=AIRCRAFT, label=f"aircraft $f_{{A,{axis}}}$")
-        ax.plot(ts, run.state["f_H"][:, i], color=DELIVERED, lw=0.8,
-                label=f"delivered (head IMU) $f_{{H,{axis}}}$")
+        ax.plot(
+            ts,
+            run.state["f_H"][:, i],
+            color=DELIVERED,
+            lw=0.8,
+            label=f"delivered (head IMU) $f_{{H,{axis}}}$",
+        )
         ax.axhline(0.0, color="k", lw=0.5)
         _finish(ax, f"$f_{axis}$ (m/s²)", f"specific force, {axis}")
     axes[2].set_xlabel("time (s)")
@@ -183,8 +228,7 @@ def _label(run_dir: Path) -> str:
 SCENARIO_FIGURES: dict[str, tuple[str, Callable[[RunData], Figure]]] = {
     "lateral_step": ("fig6_lateral_step.png", lateral_step_figure),
     "overhead": ("fig8_overhead.png", overhead_figure),
-    "dive": ("fig7_dive.png",
-             lambda run: comparison_figure([run], ["this run"], "Fig. 7: dive")),
+    "dive": ("fig7_dive.png", lambda run: comparison_figure([run], ["this run"], "Fig. 7: dive")),
 }
 """Scenario name → (file name, figure of one run) of the paper's figures."""
 

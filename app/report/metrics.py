@@ -155,19 +155,27 @@ def fidelity(
     aircraft cue (module docstring)."""
     _, aircraft, delivered = cue_channels(run)
     dt = run.sample_time_s
-    out: dict = {"thresholds": {"force_mps2": force_threshold_mps2,
-                                "rate_rad_s": rate_threshold_rad_s,
-                                "min_duration_s": min_duration_s}}
+    out: dict = {
+        "thresholds": {
+            "force_mps2": force_threshold_mps2,
+            "rate_rad_s": rate_threshold_rad_s,
+            "min_duration_s": min_duration_s,
+        }
+    }
     for i, name in enumerate(CHANNELS):
         a, d = aircraft[:, i], delivered[:, i]
         threshold = force_threshold_mps2 if i < 3 else rate_threshold_rad_s
-        lengths = [(e - s) * dt for s, e in false_cue_intervals(a, d, threshold, dt,
-                                                                 min_duration_s)]
+        lengths = [
+            (e - s) * dt for s, e in false_cue_intervals(a, d, threshold, dt, min_duration_s)
+        ]
         out[name] = {
             "rms_error": float(np.sqrt(np.mean((d - a) ** 2))) if len(a) else math.nan,
             "correlation": pearson(a, d) if len(a) > 1 else math.nan,
-            "false_cues": {"count": len(lengths), "total_s": float(sum(lengths)),
-                           "longest_s": float(max(lengths, default=0.0))},
+            "false_cues": {
+                "count": len(lengths),
+                "total_s": float(sum(lengths)),
+                "longest_s": float(max(lengths, default=0.0)),
+            },
         }
     return out
 

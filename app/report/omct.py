@@ -126,14 +126,31 @@ def _robot() -> Robot:
 
 
 def simulate(
-    channel: str, omega: float, dt: float, settle_s: float, window_s: float,
-    washout: WashoutConfig, planner: PlannerConfig, plant: PlantConfig,
+    channel: str,
+    omega: float,
+    dt: float,
+    settle_s: float,
+    window_s: float,
+    washout: WashoutConfig,
+    planner: PlannerConfig,
+    plant: PlantConfig,
 ) -> dict[str, np.ndarray]:
     """Run the cores on one sine and return the fit window's signals by name (module table)."""
     robot = _robot()
-    source = SyntheticCueSource(SyntheticConfig(signals=[SyntheticSignal(
-        channel=channel, shape="sine", amplitude=amplitude(channel, omega),
-        duration_s=settle_s + window_s + 1.0, frequency_rad_s=omega)]), dt)
+    source = SyntheticCueSource(
+        SyntheticConfig(
+            signals=[
+                SyntheticSignal(
+                    channel=channel,
+                    shape="sine",
+                    amplitude=amplitude(channel, omega),
+                    duration_s=settle_s + window_s + 1.0,
+                    frequency_rad_s=omega,
+                )
+            ]
+        ),
+        dt,
+    )
     wash = Washout(washout, dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
     plan = Planner(robot, planner, dt)
     robot_plant = Plant(robot, plant, dt)
@@ -152,12 +169,20 @@ def simulate(
             f_A[i], w_A[i], euler[i] = cue.f_A, cue.omega_A, cue.euler_rad
             f_H[i], w_H[i], q_WH[i] = out.f_H, out.omega_H, out.q_WH
     roll, pitch, _ = cell_roll_pitch_tilt_deg(q_WH)
-    signals = {"t": (first + 1 + np.arange(rows)) * dt, "phi_A": euler[:, 0],
-               "theta_A": euler[:, 1], "phi_cell": np.radians(roll),
-               "theta_cell": -np.radians(pitch)}
+    signals = {
+        "t": (first + 1 + np.arange(rows)) * dt,
+        "phi_A": euler[:, 0],
+        "theta_A": euler[:, 1],
+        "phi_cell": np.radians(roll),
+        "theta_cell": -np.radians(pitch),
+    }
     for i, axis in enumerate("xyz"):
-        signals |= {f"f_A_{axis}": f_A[:, i], f"omega_A_{axis}": w_A[:, i],
-                    f"f_H_{axis}": f_H[:, i], f"omega_H_{axis}": w_H[:, i]}
+        signals |= {
+            f"f_A_{axis}": f_A[:, i],
+            f"omega_A_{axis}": w_A[:, i],
+            f"f_H_{axis}": f_H[:, i],
+            f"omega_H_{axis}": w_H[:, i],
+        }
     return signals
 
 
@@ -170,10 +195,18 @@ def _run_one(job: tuple) -> list[OmctResult]:
             continue
         t, u, y = signals["t"], signals[u_name], signals[y_name]
         h = describing_function(t, u, y, omega)
-        results.append(OmctResult(
-            test=name, input_channel=channel, frequency_rad_s=omega, gain=abs(h),
-            phase_deg=math.degrees(math.atan2(h.imag, h.real)), unit=unit,
-            amplitude_in=abs(fit_phasor(t, u, omega)), amplitude_out=abs(fit_phasor(t, y, omega))))
+        results.append(
+            OmctResult(
+                test=name,
+                input_channel=channel,
+                frequency_rad_s=omega,
+                gain=abs(h),
+                phase_deg=math.degrees(math.atan2(h.imag, h.real)),
+                unit=unit,
+                amplitude_in=abs(fit_phasor(t, u, omega)),
+                amplitude_out=abs(fit_phasor(t, y, omega)),
+            )
+        )
     return results
 
 
@@ -191,8 +224,11 @@ def run_omct(
 ) -> list[OmctResult]:
     """Every test of `channels` at every frequency, sorted by test and frequency."""
     configs = (washout or WashoutConfig(), planner or PlannerConfig(), plant or PlantConfig())
-    jobs = [(c, w, dt, *windows(w, settle_periods, min_window_s), configs)
-            for c in channels for w in frequencies_rad_s]
+    jobs = [
+        (c, w, dt, *windows(w, settle_periods, min_window_s), configs)
+        for c in channels
+        for w in frequencies_rad_s
+    ]
     jobs.sort(key=lambda job: -(job[3] + job[4]))  # longest first: the pool finishes together
     workers = workers or os.cpu_count() or 1
     if workers == 1:
@@ -228,8 +264,9 @@ def bode_plot(results: list[OmctResult], path: Path) -> Path:
         rs = [r for r in results if r.test == r_name]
         column = 0 if TESTS[r_name][3] == "1" else 1
         w = [r.frequency_rad_s for r in rs]
-        axes[0, column].loglog(w, [r.gain for r in rs], "o-", ms=3,
-                               label=f"{r_name} [{rs[0].unit}]")
+        axes[0, column].loglog(
+            w, [r.gain for r in rs], "o-", ms=3, label=f"{r_name} [{rs[0].unit}]"
+        )
         axes[1, column].semilogx(w, [r.phase_deg for r in rs], "o-", ms=3, label=r_name)
     for column, title in enumerate(("direct responses", "cross-couplings")):
         axes[0, column].set_title(f"OMCT {title}")

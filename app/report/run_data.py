@@ -13,7 +13,7 @@ import msgspec
 import numpy as np
 
 from app import messages as m
-from app.bus.recording import find_recording, read_recording
+from app.bus.recording import read_recording
 
 
 @dataclass
@@ -64,7 +64,7 @@ def load_run(path: str | Path) -> RunData:
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
-    for msg in read_recording(find_recording(path)):
+    for msg in read_recording(path):
         if isinstance(msg, m.ServiceStats):
             stats[msg.service] = msg
         elif isinstance(msg, m.Control):

@@ -15,11 +15,10 @@ import bisect
 import time
 from pathlib import Path
 
-import msgspec
 import viser
-from mcap.reader import make_reader
 
-from app.messages import BY_TOPIC, Control, Header, InvalidMessage, validate
+from app.bus.recording import find_recording, read_recording
+from app.messages import Control, Header, ServiceStats
 from app.viewer.core import DrawLoop, ViewerCore
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
@@ -29,29 +28,24 @@ class Recording:
     """The messages of one MCAP file by type, each list sorted by time (log_time, ns)."""
 
     def __init__(self, path: str | Path):
-        path = Path(path)
-        if path.is_dir():
-            path = path / "run.mcap"
-        self.path = path
+        self.path = find_recording(path)
         self.times_ns: dict[type, list[int]] = {}
         self.messages: dict[type, list[Header]] = {}
         self.dropped = 0
-        with path.open("rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-                cls = BY_TOPIC.get(channel.topic)
-                if cls is None or cls is Control:
-                    continue
-                try:
-                    msg = validate(msgspec.json.decode(message.data, type=cls))
-                except (msgspec.DecodeError, msgspec.ValidationError, InvalidMessage):
-                    self.dropped += 1
-                    continue
-                self.times_ns.setdefault(cls, []).append(message.log_time)
-                self.messages.setdefault(cls, []).append(msg)
+        for msg in sorted(
+            read_recording(self.path, on_invalid=self._count_invalid), key=lambda msg: msg.t_s
+        ):
+            if isinstance(msg, Control | ServiceStats):
+                continue
+            self.times_ns.setdefault(type(msg), []).append(round(msg.t_s * 1e9))
+            self.messages.setdefault(type(msg), []).append(msg)
         all_times = [t for times in self.times_ns.values() for t in (times[0], times[-1])]
         if not all_times:
             raise ValueError(f"{path}: no messages of a known topic")
         self.start_s, self.end_s = min(all_times) * 1e-9, max(all_times) * 1e-9
+
+    def _count_invalid(self, _reason: str) -> None:
+        self.dropped += 1
 
     def at(self, t_s: float) -> list[Header]:
         """The newest message of each type logged at or before `t_s` (s)."""

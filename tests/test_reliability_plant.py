@@ -1,0 +1,93 @@
+"""The plant service alone on the bus, fed by a poisoner playing the planner.
+
+Its own guard refuses and counts commands outside the limits (never follows them), and when the
+planner's liveliness token vanishes it brakes within its limits and holds position."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from app import messages as m
+from app.bus.faults import Poisoner
+from app.robot import load_robot
+from app.runtime import free_port, run_service
+from tests.reliability_helpers import REPO
+from app.scenario import load
+
+JOINT = 1  # A1
+RAMP_TICKS = 100
+
+
+def _command(tick: int, dt: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> m.Command:
+    zeros = (0.0,) * 7
+    return m.Command(tick=tick, t_s=tick * dt, stamp_ns=time.time_ns(), q=tuple(q), qd=tuple(qd),
+                     qdd=tuple(qdd), tau=zeros, status=m.PlannerStatus.TRACKING,
+                     solve_time_us=0.0, active_constraints=())  # fmt: skip
+
+
+def _wait_for(predicate, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.02)
+
+
+def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
+    port = free_port()
+    scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
+    plant_bus = scenario.bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    service = threading.Thread(target=run_service, args=("plant", scenario, plant_bus, False))
+    service.start()
+    poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}))
+    states: list[m.PlantState] = []
+    sub = poisoner.session.declare_subscriber(
+        m.key("plantonly", "plant/state"),
+        lambda s: states.append(m.decode(m.PlantState, s.payload.to_bytes())),
+    )
+    robot = load_robot()
+    limits, dt = robot.limits, scenario.sample_time_s
+    try:
+        _wait_for(lambda: any(r.ok is not None for r in poisoner.session.liveliness().get(
+            m.key("plantonly", "alive/plant"), timeout=1.0)))  # fmt: skip
+        poisoner.pretend_alive("planner")
+        q0 = robot.q_home.copy()
+        a = np.zeros(7)
+        a[JOINT] = 0.5 * limits.qdd_max[JOINT]
+        for k in range(1, RAMP_TICKS + 1):  # accelerate A1 from rest
+            t = k * dt
+            poisoner.publish(_command(k, dt, q0 + 0.5 * a * t * t, a * t, a))
+        q, qd = q0 + 0.5 * a * (RAMP_TICKS * dt) ** 2, a * RAMP_TICKS * dt
+        beyond = [q.copy(), q.copy(), q.copy(), q.copy()]
+        beyond[0][JOINT] = limits.q_max[JOINT] + 0.1  # past the hardware stop
+        beyond[1][JOINT] += 10 * limits.qd_max[JOINT] * dt  # a jump no speed could make
+        hostile = [
+            _command(RAMP_TICKS + 1, dt, beyond[0], qd, a),
+            _command(RAMP_TICKS + 2, dt, beyond[1], qd, a),
+            _command(RAMP_TICKS + 3, dt, beyond[2], 2 * limits.qd_max, a),
+            _command(RAMP_TICKS + 4, dt, beyond[3], qd, 3 * limits.qdd_max),
+        ]
+        for cmd in hostile:
+            poisoner.publish(cmd)
+        _wait_for(lambda: states and states[-1].tick >= RAMP_TICKS + len(hostile))
+        assert states[-1].refused_commands == len(hostile)
+        n_before = len(states)
+        poisoner.pretend_death()  # the planner is gone: the plant must brake and hold
+        _wait_for(lambda: len(states) > n_before + 150)
+        poisoner.control(m.ControlAction.STOP)
+        service.join(timeout=10.0)
+        assert not service.is_alive()
+    finally:
+        sub.undeclare()
+        poisoner.close()
+    q_meas = np.array([s.q for s in states])
+    qd_meas = np.array([s.qd for s in states])
+    assert np.all((q_meas >= limits.q_min) & (q_meas <= limits.q_max))
+    assert np.all(np.abs(qd_meas) <= limits.qd_max)
+    assert q_meas[:, JOINT].max() < q[JOINT] + 0.5 * qd[JOINT] ** 2 / limits.qdd_max[JOINT] + 0.01
+    held = q_meas[-50:]
+    assert np.all(np.abs(qd_meas[-50:]) < 1e-3)  # at rest
+    assert np.ptp(held, axis=0).max() < 1e-4  # and holding position
+    assert held[-1, JOINT] > q0[JOINT] + 0.5 * (q[JOINT] - q0[JOINT])  # where it was, not home
