@@ -54,15 +54,17 @@ class Target:
     unit: str
     at_least: bool = False
     """True: the figure must be ≥ bound (speed); False: ≤ bound (time, memory, counts)."""
+    label: str = ""
+    """What the target column says, when `≤ bound unit` would not say it well."""
 
     def text(self) -> str:
-        return f"{'≥' if self.at_least else '≤'} {self.bound:g} {self.unit}".rstrip()
+        return self.label or f"{'≥' if self.at_least else '≤'} {self.bound:g} {self.unit}".rstrip()
 
     def verdict(self, value: float) -> str:
         """'met' or 'missed', with the margin: how far from the bound, absolute and relative."""
         excess = (self.bound - value) if self.at_least else (value - self.bound)
         word = "missed by" if excess > 0 else "met, margin"
-        amount = f"{abs(excess):.3g} {self.unit}".rstrip()
+        amount = f"{abs(excess):.4g} {self.unit}".rstrip()
         if self.bound:
             amount += f" ({abs(excess) / self.bound:.0%})"
         return f"{word} {amount}"
@@ -77,7 +79,7 @@ TARGETS = (
     Target("bus hop in-process p99", 50.0, "µs"),
     Target("bus hop TCP loopback p99", 300.0, "µs"),
     Target("speed factor overhead threads", 20.0, "×", at_least=True),
-    Target("real-time run completed", 1.0, "", at_least=True),
+    Target("real-time run completed", 1.0, "", at_least=True, label="1 (60 s, no safe stop)"),
     Target("real-time deadline misses", 0.0, "ticks"),
     Target("real-time lateness p99", 1000.0, "µs"),
     Target("peak RSS overhead threads process tree", 600.0, "MB"),

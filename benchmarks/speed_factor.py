@@ -3,7 +3,9 @@
 Runs each scenario headless (lockstep, every service over real Zenoh) in both layouts, 'threads'
 (one process, one shared session) and 'processes' (one process per service, TCP loopback), and
 prints simulated s / wall s, the wall time counted from `start` to the plant's last tick (as
-metrics.json's `speed_factor`), and the start-up (cores built, services ready) separately.
+metrics.json's `speed_factor`), that wall time per tick (to hold against the sum of the four
+cores' tick times: what the bus, the shells and the scheduling add), and the start-up (cores
+built, services ready) separately.
 Target: overhead ≥ 20× real time.
 
     .venv/bin/python benchmarks/speed_factor.py [--scenarios dive roll overhead]
@@ -26,8 +28,8 @@ from app.scenario import load
 
 def speed(
     scenario_name: str, layout: str, overrides: tuple[str, ...]
-) -> tuple[float, float, float]:
-    """(simulated s, wall s from start to the last tick, start-up s) of one headless run."""
+) -> tuple[int, float, float, float]:
+    """(ticks, simulated s, wall s from start to the last tick, start-up s) of one headless run."""
     path = REPO / "scenarios" / f"{scenario_name}.toml"
     scenario = load(path, overrides)
     with tempfile.TemporaryDirectory(prefix=f"bench-speed-{scenario_name}-") as out:
@@ -39,7 +41,7 @@ def speed(
         total = time.perf_counter() - t0
     if result.failures or not result.completed:
         raise RuntimeError(f"{scenario_name} ({layout}) did not complete: {result.failures}")
-    return scenario.duration_s, result.wall_time_s, total - result.wall_time_s
+    return scenario.steps, scenario.duration_s, result.wall_time_s, total - result.wall_time_s
 
 
 def main() -> None:
@@ -56,12 +58,13 @@ def main() -> None:
     header("headless speed factor: simulated s / wall s (from start to the plant's last tick)")
     for name in scenarios:
         for layout in layouts:
-            simulated, wall, startup = speed(name, layout, overrides)
+            steps, simulated, wall, startup = speed(name, layout, overrides)
             print(
                 f"{name} ({layout}): {simulated:g} s simulated in {wall:.2f} s wall, "
                 f"start-up {startup:.2f} s"
             )
             figure(f"speed factor {name} {layout}", simulated / wall, "×")
+            figure(f"wall per tick {name} {layout}", wall / steps * 1e6, "µs", fmt=".0f")
             figure(f"start-up {name} {layout}", startup, "s", fmt=".2f")
 
 

@@ -39,6 +39,11 @@ class PlannerConfig(Config):
     """Anti-windup clamp of each component of the PID integral ∫e dt, m·s (rad·s for rotation)."""
     brake_share: float = Field(0.5, gt=0.0, le=1.0)
     """Braking deceleration q̈_brake of eqs. 22–26 as a share of each joint's q̈_max."""
+    tracking_margin: float = Field(0.005, ge=0.0, lt=0.1)
+    """The planner commands at most (1 − margin) of each speed and acceleration limit, a reserve
+    for the plant's tracking error (measured: ≤ 8e-4 of q̇_max), dimensionless share."""
+    position_margin: float = Field(1e-3, ge=0.0, le=0.05)
+    """The planner keeps each joint this far inside its range, m or rad (plant tracking reserve)."""
     torque_margin: float = Field(0.005, ge=0.0, lt=0.2)
     """The QP keeps the predicted motor torque within (1 − margin)·τ_max, a reserve for the
     one-tick lag of M, N, G in eqs. 12–14, dimensionless share."""

@@ -32,6 +32,7 @@ torque, counterbalance removed) of the commanded acceleration at the state it st
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -52,7 +53,7 @@ from app.planner.solve import QpSolver, stack_criteria
 from app.planner.state import TickState
 
 if TYPE_CHECKING:
-    from app.robot import Robot
+    from app.robot import Limits, Robot
 
 
 @dataclass
@@ -89,7 +90,7 @@ class Planner:
     def __init__(
         self, robot: Robot, config: PlannerConfig, dt: float, q0: np.ndarray | None = None
     ) -> None:
-        limits = robot.limits
+        limits = _planning_limits(robot.limits, config)
         n = robot.pin_model.nv
         if not (np.isfinite(dt) and 0.0 < dt <= 0.1):
             raise PlannerError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
@@ -273,3 +274,15 @@ class Planner:
             active_constraints=active,
             solve_time_us=(time.perf_counter() - t0) * 1e6,
         )
+
+
+def _planning_limits(limits: Limits, config: PlannerConfig) -> Limits:
+    """The robot's limits less the planner's reserve for the plant's tracking error."""
+    keep = 1.0 - config.tracking_margin
+    return dataclasses.replace(
+        limits,
+        q_min=limits.q_min + config.position_margin,
+        q_max=limits.q_max - config.position_margin,
+        qd_max=keep * limits.qd_max,
+        qdd_max=keep * limits.qdd_max,
+    )
