@@ -110,6 +110,37 @@ def build_parser() -> argparse.ArgumentParser:
         "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
     )
 
+    report = sub.add_parser("report", help="write the report figures of one or more runs")
+    report.add_argument(
+        "run_dirs",
+        nargs="+",
+        type=Path,
+        metavar="RUN_DIR",
+        help="run directories (from rms run --out); two runs of one scenario "
+        "also get a comparison figure (e.g. Fig. 7)",
+    )
+    report.add_argument(
+        "--out", type=Path, metavar="DIR", help="write here (default: into each run directory)"
+    )
+
+    omct = sub.add_parser(
+        "omct",
+        help="objective motion cueing test (ICAO 9625 Attachment F "
+        "style): gain and phase per channel",
+    )
+    omct.add_argument(
+        "--out",
+        type=Path,
+        default=Path("omct"),
+        metavar="DIR",
+        help="where omct.csv, omct.json and omct_bode.png go (default omct/)",
+    )
+    omct.add_argument(
+        "--quick",
+        action="store_true",
+        help="3 frequencies of p and f_y only (seconds instead of minutes)",
+    )
+
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
     return parser
@@ -177,11 +208,35 @@ def cmd_view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    for run_dir in args.run_dirs:
+        if not (run_dir / "run.mcap").is_file():
+            raise UsageError(
+                f"rms report: {run_dir}: not a run directory (no run.mcap; make one with "
+                "rms run SCENARIO --out DIR)"
+            )
+    from app.report.figures import write_report
+
+    for path in write_report(args.run_dirs, args.out):
+        print(path)
+    return EXIT_OK
+
+
+def cmd_omct(args: argparse.Namespace) -> int:
+    from app.report.omct import omct_command
+
+    for path in omct_command(args.out, quick=args.quick):
+        print(path)
+    return EXIT_OK
+
+
 COMMANDS = {
     "check": cmd_check,
     "run": cmd_run,
     "service": cmd_service,
     "view": cmd_view,
+    "report": cmd_report,
+    "omct": cmd_omct,
     "test": cmd_test,
 }
 

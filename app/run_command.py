@@ -69,11 +69,17 @@ def run_command(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def run_labels(scenario: str, overrides: list[str] | tuple[str, ...]) -> dict:
+    """What metrics.json says about how the run was made: its overrides, and a legend label."""
+    return {
+        "overrides": list(overrides),
+        "label": f"{scenario} ({', '.join(overrides)})" if overrides else scenario,
+    }
+
+
 def _write_figures(out: Path) -> None:
-    try:
-        from app.report.figures import write_run_figures
-    except ImportError:  # the report module is optional until it lands
-        return
+    from app.report.figures import write_run_figures
+
     write_run_figures(out)
 
 

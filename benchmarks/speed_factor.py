@@ -4,8 +4,10 @@ Runs each scenario headless (lockstep, every service over real Zenoh) in both la
 (one process, one shared session) and 'processes' (one process per service, TCP loopback), and
 prints simulated s / wall s, the wall time counted from `start` to the plant's last tick (as
 metrics.json's `speed_factor`), that wall time per tick (to hold against the sum of the four
-cores' tick times: what the bus, the shells and the scheduling add), and the start-up (cores
-built, services ready) separately.
+cores' tick times: what the bus, the shells and the scheduling add), the CPU time per tick of
+every process of the run (start-up included: in layout 'processes' each service process's
+imports and core build count too), and the start-up (cores built, services ready) separately.
+In one process the first run also pays one-time loads that later runs reuse.
 Target: overhead ≥ 20× real time.
 
     .venv/bin/python benchmarks/speed_factor.py [--scenarios dive roll overhead]
@@ -16,8 +18,10 @@ Target: overhead ≥ 20× real time.
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from _common import REPO, figure, header, parser
@@ -26,22 +30,39 @@ from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
 
-def speed(
-    scenario_name: str, layout: str, overrides: tuple[str, ...]
-) -> tuple[int, float, float, float]:
-    """(ticks, simulated s, wall s from start to the last tick, start-up s) of one headless run."""
+@dataclass(frozen=True)
+class HeadlessRun:
+    ticks: int
+    simulated_s: float
+    wall_s: float
+    """From `start` to the plant's last tick."""
+    startup_s: float
+    """Cores built and services ready, before `start`."""
+    cpu_s: float
+    """CPU time (user + system) of this process and its service processes, start-up included."""
+
+
+def cpu_s() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def speed(scenario_name: str, layout: str, overrides: tuple[str, ...]) -> HeadlessRun:
+    """One headless run of scenarios/<scenario_name>.toml, timed."""
     path = REPO / "scenarios" / f"{scenario_name}.toml"
     scenario = load(path, overrides)
     with tempfile.TemporaryDirectory(prefix=f"bench-speed-{scenario_name}-") as out:
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), cpu_s()
         result = run_scenario(
             scenario,
             RunOptions(layout=layout, out_dir=Path(out), overrides=overrides, scenario_path=path),
         )
-        total = time.perf_counter() - t0
+        total, cpu = time.perf_counter() - t0, cpu_s() - cpu0
     if result.failures or not result.completed:
         raise RuntimeError(f"{scenario_name} ({layout}) did not complete: {result.failures}")
-    return scenario.steps, scenario.duration_s, result.wall_time_s, total - result.wall_time_s
+    return HeadlessRun(
+        scenario.steps, scenario.duration_s, result.wall_time_s, total - result.wall_time_s, cpu
+    )
 
 
 def main() -> None:
@@ -58,14 +79,15 @@ def main() -> None:
     header("headless speed factor: simulated s / wall s (from start to the plant's last tick)")
     for name in scenarios:
         for layout in layouts:
-            steps, simulated, wall, startup = speed(name, layout, overrides)
+            run = speed(name, layout, overrides)
             print(
-                f"{name} ({layout}): {simulated:g} s simulated in {wall:.2f} s wall, "
-                f"start-up {startup:.2f} s"
+                f"{name} ({layout}): {run.simulated_s:g} s simulated in {run.wall_s:.2f} s wall, "
+                f"start-up {run.startup_s:.2f} s, CPU {run.cpu_s:.2f} s"
             )
-            figure(f"speed factor {name} {layout}", simulated / wall, "×")
-            figure(f"wall per tick {name} {layout}", wall / steps * 1e6, "µs", fmt=".0f")
-            figure(f"start-up {name} {layout}", startup, "s", fmt=".2f")
+            figure(f"speed factor {name} {layout}", run.simulated_s / run.wall_s, "×")
+            figure(f"wall per tick {name} {layout}", run.wall_s / run.ticks * 1e6, "µs", fmt=".0f")
+            figure(f"CPU per tick {name} {layout}", run.cpu_s / run.ticks * 1e6, "µs", fmt=".0f")
+            figure(f"start-up {name} {layout}", run.startup_s, "s", fmt=".2f")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ import pytest
 from app.report.metrics import compute_metrics
 from app.report.run_data import load_run
 from app.robot import load_robot
+from app.run_command import run_labels
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -46,6 +47,7 @@ def run_headless(
     )
     assert not result.failures, result.failures
     metrics = compute_metrics(load_run(out), load_robot().limits, loaded.name, result.wall_time_s)
+    metrics.update(run_labels(loaded.name, overrides))
     metrics["completed"] = result.completed
     metrics["safe_stop"] = result.safe_stop
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))

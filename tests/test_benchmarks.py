@@ -34,7 +34,12 @@ FIGURES = {
         "bus hop TCP loopback median",
         "bus hop TCP loopback p99",
     ],
-    "speed_factor": ["speed factor overhead threads", "start-up overhead threads"],
+    "speed_factor": [
+        "speed factor overhead threads",
+        "wall per tick overhead threads",
+        "CPU per tick overhead threads",
+        "start-up overhead threads",
+    ],
     "realtime_lateness": [
         "real-time run completed",
         "real-time lateness p50",

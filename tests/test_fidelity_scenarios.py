@@ -20,7 +20,7 @@ SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("ove
 # scenario: {channel: (max RMS error m/s², min Pearson correlation)}, measured values in the docs
 FIDELITY_LIMITS = {
     "lateral_step": {"f_y": (0.40, 0.85)},
-    "dive": {"f_x": (2.0, 0.62), "f_z": (13.5, 0.19)},
+    "dive": {"f_x": (2.2, 0.60), "f_z": (13.3, 0.32)},
     "overhead": {"f_y": (2.3, 0.38), "f_z": (3.8, 0.89)},
 }
 SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 4.6}

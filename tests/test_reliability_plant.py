@@ -23,12 +23,12 @@ RAMP_TICKS = 100
 
 def _command(tick: int, dt: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> m.Command:
     zeros = (0.0,) * 7
-    return m.Command(tick=tick, t_s=tick * dt, stamp_ns=time.time_ns(), q=tuple(q), qd=tuple(qd),
-                     qdd=tuple(qdd), tau=zeros, status=m.PlannerStatus.TRACKING,
+    return m.Command(tick=tick, t_s=tick * dt, stamp_ns=time.time_ns(), q=tuple(q.tolist()), qd=tuple(qd.tolist()),
+                     qdd=tuple(qdd.tolist()), tau=zeros, status=m.PlannerStatus.TRACKING,
                      solve_time_us=0.0, active_constraints=())  # fmt: skip
 
 
-def _wait_for(predicate, timeout_s: float = 60.0) -> None:
+def _wait_for(predicate, timeout_s: float = 30.0) -> None:
     deadline = time.monotonic() + timeout_s
     while not predicate():
         assert time.monotonic() < deadline, "timed out"
@@ -39,7 +39,8 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
     port = free_port()
     scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
     plant_bus = scenario.bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
-    service = threading.Thread(target=run_service, args=("plant", scenario, plant_bus, False))
+    service = threading.Thread(target=run_service, args=("plant", scenario, plant_bus, False),
+                               daemon=True)
     service.start()
     poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}))
     states: list[m.PlantState] = []
@@ -76,12 +77,12 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
         n_before = len(states)
         poisoner.pretend_death()  # the planner is gone: the plant must brake and hold
         _wait_for(lambda: len(states) > n_before + 150)
+    finally:
         poisoner.control(m.ControlAction.STOP)
         service.join(timeout=10.0)
-        assert not service.is_alive()
-    finally:
         sub.undeclare()
         poisoner.close()
+    assert not service.is_alive()
     q_meas = np.array([s.q for s in states])
     qd_meas = np.array([s.qd for s in states])
     assert np.all((q_meas >= limits.q_min) & (q_meas <= limits.q_max))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from app.constants import G0
+from app.flight.cue import quaternion_la
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
 from app.washout.core import Washout, WashoutOutput
@@ -17,7 +18,10 @@ NEUTRAL = np.array([2.0, 0.0, 1.6])
 
 
 def _fly(cue, seconds: float, **config) -> list[tuple[float, WashoutOutput, tuple]]:
-    """Run the washout on cue(t) -> (f_A, euler, euler_rate); q_LA follows from the angles."""
+    """Run the washout on cue(t) -> (f_A, euler, euler_rate); q_LA follows from the angles.
+
+    The angles are the aircraft's (roll right wing down, pitch nose up, heading clockwise), as the
+    flight service sends them; q_LA is built from them the way the flight service builds it."""
     washout = Washout(WashoutConfig(**config), DT, NEUTRAL)
     out = []
     for k in range(int(round(seconds / DT))):
@@ -26,7 +30,7 @@ def _fly(cue, seconds: float, **config) -> list[tuple[float, WashoutOutput, tupl
         out.append(
             (
                 t,
-                washout.step(f_A, (0.0, 0.0, 0.0), quat.from_euler_zyx(*euler), euler, rates),
+                washout.step(f_A, (0.0, 0.0, 0.0), quaternion_la(*euler), euler, rates),
                 euler,
             )
         )
@@ -48,7 +52,7 @@ def _aircraft_roll(rate: float, roll_time_s: float):
 
     def cue(t: float):
         phi = rate * min(t, roll_time_s)
-        g_A = quat.rotate(quat.conjugate(quat.from_euler_zyx(phi, 0.0, 0.0)), (0.0, 0.0, -G0))
+        g_A = quat.rotate(quat.conjugate(tuple(quaternion_la(phi, 0.0, 0.0))), (0.0, 0.0, -G0))
         return tuple(-g for g in g_A), (phi, 0.0, 0.0), (rate if t < roll_time_s else 0.0, 0, 0)
 
     return cue
@@ -164,3 +168,24 @@ def test_reset_returns_to_rest_and_bad_arguments_are_refused() -> None:
         Washout(WashoutConfig(), 0.0, NEUTRAL)
     with pytest.raises(ValueError, match="neutral_p_WH"):
         Washout(WashoutConfig(), DT, np.array([0.0, math.nan, 1.0]))
+
+
+@pytest.mark.parametrize(("axis", "index"), [("pitch up", 1), ("yaw right", 2)])
+def test_pitch_and_yaw_turn_the_cell_the_way_the_aircraft_turns(axis: str, index: int) -> None:
+    """A rate step of the aircraft's pitch (nose up) or heading (to the right): after 0.1 s the
+    cell's reference has turned about the same axis of W as the aircraft about L, with the same
+    sign (nose up and yaw right are turns about −y and −z in the FLU/z-up frames)."""
+    rate = 0.2  # rad/s
+
+    def cue(t: float):
+        euler = [0.0, 0.0, 0.0]
+        rates = [0.0, 0.0, 0.0]
+        euler[index], rates[index] = rate * t, rate
+        return (0.0, 0.0, G0), tuple(euler), tuple(rates)
+
+    t, out, euler = _fly(cue, 0.1)[-1]
+    q_LA = quaternion_la(*euler)
+    component = index + 1  # [w, x, y, z]: y for pitch, z for yaw
+    assert q_LA[component] < -0.005, (axis, q_LA)
+    assert out.q_WH[component] < -0.005, (axis, out.q_WH, "the cell turns the other way")
+    assert out.q_WH[component] == pytest.approx(q_LA[component], rel=0.25), (axis, out.q_WH, q_LA)

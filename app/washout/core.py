@@ -91,15 +91,20 @@ class Washout:
 
         f_A: specific force in A, m/s² (level flight (0, 0, +9.81)); omega_A: body rates in A,
         rad/s (unused: the paper's rotational channel takes the Euler rates); q_LA: attitude
-        [w, x, y, z], A into L; euler_rad: ZYX (roll, pitch, yaw), rad; euler_rate_rad_s: their
-        rates, rad/s.
+        [w, x, y, z], A into L; euler_rad: the aircraft's Euler angles (roll φ right wing down,
+        pitch θ nose up, heading ψ clockwise from north: the FRD/NED convention of the cue, see
+        docs/conventions.md), rad; euler_rate_rad_s: their rates, rad/s.
+
+        The rotational channel works in the FLU/z-up frames of the cell, where the same attitude
+        has the ZYX angles (φ, −θ, −ψ): converted here, once.
         """
         del omega_A
-        f, q_LA, euler, rates = (
-            _floats(f_A),
-            _floats(q_LA),
-            _floats(euler_rad),
-            _floats(euler_rate_rad_s),
+        f, q_LA = _floats(f_A), _floats(q_LA)
+        euler = (float(euler_rad[0]), -float(euler_rad[1]), -float(euler_rad[2]))
+        rates = (
+            float(euler_rate_rad_s[0]),
+            -float(euler_rate_rad_s[1]),
+            -float(euler_rate_rad_s[2]),
         )
         g_A = quat.rotate(quat.conjugate(q_LA), _GRAVITY_L)
         low = self._low_pass.step([*f, *g_A])[:, 0].tolist()

@@ -1,0 +1,71 @@
+"""Soak: real-time overhead flights back to back for a wall-time budget (default 10 minutes).
+
+Each loop is one real-time run of scenarios/overhead.toml (layout 'threads', a fresh bus and
+services each time, the way a lab session repeats the maneuver). Prints the process RSS at the
+start and the end (a leak shows as growth across loops), and per run and in total the deadline
+misses, dropped messages, completion and plant limit violations.
+
+    .venv/bin/python benchmarks/soak.py [--duration-s 600] [--quick]
+
+--quick: a 30 s budget of 10 s flights.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import psutil
+from _common import REPO, figure, header, parser
+
+from app.report.metrics import compute_metrics
+from app.report.run_data import load_run
+from app.robot import load_robot
+from app.runtime import RunOptions, run_scenario
+from app.scenario import load
+
+MB = 1e6
+
+
+def main() -> None:
+    p = parser(__doc__)
+    p.add_argument("--duration-s", type=float, default=600.0, help="wall-time budget, s")
+    args = p.parse_args()
+    budget = 30.0 if args.quick else args.duration_s
+    overrides = ("duration_s=10",) if args.quick else ()
+    header("soak: real-time overhead looped")
+    path = REPO / "scenarios" / "overhead.toml"
+    scenario = load(path, overrides)
+    limits = load_robot().limits
+    me = psutil.Process(os.getpid())
+    rss_start = me.memory_info().rss
+    t0 = time.perf_counter()
+    runs = completed = misses = dropped = violations = 0
+    while time.perf_counter() - t0 < budget:
+        with tempfile.TemporaryDirectory(prefix="rms-soak-") as out:
+            result = run_scenario(scenario, RunOptions(realtime=True, out_dir=Path(out),
+                                                       scenario_path=path, overrides=overrides))
+            metrics = compute_metrics(load_run(out), limits, scenario.name, result.wall_time_s)
+        runs += 1
+        completed += result.completed
+        bus = metrics["bus"]
+        misses += bus["deadline_misses"]
+        dropped += bus["dropped_messages"]
+        violations += sum(metrics["limit_violations"]["plant"].values())
+        print(f"run {runs}: completed {result.completed}, wall {result.wall_time_s:.1f} s, "
+              f"deadline misses {bus['deadline_misses']}, dropped {bus['dropped_messages']}, "
+              f"RSS {me.memory_info().rss / MB:.0f} MB")
+    figure("soak wall time", time.perf_counter() - t0, "s")
+    figure("soak runs", runs, "", ".0f")
+    figure("soak runs completed", completed, "", ".0f")
+    figure("soak RSS start", rss_start / MB, "MB")
+    figure("soak RSS end", me.memory_info().rss / MB, "MB")
+    figure("soak deadline misses", misses, "", ".0f")
+    figure("soak dropped messages", dropped, "", ".0f")
+    figure("soak plant limit violations", violations, "", ".0f")
+
+
+if __name__ == "__main__":
+    main()
