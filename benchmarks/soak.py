@@ -45,8 +45,12 @@ def main() -> None:
     runs = completed = misses = dropped = violations = 0
     while time.perf_counter() - t0 < budget:
         with tempfile.TemporaryDirectory(prefix="rms-soak-") as out:
-            result = run_scenario(scenario, RunOptions(realtime=True, out_dir=Path(out),
-                                                       scenario_path=path, overrides=overrides))
+            result = run_scenario(
+                scenario,
+                RunOptions(
+                    realtime=True, out_dir=Path(out), scenario_path=path, overrides=overrides
+                ),
+            )
             metrics = compute_metrics(load_run(out), limits, scenario.name, result.wall_time_s)
         runs += 1
         completed += result.completed
@@ -54,9 +58,11 @@ def main() -> None:
         misses += bus["deadline_misses"]
         dropped += bus["dropped_messages"]
         violations += sum(metrics["limit_violations"]["plant"].values())
-        print(f"run {runs}: completed {result.completed}, wall {result.wall_time_s:.1f} s, "
-              f"deadline misses {bus['deadline_misses']}, dropped {bus['dropped_messages']}, "
-              f"RSS {me.memory_info().rss / MB:.0f} MB")
+        print(
+            f"run {runs}: completed {result.completed}, wall {result.wall_time_s:.1f} s, "
+            f"deadline misses {bus['deadline_misses']}, dropped {bus['dropped_messages']}, "
+            f"RSS {me.memory_info().rss / MB:.0f} MB"
+        )
     figure("soak wall time", time.perf_counter() - t0, "s")
     figure("soak runs", runs, "", ".0f")
     figure("soak runs completed", completed, "", ".0f")

@@ -94,5 +94,5 @@ def assert_braked_to_rest(data: RunData, limits: Limits, brake_share: float,
     qdd = data.command["qdd"][first:]
     assert np.all(np.abs(qdd) <= limits.qdd_max * (1 + 1e-9))
     # braking never speeds a joint up
-    speed = np.abs(qd[first - 1:]) if first else np.abs(qd)
+    speed = np.abs(qd[first - 1 :]) if first else np.abs(qd)
     assert np.all(np.diff(speed, axis=0) <= 1e-9)

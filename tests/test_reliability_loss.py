@@ -44,8 +44,12 @@ def test_ten_percent_cue_loss_completes_with_losses_counted(tmp_path):
 
 
 def test_delay_burst_beyond_the_watchdog_safe_stops(tmp_path):
-    delay = ("bus.faults.delay_every=500", f"bus.faults.delay_s={HEADLESS_WATCHDOG_S + 1.0}",
-             'bus.faults.services=["planner"]', 'bus.faults.topics=["washout/reference"]')
+    delay = (
+        "bus.faults.delay_every=500",
+        f"bus.faults.delay_s={HEADLESS_WATCHDOG_S + 1.0}",
+        'bus.faults.services=["planner"]',
+        'bus.faults.topics=["washout/reference"]',
+    )
     run = faulted_run(tmp_path, "overhead", ("duration_s=8", *delay))
     assert run.result.safe_stop and not run.result.failures, run.result.failures
     data = run.data

@@ -14,8 +14,8 @@ from app import messages as m
 from app.bus.faults import Poisoner
 from app.robot import load_robot
 from app.runtime import free_port, run_service
-from tests.reliability_helpers import REPO
 from app.scenario import load
+from tests.reliability_helpers import REPO
 
 JOINT = 1  # A1
 RAMP_TICKS = 100
@@ -23,9 +23,11 @@ RAMP_TICKS = 100
 
 def _command(tick: int, dt: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> m.Command:
     zeros = (0.0,) * 7
-    return m.Command(tick=tick, t_s=tick * dt, stamp_ns=time.time_ns(), q=tuple(q.tolist()), qd=tuple(qd.tolist()),
-                     qdd=tuple(qdd.tolist()), tau=zeros, status=m.PlannerStatus.TRACKING,
-                     solve_time_us=0.0, active_constraints=())  # fmt: skip
+    return m.Command(
+        tick=tick, t_s=tick * dt, stamp_ns=time.time_ns(), q=tuple(q.tolist()),
+        qd=tuple(qd.tolist()), qdd=tuple(qdd.tolist()), tau=zeros,
+        status=m.PlannerStatus.TRACKING, solve_time_us=0.0, active_constraints=(),
+    )  # fmt: skip
 
 
 def _wait_for(predicate, timeout_s: float = 30.0) -> None:
@@ -39,8 +41,9 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
     port = free_port()
     scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
     plant_bus = scenario.bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
-    service = threading.Thread(target=run_service, args=("plant", scenario, plant_bus, False),
-                               daemon=True)
+    service = threading.Thread(
+        target=run_service, args=("plant", scenario, plant_bus, False), daemon=True
+    )
     service.start()
     poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}))
     states: list[m.PlantState] = []

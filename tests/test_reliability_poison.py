@@ -19,8 +19,16 @@ RECEIVERS = {m.Cue: "washout", m.Reference: "planner", m.Command: "plant", m.Pla
 
 
 def test_every_poison_kind_is_refused_by_decode_or_tick_guard():
-    msg = m.Reference(tick=5, t_s=0.02, stamp_ns=1, p_WH=(1.0, 0.0, 2.0), q_WH=(1.0, 0, 0, 0),
-                      v_WH=(0.0, 0.0, 0.0), omega_WH=(0.0, 0.0, 0.0), f_H=(0.0, 0.0, 9.81))
+    msg = m.Reference(
+        tick=5,
+        t_s=0.02,
+        stamp_ns=1,
+        p_WH=(1.0, 0.0, 2.0),
+        q_WH=(1.0, 0, 0, 0),
+        v_WH=(0.0, 0.0, 0.0),
+        omega_WH=(0.0, 0.0, 0.0),
+        f_H=(0.0, 0.0, 9.81),
+    )
     payloads = poisoned_payloads(msg)
     assert set(payloads) == set(POISON_KINDS)
     for kind, payload in payloads.items():
