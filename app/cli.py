@@ -242,7 +242,10 @@ COMMANDS = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     try:
+        if argv[:1] == ["test"]:  # everything after `test` goes to pytest, options included
+            return cmd_test(argparse.Namespace(pytest_args=argv[1:]))
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except (UsageError, ScenarioError) as err:

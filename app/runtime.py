@@ -43,6 +43,8 @@ from app.scenario import Scenario
 SERVICES = ("flight", "washout", "planner", "plant")
 STARTUP_TIMEOUT_S = 120.0
 UPSTREAM_GRACE_S = 10.0
+MONITOR_PERIOD_S = 0.02
+"""The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
 
 class RunFailed(Exception):
@@ -164,21 +166,26 @@ def _supervise(
     safe_stop = False
     first_death: float | None = None
     while True:
-        msg = launcher.receive(0.2)
-        if msg is not None and options.on_progress is not None:
-            options.on_progress(msg)
-        if isinstance(msg, m.PlantState):
-            launcher.last_tick = msg.tick
-            if msg.tick >= clock.steps and not safe_stop:
+        latest: dict[type[m.Header], m.Header] = {}
+        for msg in launcher.receive_batch(MONITOR_PERIOD_S):
+            latest[type(msg)] = msg
+            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
+                safe_stop = True
+        for msg in latest.values():
+            if options.on_progress is not None:
+                options.on_progress(msg)
+        state = latest.get(m.PlantState)
+        if state is not None:
+            launcher.last_tick = state.tick
+            if state.tick >= clock.steps and not safe_stop:
                 return True, False
-            for name in [n for n, t in kill.items() if msg.t_s >= t]:
+            for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if w.name == name).kill()
                 del kill[name]
-        elif isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-            safe_stop = True
-            if not any(msg.qd):
-                time.sleep(0.2)  # let the plant settle on the last command and report it
-                return False, True
+        command = latest.get(m.Command)
+        if safe_stop and command is not None and not any(command.qd):
+            time.sleep(0.2)  # let the plant settle on the last command and report it
+            return False, True
         dead = {w.name for w in workers if not w.alive()}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
             return False, safe_stop

@@ -7,7 +7,7 @@ misses, dropped messages, completion and plant limit violations.
 
     .venv/bin/python benchmarks/soak.py [--duration-s 600] [--quick]
 
---quick: a 30 s budget of 10 s flights.
+--quick: one 3 s flight (the smoke test).
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration-s", type=float, default=600.0, help="wall-time budget, s")
     args = p.parse_args()
-    budget = 30.0 if args.quick else args.duration_s
-    overrides = ("duration_s=10",) if args.quick else ()
+    budget = 3.0 if args.quick else args.duration_s
+    overrides = ("duration_s=3",) if args.quick else ()
     header("soak: real-time overhead looped")
     path = REPO / "scenarios" / "overhead.toml"
     scenario = load(path, overrides)

@@ -47,6 +47,15 @@ FIGURES = {
         "real-time lateness max",
         "real-time deadline misses",
     ],
+    "soak": [
+        "soak runs",
+        "soak runs completed",
+        "soak RSS start",
+        "soak RSS end",
+        "soak deadline misses",
+        "soak dropped messages",
+        "soak plant limit violations",
+    ],
     "peak_rss": [
         "peak RSS overhead threads process tree",
         "peak PSS overhead threads process tree",

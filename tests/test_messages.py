@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-import os
+import random
 
 import msgspec
 import pytest
@@ -123,7 +123,7 @@ def test_every_topic_has_one_struct() -> None:
             msgspec.msgpack.encode({**msgspec.structs.asdict(cue()), "f_A": [0.0, 9.81]}),
             "Expected `array` of length 3, got 2",
         ),
-        (os.urandom(64) + b"\xc1", "Cue: "),
+        (random.Random(7).randbytes(64) + b"\xc1", "Cue: "),
         (b"", "Cue: Input data was truncated"),
     ],
 )

@@ -41,3 +41,4 @@ def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
     assert_braked_to_rest(data, load_robot().limits, PlannerConfig().brake_share)
     after = violations_from(data, first_safe_stop_tick(data) - 1)
     assert after == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert run.metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}

@@ -2,10 +2,7 @@
 
 Flight or washout dead: the planner notices at once (its shell wakes on the vanished liveliness
 token; at worst the headless watchdog), brakes every joint to standstill within its limits and
-reports safe_stop; from then on neither the commands nor the plant leave the limits. (Before
-the fault the plant's measured speed may overshoot the planner's speed-limited command by a few
-per cent during the roll — a tracking matter of the plant's controllers, counted by the metrics
-of any overhead run, not a fault effect; positions and torques never leave their limits.)
+reports safe_stop; over the whole run neither the commands nor the plant leave the limits.
 """
 
 from __future__ import annotations
@@ -47,8 +44,6 @@ def test_upstream_killed_during_roll_safe_stops(tmp_path, victim):
     assert_braked_to_rest(data, robot.limits, PlannerConfig().brake_share)
     after = violations_from(data, first_safe_stop_tick(data) - 1)
     assert after == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
-    assert run.metrics["limit_violations"]["planner"] == ZERO_VIOLATIONS
-    whole = run.metrics["limit_violations"]["plant"]
-    assert whole["position"] == whole["torque"] == 0
+    assert run.metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
     # the plant's last state is at rest where the last command put it
     assert np.all(np.abs(data.state["qd"][-1]) < 0.05 * robot.limits.qd_max)

@@ -24,11 +24,18 @@ def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> 
     assert metrics["steps"] == load(REPO / "scenarios" / f"{scenario}.toml").steps
     for side in ("planner", "plant"):
         assert metrics["limit_violations"][side] == {
-            "position": 0, "velocity": 0, "acceleration": 0, "torque": 0
+            "position": 0,
+            "velocity": 0,
+            "acceleration": 0,
+            "torque": 0,
         }, (side, metrics["limit_violations"])
     assert metrics["bus"]["dropped_messages"] == 0, metrics["bus"]
     assert set(metrics["bus"]["services_reporting"]) >= {
-        "flight", "washout", "planner", "plant", "recorder"
+        "flight",
+        "washout",
+        "planner",
+        "plant",
+        "recorder",
     }
 
 
@@ -54,10 +61,29 @@ def test_one_process_per_service_gives_the_same_trajectories(tmp_path: Path, hea
 
 
 def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> None:
+    """A 10 s real-time run reports its lateness and deadline misses. The watchdogs are widened
+    so that the other tests loading both cores do not safe-stop it: this checks the reporting;
+    benchmarks/realtime_lateness.py measures what the machine achieves."""
     done = subprocess.run(
-        [sys.executable, "-m", "app", "run", "scenarios/lateral_step.toml", "--headless",
-         "--realtime", "--out", str(tmp_path)],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-m",
+            "app",
+            "run",
+            "scenarios/lateral_step.toml",
+            "--headless",
+            "--realtime",
+            "--out",
+            str(tmp_path),
+            "--set",
+            "planner.watchdog_s=0.25",
+            "--set",
+            "plant.command_timeout_s=0.25",
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 0, done.stderr[-2000:]
     metrics = read_metrics(tmp_path)

@@ -15,6 +15,8 @@ from app.bus.recording import RecordingWriter
 from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
+BATCH_PERIOD_S = 0.05
+"""The recorder wakes 20 times a second and writes what arrived (see receive_batch)."""
 
 
 def run(shell: ServiceShell, path: Path, clock: RunClock, services: tuple[str, ...]) -> None:
@@ -25,17 +27,16 @@ def run(shell: ServiceShell, path: Path, clock: RunClock, services: tuple[str, .
     stopped_at: float | None = None
     final: set[str] = set()
     try:
-        while stopped_at is None or (final < set(services)):
-            wait = None if stopped_at is None else stopped_at + STATS_GRACE_S - time.monotonic()
-            msg = shell.receive(None if wait is None else max(0.0, wait))
-            if msg is None:
-                break
-            writer.write(msg)
-            if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
-                stopped_at = time.monotonic()
-            elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
-                final.add(msg.service)
-            shell.last_tick = max(shell.last_tick, msg.tick)
+        while stopped_at is None or (
+            final < set(services) and time.monotonic() < stopped_at + STATS_GRACE_S
+        ):
+            for msg in shell.receive_batch(BATCH_PERIOD_S):
+                writer.write(msg)
+                if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
+                    stopped_at = stopped_at or time.monotonic()
+                elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
+                    final.add(msg.service)
+                shell.last_tick = max(shell.last_tick, msg.tick)
         shell.counters.extra["recorded_messages"] = float(writer.count)
         writer.write(shell.stats(shell.last_tick, clock.t_s(shell.last_tick)))
     finally:

@@ -109,6 +109,18 @@ class ServiceShell:
             if msg is not None:
                 return msg
 
+    def receive_batch(self, period_s: float) -> list[m.Header]:
+        """Every valid input that arrived during the next `period_s`, in order.
+
+        For observers that need not wake per message (recorder, launcher): a thread that sleeps
+        while its inbox fills costs the pipeline nothing, one woken per message costs it a GIL
+        hand-off each time."""
+        time.sleep(period_s)
+        batch = []
+        while (msg := self.receive(0.0)) is not None:
+            batch.append(msg)
+        return batch
+
     def _wait_release(self, deadline: float | None) -> bool:
         """Sleep out a fault-injected delay burst; False if `deadline` comes first."""
         wait = self._release_at - time.monotonic()

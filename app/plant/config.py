@@ -16,6 +16,9 @@ class PlantConfig(Config):
     """Damping ratio ζ of each joint's PD loop, dimensionless: K_D,i = 2ζω·M_ii(q_home)."""
     hold_deceleration: float = Field(1.0, gt=0.0, le=1.0)
     """Share of the acceleration limit q̈_max used to brake to standstill on hold, dimensionless."""
+    command_timeout_s: float = Field(0.025, ge=0.001, le=1.0)
+    """Real time: no command for this long and the plant holds (brakes, then holds), s. In
+    lockstep the plant waits for commands and holds only when the planner has vanished."""
     guard_tolerance: float = Field(1e-6, ge=0.0, le=0.01)
     """Relative slack of the command guard on every limit, dimensionless (rounding, not margin)."""
 

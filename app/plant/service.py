@@ -1,7 +1,9 @@
 """Plant service shell: joint command in, measured state and head IMU out.
 
-Without a fresh command (real time: two base periods; lockstep: a vanished planner) the plant
-holds its last accepted position, stepping on the wall clock (DESIGN.md safety rules).
+Without a fresh command (real time: for `plant.command_timeout_s`; lockstep: a vanished planner)
+the plant holds — brakes to standstill within its limits, then holds the position — stepping
+each base period of the wall clock and publishing those states on the following ticks (DESIGN.md
+safety rules). A state carries its command's tick, or the next free tick if held ticks overran it.
 """
 
 from __future__ import annotations
@@ -28,18 +30,24 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
     shell.extra_stats = lambda: {"refused_commands": plant.refused_commands}
     started = False
     tick = 0
+    last_command = time.monotonic()
     while True:
-        hold = started and (clock.realtime or "planner" in shell.vanished)
-        msg = shell.receive(
-            2 * clock.dt if hold else clock.input_timeout_s(clock.dt) if started else None
-        )
+        silent = time.monotonic() - last_command > scenario.plant.command_timeout_s
+        hold = started and ("planner" in shell.vanished or (clock.realtime and silent))
+        if hold:
+            timeout = clock.dt
+        elif started and clock.realtime:
+            timeout = max(0.0, last_command + scenario.plant.command_timeout_s - time.monotonic())
+        else:
+            timeout = None
+        msg = shell.receive(timeout)
         if isinstance(msg, m.Control):
             if msg.action is m.ControlAction.STOP:
                 break
             continue
         if isinstance(msg, m.Command):
-            started = True
-            tick = msg.tick
+            started, last_command = True, time.monotonic()
+            tick = max(msg.tick, tick + 1)  # after held ticks that overran it, the next free one
             out = plant.step(msg.q, msg.qd, msg.qdd)
         elif hold:
             tick += 1
