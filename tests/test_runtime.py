@@ -30,6 +30,9 @@ def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> 
             "torque": 0,
         }, (side, metrics["limit_violations"])
     assert metrics["bus"]["dropped_messages"] == 0, metrics["bus"]
+    # the end of a run is a stop, not a fault: no safe stop, no extra held plant states
+    assert metrics["planner_status_ticks"]["safe_stop"] == 0, metrics["planner_status_ticks"]
+    assert metrics["solver"]["safe_stop_steps"] == 0
     assert set(metrics["bus"]["services_reporting"]) >= {
         "flight",
         "washout",

@@ -10,6 +10,7 @@ also `invalid`. Nothing that fails a check reaches the core. A run's `[bus.fault
 
 from __future__ import annotations
 
+import collections
 import queue
 import time
 from collections.abc import Callable
@@ -23,6 +24,9 @@ from app.bus.config import BusConfig
 from app.bus.faults import ReceiveFaults
 
 STATS_PERIOD_S = 1.0
+STOP_RACE_S = 0.05
+"""How long a service waits for a `stop` message after a peer's token vanished (see
+ServiceShell.stop_arrives) before it treats the peer as lost."""
 LATENCY_WINDOW = 20000
 """Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
 
@@ -49,6 +53,7 @@ class ServiceShell:
         )
         self._faults = ReceiveFaults(bus.faults, name) if bus.faults.active else None
         self._held: tuple[type[m.Header], bytes, int] | None = None
+        self._pending: collections.deque[m.Header] = collections.deque()
         self._release_at = 0.0
         self._guards: dict[type[m.Header], m.TickGuard] = {}
         self._publishers: dict[str, zenoh.Publisher] = {}
@@ -86,6 +91,8 @@ class ServiceShell:
     def receive(self, timeout_s: float | None) -> m.Header | None:
         """Next valid input message, or None after `timeout_s` (None: wait forever) or when a
         service of `wake_on` has vanished."""
+        if self._pending:
+            return self._pending.popleft()
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
             if self._held is None:
@@ -108,6 +115,21 @@ class ServiceShell:
             msg = self._accept(cls, payload, received_ns)
             if msg is not None:
                 return msg
+
+    def stop_arrives(self, within_s: float) -> bool:
+        """True if a `stop` control message arrives within `within_s`.
+
+        A peer's token vanishes when the run is stopped, too, and its vanishing can overtake the
+        stop message: a service asks this before it treats a vanished peer as a fault. Messages
+        received meanwhile are kept for `receive`, in order."""
+        deadline = time.monotonic() + within_s
+        stopped = False
+        while not stopped and (left := deadline - time.monotonic()) > 0.0:
+            msg = self.receive(left)
+            if msg is not None:
+                stopped = isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP
+                self._pending.append(msg)
+        return stopped
 
     def receive_batch(self, period_s: float) -> list[m.Header]:
         """Every valid input that arrived during the next `period_s`, in order.

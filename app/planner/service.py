@@ -14,7 +14,7 @@ import numpy as np
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.service import ServiceShell
+from app.bus.service import STOP_RACE_S, ServiceShell
 from app.planner.core import Planner, PlannerOutput
 from app.robot import load_robot
 from app.scenario import Scenario
@@ -49,6 +49,8 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if halted:
             continue
+        if shell.vanished & UPSTREAM and shell.stop_arrives(STOP_RACE_S):
+            break  # upstream was stopped, not lost
         if msg is None or shell.vanished & UPSTREAM:
             reason = "upstream_vanished" if shell.vanished & UPSTREAM else "watchdog"
             tick, halted = _safe_stop(shell, planner, clock, tick, reason), True

@@ -12,7 +12,7 @@ import time
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.service import ServiceShell
+from app.bus.service import STOP_RACE_S, ServiceShell
 from app.plant.core import Plant, PlantOutput
 from app.robot import load_robot
 from app.scenario import Scenario
@@ -33,6 +33,8 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
     last_command = time.monotonic()
     while True:
         silent = time.monotonic() - last_command > scenario.plant.command_timeout_s
+        if "planner" in shell.vanished and shell.stop_arrives(STOP_RACE_S):
+            break  # the planner was stopped, not lost
         hold = started and ("planner" in shell.vanished or (clock.realtime and silent))
         if hold:
             timeout = clock.dt
