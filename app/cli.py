@@ -80,6 +80,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="let the viewer start, stop and emergency-stop the run",
     )
+    run.add_argument(
+        "--only",
+        metavar="NAME[,NAME]",
+        help="start only these services here (e.g. flight,washout); the others run elsewhere "
+        "with rms service and the run waits for them (docs/runtime.md#two-machines)",
+    )
 
     service = sub.add_parser("service", help="run one service alone, for runs over machines")
     service.add_argument("name", help="flight, washout, planner or plant")

@@ -13,10 +13,11 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
+from app.cli import UsageError
 from app.report.metrics import compute_metrics
 from app.report.run_data import load_run
 from app.robot import load_robot
-from app.runtime import RunOptions, RunResult, StartupError, free_port, run_scenario
+from app.runtime import SERVICES, RunOptions, RunResult, StartupError, free_port, run_scenario
 from app.scenario import Scenario, load
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -24,6 +25,7 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
+    local = _local_services(args.only)
     console = Console(stderr=True)
     viewer = None
     if not args.headless:
@@ -46,6 +48,7 @@ def run_command(args: argparse.Namespace) -> int:
         out_dir=args.out,
         overrides=tuple(args.overrides),
         scenario_path=Path(args.scenario),
+        local=local,
     )
     try:
         result = _run_with_progress(scenario, options, console)
@@ -67,6 +70,19 @@ def run_command(args: argparse.Namespace) -> int:
             print(f"rms: {failure}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _local_services(only: str | None) -> tuple[str, ...]:
+    if only is None:
+        return SERVICES
+    names = tuple(n.strip() for n in only.split(",") if n.strip())
+    unknown = [n for n in names if n not in SERVICES]
+    if unknown or not names:
+        raise UsageError(
+            f"rms run --only {only!r}: unknown service {', '.join(unknown) or '(none given)'} "
+            f"(allowed: {', '.join(SERVICES)})"
+        )
+    return names
 
 
 def run_labels(scenario: str, overrides: list[str] | tuple[str, ...]) -> dict:

@@ -66,6 +66,9 @@ class RunOptions:
     scenario_path: Path | None = None
     on_progress: Callable[[m.Header], None] | None = None
     """Called from the launcher thread with each plant state, cue and command it sees."""
+    local: tuple[str, ...] = SERVICES
+    """The services this launcher starts; the others run elsewhere (`rms service NAME`) and the
+    run waits for their liveliness tokens."""
     kill: dict[str, float] = field(default_factory=dict)
     """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
 
@@ -135,9 +138,10 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             )
         )
         if options.layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in SERVICES]
+            workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
         else:
-            workers += _thread_workers(scenario, clock, session, bus)
+            workers += _thread_workers(scenario, clock, session, bus, options.local)
+        workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
@@ -269,13 +273,17 @@ class _ThreadWorker(_Worker):
 
 
 def _thread_workers(
-    scenario: Scenario, clock: RunClock, session: zenoh.Session, bus: BusConfig
+    scenario: Scenario,
+    clock: RunClock,
+    session: zenoh.Session,
+    bus: BusConfig,
+    names: tuple[str, ...],
 ) -> list[_Worker]:
     cores = {}
-    for name in SERVICES:  # build every core first: a run starts cleanly or not at all
+    for name in names:  # build every core first: a run starts cleanly or not at all
         cores[name] = service_module(name).make_core(scenario, clock)
     workers: list[_Worker] = []
-    for name in SERVICES:
+    for name in names:
         shell = ServiceShell(name, session, bus)
         module, core = service_module(name), cores[name]
         workers.append(
@@ -284,6 +292,29 @@ def _thread_workers(
             )
         )
     return workers
+
+
+class _RemoteWorker(_Worker):
+    """A service started elsewhere: alive while its liveliness token is (seen by `launcher`)."""
+
+    def __init__(self, name: str, launcher: ServiceShell) -> None:
+        self.name = name
+        self._launcher = launcher
+
+    def alive(self) -> bool:
+        return self.name not in self._launcher.vanished
+
+    def join(self, timeout: float) -> None:
+        return None
+
+    def kill(self) -> None:
+        raise RunFailed(f"cannot kill the remote service {self.name}")
+
+    def failures(self) -> list[str]:
+        return []  # its token also vanishes when the run is stopped: _supervise judges deaths
+
+    def startup_error(self) -> str | None:
+        return None
 
 
 class _ProcessWorker(_Worker):

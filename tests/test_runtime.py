@@ -12,6 +12,7 @@ import pytest
 from conftest import REPO, read_metrics, run_headless
 
 from app.report.run_data import load_run
+from app.runtime import RunOptions, free_port, run_scenario
 from app.scenario import load
 
 SHORT = ("duration_s=6",)
@@ -96,3 +97,45 @@ def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> Non
     assert bus["latency_us"]["median"] > 0.0
     assert {"us_p50", "us_p99", "us_max"} <= set(bus["flight_lateness"]), bus
     assert "deadline misses" in done.stdout + done.stderr
+
+
+def test_services_started_elsewhere_join_the_run(tmp_path: Path, headless_run) -> None:
+    """The two-machine layout on one machine: the launcher starts flight and washout and waits;
+    planner and plant come up as `rms service` processes that connect to its endpoint."""
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    path = REPO / "scenarios" / "overhead.toml"
+    overrides = (*SHORT, f'bus.listen=["{endpoint}"]', "bus.run=twomachines")
+    remote = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "app",
+                "service",
+                name,
+                str(path),
+                "--connect",
+                endpoint,
+                "--run",
+                "twomachines",
+                *(a for o in SHORT for a in ("--set", o)),
+            ],
+            cwd=REPO,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for name in ("planner", "plant")
+    ]
+    try:
+        result = run_scenario(
+            load(path, overrides),
+            RunOptions(out_dir=tmp_path, local=("flight", "washout"), scenario_path=path),
+        )
+    finally:
+        codes = [p.wait(timeout=30) for p in remote]
+    assert result.completed and not result.failures, result
+    assert codes == [0, 0], [p.stderr.read().decode()[-500:] for p in remote]
+    np.testing.assert_array_equal(
+        _trajectories(tmp_path)[0], _trajectories(headless_run("overhead", *SHORT))[0]
+    )

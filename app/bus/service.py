@@ -179,7 +179,8 @@ class ServiceShell:
         pub = self._publishers.get(topic)
         if pub is None:
             pub = self.session.declare_publisher(
-                m.key(self.bus.run, topic), express=True,
+                m.key(self.bus.run, topic),
+                express=True,
                 congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE,
             )
@@ -198,8 +199,14 @@ class ServiceShell:
         lat = self._latency_us[:n]
         c = self.counters
         return m.ServiceStats(
-            tick=tick, t_s=t_s, stamp_ns=time.time_ns(), service=self.name, received=c.received,
-            dropped=c.dropped, invalid=c.invalid, deadline_misses=c.deadline_misses,
+            tick=tick,
+            t_s=t_s,
+            stamp_ns=time.time_ns(),
+            service=self.name,
+            received=c.received,
+            dropped=c.dropped,
+            invalid=c.invalid,
+            deadline_misses=c.deadline_misses,
             latency_us_median=float(np.median(lat)) if n else 0.0,
             latency_us_p99=float(np.percentile(lat, 99)) if n else 0.0,
             counters={**c.extra, **self.extra_stats()},
