@@ -71,8 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--layout",
         choices=("threads", "processes"),
-        default="threads",
-        help="threads: one process (default); processes: one per service",
+        default=None,
+        help="threads: one process (default of lockstep runs); processes: one per service "
+        "(default of real-time runs); docs/runtime.md#layouts",
     )
     run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
     run.add_argument(
@@ -88,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     service = sub.add_parser("service", help="run one service alone, for runs over machines")
-    service.add_argument("name", help="flight, washout, planner or plant")
+    service.add_argument("name", help="flight, washout, planner, plant or viewer")
     _add_scenario(service)
     service.add_argument(
         "--connect",
@@ -106,6 +107,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     service.add_argument("--run", default=None, help="run name (topics rms/<run>/...)")
     service.add_argument("--realtime", action="store_true", help="real-time run")
+    service.add_argument("--port", type=int, default=8080, help="viewer: port (default 8080)")
+    service.add_argument("--host", default="127.0.0.1", help="viewer: address to bind")
+    service.add_argument(
+        "--allow-controls", action="store_true", help="viewer: allow start, stop and emergency stop"
+    )
+    service.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
 
     view = sub.add_parser("view", help="replay a recording in the browser viewer")
     view.add_argument(
@@ -176,9 +183,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_service(args: argparse.Namespace) -> int:
     from app.runtime import SERVICES, run_service
 
-    if args.name not in SERVICES:
+    names = (*SERVICES, "viewer")
+    if args.name not in names:
         raise UsageError(
-            f"rms service: unknown service {args.name!r} (allowed: {', '.join(SERVICES)})"
+            f"rms service: unknown service {args.name!r} (allowed: {', '.join(names)})"
         )
     scenario = load(args.scenario, args.overrides)
     update: dict = {"connect": args.connect}
@@ -190,6 +198,11 @@ def cmd_service(args: argparse.Namespace) -> int:
         bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
     except ValidationError as err:
         raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
+    if args.name == "viewer":
+        from app.viewer.service import run_viewer_service
+
+        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.parent_pid)
+        return EXIT_OK
     run_service(args.name, scenario, bus, args.realtime)
     return EXIT_OK
 

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -29,11 +32,7 @@ def run_command(args: argparse.Namespace) -> int:
     console = Console(stderr=True)
     viewer = None
     if not args.headless:
-        from app.viewer.live import start_live_viewer
-
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        viewer_bus = scenario.bus.model_copy(update={"listen": [endpoint], "connect": []})
-        viewer = start_live_viewer(viewer_bus, port=args.port, allow_controls=args.allow_controls)
+        viewer, url, endpoint = _start_viewer(args)
         scenario = scenario.model_copy(
             update={
                 "bus": scenario.bus.model_copy(
@@ -41,10 +40,11 @@ def run_command(args: argparse.Namespace) -> int:
                 )
             }
         )
-        console.print(f"viewer: [bold]{viewer.url}[/bold]")
+        console.print(f"viewer: [bold]{url}[/bold]")
+    realtime = args.realtime or not args.headless
     options = RunOptions(
-        realtime=args.realtime or not args.headless,
-        layout=args.layout,
+        realtime=realtime,
+        layout=args.layout or default_layout(realtime),
         out_dir=args.out,
         overrides=tuple(args.overrides),
         scenario_path=Path(args.scenario),
@@ -55,21 +55,65 @@ def run_command(args: argparse.Namespace) -> int:
     except StartupError as err:
         print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
         return EXIT_USAGE
-    finally:
-        if viewer is not None:
-            viewer.close()
+    except BaseException:
+        _stop(viewer)
+        raise
     metrics = compute_metrics(
         load_run(result.recording), load_robot().limits, scenario.name, result.wall_time_s
     )
+    metrics.update(run_labels(scenario.name, args.overrides))
     if args.out is not None:
         (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         _write_figures(args.out)
     _print_summary(console, scenario, result, metrics)
+    if viewer is not None and sys.stdin.isatty():
+        console.print(f"the viewer stays at [bold]{url}[/bold]; Ctrl-C to quit")
+        try:
+            viewer.wait()
+        except KeyboardInterrupt:
+            pass
+    _stop(viewer)
     if result.failures or not result.completed:
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def default_layout(realtime: bool) -> str:
+    """Lockstep runs are fastest in one process; real-time runs keep their deadlines best with
+    one interpreter per service (figures in docs/runtime.md#layouts)."""
+    return "processes" if realtime else "threads"
+
+
+def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]:
+    """The live viewer as a process of its own (`rms service viewer`): (process, URL, the Zenoh
+    endpoint it listens on for the run to connect to)."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
+           endpoint, "--port", str(args.port), "--parent-pid", str(os.getpid()),
+           *(a for o in args.overrides for a in ("--set", o))]  # fmt: skip
+    if args.allow_controls:
+        cmd.append("--allow-controls")
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    said = []
+    for line in proc.stdout:
+        said.append(line.rstrip())
+        if line.startswith("viewer: "):
+            threading.Thread(target=proc.stdout.read, daemon=True).start()  # keep the pipe open
+            return proc, line.removeprefix("viewer: ").strip(), endpoint
+    proc.wait()
+    raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
+
+
+def _stop(viewer: subprocess.Popen | None) -> None:
+    if viewer is not None and viewer.poll() is None:
+        viewer.terminate()
+        try:
+            viewer.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            viewer.kill()
 
 
 def _local_services(only: str | None) -> tuple[str, ...]:

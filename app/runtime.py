@@ -16,6 +16,7 @@ computed from that recording.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import signal
@@ -143,6 +144,8 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             workers += _thread_workers(scenario, clock, session, bus, options.local)
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
+        gc.collect()
+        gc.freeze()  # what start-up built lives for the run: later collections need not scan it
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
         completed, safe_stop = _supervise(launcher, clock, workers, options)

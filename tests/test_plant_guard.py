@@ -66,3 +66,17 @@ def test_non_finite_is_refused(setup, bad: float) -> None:
     assert not guard.accept(q, np.zeros(7), qdd, q)
     assert not guard.accept(np.zeros(3), np.zeros(3), np.zeros(3), q)  # wrong shape
     assert guard.refused == 2
+
+
+def test_a_command_the_reference_can_only_rejoin_with_a_jerk_is_refused() -> None:
+    """After a hold the reference is at rest while the planner's trajectory went on: a command
+    moving on at speed needs a re-join acceleration far beyond q̈_max, and is refused; the same
+    command is accepted from the reference state that the consistent stream would have."""
+    limits = load_robot().limits
+    guard = CommandGuard(limits, DT, 1e-6)
+    q_ref = (limits.q_min + limits.q_max) / 2
+    qd = 0.5 * limits.qd_max
+    q = q_ref + DT * qd + 0.5 * DT * qd  # one tick on at constant speed, from a moving reference
+    assert guard.accept(q, qd, np.zeros(7), q_ref, qd)
+    assert not guard.accept(q, qd, np.zeros(7), q_ref, np.zeros(7))  # reference at rest
+    assert guard.refused == 1

@@ -49,11 +49,11 @@ class Pacer:
         self.t0 = time.perf_counter() - tick * self.dt
 
     def wait(self, tick: int) -> float:
-        """Sleep until tick `tick` is due; return the lateness, s (>= 0)."""
-        due = self.t0 + tick * self.dt
-        now = time.perf_counter()
-        if due - now > 0.0015:
-            time.sleep(due - now - 0.001)
-        while (now := time.perf_counter()) < due:  # the last millisecond: spin, sleep is too coarse
-            pass
-        return now - due
+        """Sleep until tick `tick` is due; return the lateness, s (>= 0).
+
+        Sleep only, never spin: a spinning thread would hold the interpreter lock that the other
+        services of its process need (Linux wakes a sleeper within ~0.1 ms)."""
+        delay = self.t0 + tick * self.dt - time.perf_counter()
+        if delay > 0.0:
+            time.sleep(delay)
+        return max(0.0, time.perf_counter() - (self.t0 + tick * self.dt))

@@ -233,8 +233,8 @@ class Planner:
         self.timing_us[0] = (time.perf_counter() - t0) * 1e6
         for k, limit in enumerate(self.box_limits):
             limit.compute_bounds(state, self._lowers[k], self._uppers[k])
-        np.max(self._lowers, axis=0, out=self.lower)
-        np.min(self._uppers, axis=0, out=self.upper)
+        np.maximum.reduce(self._lowers, axis=0, out=self.lower)
+        np.minimum.reduce(self._uppers, axis=0, out=self.upper)
         self.torque.compute_rows(state, self.G, self.h_l, self.h_u)
 
     def _braking_step(self) -> np.ndarray:
@@ -245,7 +245,7 @@ class Planner:
 
     def _active(self, qp: QpSolver) -> list[str]:
         """Names of the rows at their bound; a box bound is named after the limit that set it."""
-        if not (qp.active_lower.any() or qp.active_upper.any() or qp.active_rows.any()):
+        if not qp.any_active:
             return []
         names = []
         lower_src = np.argmax(self._lowers, axis=0)
@@ -262,7 +262,9 @@ class Planner:
         state, dt = self.state, self.dt
         tau = self.torque.predicted_torque(state, step)
         qdd = (step - state.dq) / dt**2
-        q = np.clip(state.q + step, self.limits.q_min, self.limits.q_max)
+        q = np.add(state.q, step)
+        np.maximum(q, self.limits.q_min, out=q)  # clip into the range
+        np.minimum(q, self.limits.q_max, out=q)
         state.q[:] = q
         state.dq[:] = step
         return PlannerOutput(

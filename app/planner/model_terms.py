@@ -50,18 +50,17 @@ class ModelTerms:
         self.R_WH = np.eye(3)
         self.J = np.zeros((6, n))
         self._cb = np.zeros(n)
-        self._upper = np.triu_indices(n, 1)
-        self._lower = (self._upper[1], self._upper[0])
+        self._lower = np.tri(n, k=-1, dtype=bool)  # strictly lower triangle
 
     def update(self, q: np.ndarray, qd: np.ndarray) -> None:
         model, data = self._model, self._data
         self.q[:] = q
         self.qd[:] = qd
-        pin.crba(model, data, self.q)
-        self.M[:] = data.M
-        self.M[self._lower] = self.M[self._upper]  # crba fills the upper triangle only
-        self.tau_aux[:] = pin.nonLinearEffects(model, data, self.q, self.qd)  # eq. 14
-        self.tau_aux -= self._robot.counterbalance_torque(self.q, self._cb)
+        M = pin.crba(model, data, self.q)
+        np.copyto(self.M, M)
+        np.copyto(self.M, M.T, where=self._lower)  # crba fills the upper triangle only
+        nle = pin.nonLinearEffects(model, data, self.q, self.qd)
+        np.subtract(nle, self._robot.counterbalance_torque(self.q, self._cb), out=self.tau_aux)
         pin.computeJointJacobians(model, data, self.q)
         placement = pin.updateFramePlacement(model, data, self._frame)
         self.p_WH[:] = placement.translation

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 import piqp
+from scipy.linalg.lapack import dgesv
 
 
 def stack_criteria(criteria, state, A: np.ndarray, b: np.ndarray) -> None:
@@ -63,11 +64,19 @@ class QpSolver:
         self.x_l = np.zeros(n)
         self.x_u = np.zeros(n)
         self._z = np.zeros(n)
+        self._AS = np.zeros((0, n))
+        self._rhs = np.zeros(n)
+        # slack of every bound and row at z: [z − x_l, x_u − z, G z − h_l, h_u − G z]
+        self._slack = np.zeros(2 * n + 2 * m_g)
+        self._at_bound = np.zeros(2 * n + 2 * m_g, dtype=bool)
+        self._g = np.zeros(m_g)
         self.step = np.zeros(n)
         """Solution `Δq` of the last successful solve, (n,)."""
-        self.active_lower = np.zeros(n, dtype=bool)
-        self.active_upper = np.zeros(n, dtype=bool)
+        self.active_lower = self._at_bound[:n]
+        self.active_upper = self._at_bound[n : 2 * n]
         self.active_rows = np.zeros(m_g, dtype=bool)
+        self.any_active = False
+        """True if the last successful solve left any bound or row active."""
         self.status = piqp.PIQP_UNSOLVED
         self.iterations = 0
         self.solve_time_us = 0.0
@@ -85,9 +94,11 @@ class QpSolver:
         """Solve eq. 27 for `Δq`; True on success (then read `step` and the active sets)."""
         t0 = time.perf_counter()
         s = self.scale
-        AS = A * s
+        if self._AS.shape != A.shape:
+            self._AS = np.zeros(A.shape)
+        AS = np.multiply(A, s, out=self._AS)
         np.matmul(AS.T, AS, out=self.P)
-        sigma = 1.0 / max(float(np.max(np.diag(self.P))), 1e-300)
+        sigma = 1.0 / max(float(self.P.diagonal().max()), 1e-300)
         self.P *= sigma
         np.matmul(AS.T, b, out=self.c)
         self.c *= -sigma
@@ -96,49 +107,52 @@ class QpSolver:
         self.h_u[:] = h_u
         np.divide(lower, s, out=self.x_l)
         np.divide(upper, s, out=self.x_u)
+        solver = self._solver
         if self._set_up:
-            self._solver.update(
+            solver.update(
                 P=self.P, c=self.c, G=self.G, h_l=self.h_l, h_u=self.h_u, x_l=self.x_l, x_u=self.x_u
             )
         else:
-            self._solver.setup(
-                self.P, self.c, None, None, self.G, self.h_l, self.h_u, self.x_l, self.x_u
-            )
+            solver.setup(self.P, self.c, None, None, self.G, self.h_l, self.h_u, self.x_l, self.x_u)
             self._set_up = True
-        self.status = self._solver.solve()
-        result = self._solver.result
+        self.status = solver.solve()
+        result = solver.result
         self.iterations = result.info.iter
-        ok = self.status == piqp.PIQP_SOLVED and bool(np.isfinite(result.x).all())
+        x = result.x
+        ok = self.status == piqp.PIQP_SOLVED and bool(np.isfinite(x).all())
         if ok:
-            np.clip(result.x, self.x_l, self.x_u, out=self._z)
-            self._find_active(self._z)
-            if not (self.active_lower.any() or self.active_upper.any() or self.active_rows.any()):
+            z = self._z
+            np.minimum(np.maximum(x, self.x_l, out=z), self.x_u, out=z)  # clip into the box
+            self.any_active = self._find_active(z)
+            if not self.any_active:
                 self._polish_interior()
-            np.multiply(self._z, s, out=self.step)
-            np.clip(self.step, lower, upper, out=self.step)
+            np.multiply(z, s, out=self.step)
+            np.minimum(np.maximum(self.step, lower, out=self.step), upper, out=self.step)
         self.solve_time_us = (time.perf_counter() - t0) * 1e6
         return ok
 
-    def _find_active(self, z: np.ndarray) -> None:
-        tol = self.active_tol
-        np.less_equal(z - self.x_l, tol, out=self.active_lower)
-        np.less_equal(self.x_u - z, tol, out=self.active_upper)
-        g = self.G @ z
-        self.active_rows[:] = (g - self.h_l <= tol) | (self.h_u - g <= tol)
+    def _fill_slack(self, z: np.ndarray) -> np.ndarray:
+        """Slack of every bound and row at `z` (scaled), ≥ 0 where feasible."""
+        n, m_g, slack = self.n, self.m_g, self._slack
+        np.subtract(z, self.x_l, out=slack[:n])
+        np.subtract(self.x_u, z, out=slack[n : 2 * n])
+        g = np.matmul(self.G, z, out=self._g)
+        np.subtract(g, self.h_l, out=slack[2 * n : 2 * n + m_g])
+        np.subtract(self.h_u, g, out=slack[2 * n + m_g :])
+        return slack
+
+    def _find_active(self, z: np.ndarray) -> bool:
+        """Set the active sets at `z`; True if any bound or row is active."""
+        at_bound = np.less_equal(self._fill_slack(z), self.active_tol, out=self._at_bound)
+        rows = at_bound[2 * self.n :]
+        np.logical_or(rows[: self.m_g], rows[self.m_g :], out=self.active_rows)
+        return bool(at_bound.any())
 
     def _polish_interior(self) -> None:
         """No row active: the optimum is the unconstrained one, `P z = −c`, solved exactly
-        (the interior point stops at its tolerance). Kept only if it stays strictly inside."""
-        try:
-            z = np.linalg.solve(self.P, -self.c)
-        except np.linalg.LinAlgError:
-            return
-        g = self.G @ z
-        inside = (
-            (z > self.x_l).all()
-            and (z < self.x_u).all()
-            and (g > self.h_l).all()
-            and (g < self.h_u).all()
-        )
-        if inside:
+        (the interior point stops at its tolerance). Kept only if it stays strictly inside
+        (every slack > 0; a float difference is 0 only between equal numbers)."""
+        np.negative(self.c, out=self._rhs)
+        _, _, z, info = dgesv(self.P, self._rhs)  # LU with partial pivoting (LAPACK)
+        if info == 0 and self._fill_slack(z).min() > 0.0:  # info > 0: P singular
             self._z[:] = z

@@ -127,6 +127,7 @@ class Plant:
             qd := self._zeros if qd_cmd is None else np.asarray(qd_cmd, dtype=float),
             self._zeros if qdd_cmd is None else np.asarray(qdd_cmd, dtype=float),
             reference.state[0],
+            reference.state[1],
         ):
             reference.follow(q, qd)
         else:

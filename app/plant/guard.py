@@ -6,12 +6,22 @@ A command `(q, q̇, q̈)` is accepted only if every entry is finite and
     |q̇| ≤ (1 + ε)·q̇_max                                            speed (eq. 15)
     |q̈| ≤ (1 + ε)·q̈_max                                            acceleration (eq. 16)
     |(q − ΔT·q̇/2) − q_ref| ≤ (1 + ε)·q̇_max·ΔT                       step per tick (eqs. 17–18)
+    |a(0)|, |a(ΔT)| ≤ (1 + ε)·q̈_max                                  re-join (eq. 16)
 
 with ε = `PlantConfig.guard_tolerance` and `q_ref` the plant's reference position at the start of
 the tick. Within a tick the reference moves from q_ref to q − ΔT·q̇/2 (the command delayed by
 half a tick, eq. 11, `reference.py`); the last row refuses reference steps a joint could not make
 at its speed limit within one sample time ΔT. For consistent commands the step is
 ΔT·(q̇_{k−1} + q̇_k)/2, inside the bound whenever the speeds are.
+
+The re-join rows bound the acceleration at both ends of the tick's cubic from the reference state
+(q_ref, v_ref) to (q − ΔT·q̇/2, q̇), with Δ = q − ΔT·q̇/2 − q_ref:
+
+    a(0) = (6Δ − ΔT·(4·v_ref + 2·q̇)) / ΔT²,    a(ΔT) = (−6Δ + ΔT·(2·v_ref + 4·q̇)) / ΔT²
+
+For a consistent command stream both equal q̈ of the command (so they hold whenever it does);
+they refuse a command that the reference could only re-join with a jerk beyond the drives, as
+after the plant has held (braked) while the planner's trajectory went on.
 """
 
 from __future__ import annotations
@@ -40,11 +50,23 @@ class CommandGuard:
         self._lower = np.stack([limits.q_min - slack, -qd_max, -qdd_max, -step_max])
         self._rows = np.zeros_like(self._upper)
         self._half_dt = 0.5 * dt
+        self._dt = dt
+        self._qdd_max = qdd_max
+        self._step = np.zeros_like(qdd_max)
+        self._a = np.zeros_like(qdd_max)
         self._inside = np.zeros(self._upper.shape, dtype=bool)
         self.refused = 0
 
-    def accept(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, q_ref: np.ndarray) -> bool:
-        """True if the command `(q, q̇, q̈)` (each shape (7,)) may be followed from `q_ref`.
+    def accept(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        qdd: np.ndarray,
+        q_ref: np.ndarray,
+        v_ref: np.ndarray | None = None,
+    ) -> bool:
+        """True if the command `(q, q̇, q̈)` (each shape (7,)) may be followed from the reference
+        state `(q_ref, v_ref)`; without `v_ref` the re-join rows are not checked.
 
         A refused command increments `refused`. NaN fails every comparison, ±inf every bound.
         """
@@ -61,6 +83,18 @@ class CommandGuard:
             ok = bool(inside.all())
             np.less_equal(rows, self._upper, out=inside)
             ok = ok and bool(inside.all())
+        if ok and v_ref is not None:
+            ok = self._rejoin_within_limits(rows[3], qd, v_ref)
         if not ok:
             self.refused += 1
         return ok
+
+    def _rejoin_within_limits(self, step: np.ndarray, qd: np.ndarray, v_ref: np.ndarray) -> bool:
+        """|a(0)| and |a(ΔT)| of the re-join cubic within q̈_max (module docstring)."""
+        dt, a, six_step = self._dt, self._a, self._step
+        np.multiply(step, 6.0 / dt**2, out=six_step)
+        a[:] = six_step - (4.0 * v_ref + 2.0 * qd) / dt
+        if np.any(np.abs(a) > self._qdd_max):
+            return False
+        a[:] = (2.0 * v_ref + 4.0 * qd) / dt - six_step
+        return not np.any(np.abs(a) > self._qdd_max)

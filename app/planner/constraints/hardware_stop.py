@@ -53,9 +53,18 @@ class HardwareStopLimit(BoxLimit):
         self.qdd_brake = np.asarray(qdd_brake, dtype=float)
         if np.any(self.qdd_brake <= 0.0) or np.any(self.qdd_brake > self.qdd_max):
             raise ValueError(f"qdd_brake = {self.qdd_brake}: need 0 < q̈_brake ≤ q̈_max")
-        self.braking = np.zeros(len(self.q_min), dtype=bool)
+        n = len(self.q_min)
+        self.braking = np.zeros(n, dtype=bool)
         """Joints whose braking condition (eq. 26) held in the last `compute_bounds`."""
         self._dt = float("nan")
+        # both directions at once: row 0 toward q_max, row 1 toward q_min mirrored (x → −x)
+        self._sign = np.array([[1.0], [-1.0]])
+        self._limit = np.stack([self.q_max, -self.q_min])
+        self._worst = np.zeros((2, n))
+        self._reached = np.zeros((2, n))
+        self._s = np.zeros((2, n))
+        self._brake = np.zeros((2, n), dtype=bool)
+        self._moving = np.zeros((2, n), dtype=bool)
 
     def braking_distance(self, step: np.ndarray, dt: float) -> np.ndarray:
         """Eq. 22 for a step `Δq` (m | rad) per tick: `(Δq/ΔT)² / (2 q̈_brake)`, m | rad."""
@@ -73,11 +82,26 @@ class HardwareStopLimit(BoxLimit):
         if state.dt != self._dt:
             self._per_tick(state.dt)
         d, a = state.dq, self._a
-        up = np.minimum(d + self._reach, self._v)  # worst-case step toward q_max (eq. 25)
-        down = np.minimum(self._reach - d, self._v)  # ... toward q_min, as a magnitude
-        # eq. 26 with s = Δq² / (2a) (eq. 22 per tick)
-        brake_up = (up > 0.0) & (state.q + up + up * up * self._half_over_a >= self.q_max)
-        brake_down = (down > 0.0) & (state.q - down - down * down * self._half_over_a <= self.q_min)
+        # Row 0: `up = min(d + δ, v)`, the worst-case step toward q_max (eq. 25), and eq. 26
+        # `q + up + s(up) ≥ q_max`; row 1 mirrored: `down = min(δ − d, v)` toward q_min and
+        # `−q + down + s(down) ≥ −q_min`. Negation is exact, so both equal the one-sided forms.
+        worst, reached, s = self._worst, self._reached, self._s
+        np.multiply(self._sign, d, out=worst)
+        worst += self._reach
+        np.minimum(worst, self._v, out=worst)  # eq. 25
+        np.multiply(worst, worst, out=s)
+        s *= self._half_over_a  # s = Δq² / (2a) (eq. 22 per tick)
+        np.multiply(self._sign, state.q, out=reached)
+        reached += worst
+        reached += s
+        np.greater_equal(reached, self._limit, out=self._brake)  # eq. 26
+        np.greater(worst, 0.0, out=self._moving)
+        self._brake &= self._moving
+        brake_up, brake_down = self._brake
+        np.logical_or(brake_up, brake_down, out=self.braking)
+        if not self.braking.any():
+            upper.fill(np.inf)
+            lower.fill(-np.inf)
+            return
         np.copyto(upper, np.where(brake_up, np.maximum(d - a, 0.0), np.inf))  # eq. 24
         np.copyto(lower, np.where(brake_down, np.minimum(d + a, 0.0), -np.inf))
-        np.logical_or(brake_up, brake_down, out=self.braking)

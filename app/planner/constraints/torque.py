@@ -31,6 +31,9 @@ class TorqueLimit(RowLimit):
         self.size = len(self.tau_max)
         self.bound = (1.0 - margin) * self.tau_max
         self._scale = 1.0 / self.tau_max
+        self._scaled_bound = self.bound * self._scale
+        self._dt = float("nan")
+        self._offset = np.zeros(self.size)
 
     def predicted_torque(self, state: TickState, step: np.ndarray) -> np.ndarray:
         """Motor torque `M q̈ + τ_aux` of the step `Δq^i` = exact inverse dynamics at
@@ -40,8 +43,12 @@ class TorqueLimit(RowLimit):
     def compute_rows(
         self, state: TickState, G: np.ndarray, h_l: np.ndarray, h_u: np.ndarray
     ) -> None:
-        terms, dt2 = state.terms, state.dt**2
-        np.multiply(terms.M, self._scale[:, None] / dt2, out=G)  # eqs. 12–13, scaled rows
-        offset = G @ state.dq - terms.tau_aux * self._scale
-        np.subtract(offset, self.bound * self._scale, out=h_l)
-        np.add(offset, self.bound * self._scale, out=h_u)
+        terms = state.terms
+        if state.dt != self._dt:  # row scaling 1/(τ_max ΔT²), constant for one ΔT
+            self._dt = state.dt
+            self._row_scale = self._scale[:, None] / state.dt**2
+        np.multiply(terms.M, self._row_scale, out=G)  # eqs. 12–13, scaled rows
+        offset = np.matmul(G, state.dq, out=self._offset)
+        offset -= terms.tau_aux * self._scale
+        np.subtract(offset, self._scaled_bound, out=h_l)
+        np.add(offset, self._scaled_bound, out=h_u)

@@ -19,8 +19,8 @@ class Regularization:
     def __init__(self, weight: float, n: int = 7) -> None:
         self.weight = weight
         self.size = n
+        self._rows = weight * np.eye(n)
 
     def compute_rows(self, _state: TickState, A: np.ndarray, b: np.ndarray) -> None:
-        A[:] = 0.0
-        A[np.diag_indices(self.size)] = self.weight
+        A[:] = self._rows
         b[:] = 0.0

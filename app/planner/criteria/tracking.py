@@ -22,6 +22,8 @@ asks for no more than a reachable one at that distance would.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from app.planner.config import PlannerConfig
@@ -50,6 +52,10 @@ class HeadTracking:
         self._R_ref = np.eye(3)
         self._v_ref = np.zeros(6)
         self._hold = True
+        self._row_weight = self.weight[:, None]
+        self._dt = float("nan")
+        self._pid = np.zeros(6)
+        self._term = np.zeros(6)
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -63,9 +69,9 @@ class HeadTracking:
         """Head reference pose (m; quaternion [w, x, y, z]), velocity (m/s) and angular
         velocity (rad/s, W axes). A non-finite value or a zero quaternion: hold the current
         commanded pose at rest instead (the reference names no pose)."""
-        finite = np.isfinite(p_WH).all() and np.isfinite(v_WH).all()
-        finite = finite and np.isfinite(omega_WH).all()
-        ok = bool(finite) and quaternion_to_matrix(np.asarray(q_WH, dtype=float), self._R_ref)
+        values = [*np.ravel(p_WH).tolist(), *np.ravel(v_WH).tolist(), *np.ravel(omega_WH).tolist()]
+        finite = all(map(math.isfinite, values))  # on 9 floats cheaper than numpy's isfinite
+        ok = finite and quaternion_to_matrix(np.asarray(q_WH, dtype=float), self._R_ref)
         self._hold = not ok
         if ok:
             self._p_ref[:] = p_WH
@@ -78,14 +84,24 @@ class HeadTracking:
             self.error[:] = 0.0
             self._v_ref[:] = 0.0
         else:
-            self.error[:3] = self._p_ref - terms.p_WH
-            norm = float(np.sqrt(self.error[:3] @ self.error[:3]))
+            position = self.error[:3]
+            np.subtract(self._p_ref, terms.p_WH, out=position)
+            norm = float(np.sqrt(position @ position))
             if norm > self.max_position_error:
                 self.error[:3] *= self.max_position_error / norm
             self.error[3:] = rotation_error(self._R_ref, terms.R_WH)
         if self.integrate:
-            self.integral += self.error * dt
-            np.clip(self.integral, -self.integral_limit, self.integral_limit, out=self.integral)
-        b[:] = self._v_ref + (self.kp * self.error + self.ki * self.integral) / (1.0 + self.kd)
-        b *= dt * self.weight  # eq. 31, weighted as eq. 35
-        np.multiply(terms.J, self.weight[:, None], out=A)
+            np.multiply(self.error, dt, out=self._term)
+            self.integral += self._term
+            np.maximum(self.integral, -self.integral_limit, out=self.integral)  # clamp
+            np.minimum(self.integral, self.integral_limit, out=self.integral)
+        if dt != self._dt:
+            self._dt, self._b_weight = dt, dt * self.weight
+        pid, term = self._pid, self._term
+        np.multiply(self.error, self.kp, out=pid)
+        np.multiply(self.integral, self.ki, out=term)
+        pid += term
+        pid /= 1.0 + self.kd
+        np.add(self._v_ref, pid, out=b)
+        b *= self._b_weight  # eq. 31, weighted as eq. 35
+        np.multiply(terms.J, self._row_weight, out=A)
