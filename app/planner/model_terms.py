@@ -59,7 +59,7 @@ class ModelTerms:
         M = pin.crba(model, data, self.q)
         np.copyto(self.M, M)
         np.copyto(self.M, M.T, where=self._lower)  # crba fills the upper triangle only
-        nle = pin.nonLinearEffects(model, data, self.q, self.qd)
+        nle = pin.nonLinearEffects(model, data, self.q, self.qd)  # eq. 14
         np.subtract(nle, self._robot.counterbalance_torque(self.q, self._cb), out=self.tau_aux)
         pin.computeJointJacobians(model, data, self.q)
         placement = pin.updateFramePlacement(model, data, self._frame)
