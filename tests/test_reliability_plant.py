@@ -60,10 +60,12 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
         q0 = robot.q_home.copy()
         a = np.zeros(7)
         a[JOINT] = 0.5 * limits.qdd_max[JOINT]
-        for k in range(1, RAMP_TICKS + 1):  # accelerate A1 from rest
-            t = k * dt
-            poisoner.publish(_command(k, dt, q0 + 0.5 * a * t * t, a * t, a))
-        q, qd = q0 + 0.5 * a * (RAMP_TICKS * dt) ** 2, a * RAMP_TICKS * dt
+        # accelerate A1 from rest, commands as the planner sends them (eq. 11: q̇_k = Δq_k/ΔT,
+        # q̈_k = (Δq_k − Δq_{k−1})/ΔT², here Δq_k = a·ΔT²·k)
+        for k in range(1, RAMP_TICKS + 1):
+            poisoner.publish(_command(k, dt, q0 + a * dt * dt * k * (k + 1) / 2, a * dt * k, a))
+        q = q0 + a * dt * dt * RAMP_TICKS * (RAMP_TICKS + 1) / 2
+        qd = a * dt * RAMP_TICKS
         beyond = [q.copy(), q.copy(), q.copy(), q.copy()]
         beyond[0][JOINT] = limits.q_max[JOINT] + 0.1  # past the hardware stop
         beyond[1][JOINT] += 10 * limits.qd_max[JOINT] * dt  # a jump no speed could make
