@@ -1,13 +1,14 @@
 """Real-time lateness at 250 Hz: the overhead flight paced by the wall clock for 60 s.
 
-A real-time run (`RunOptions(realtime=True)`, layout 'threads' unless told) of
+A real-time run (`RunOptions(realtime=True)`, layout 'processes' — the default of `rms run`
+in real time — unless told) of
 scenarios/overhead.toml stretched to 60 s (`duration_s=60`: the last segment, level flight, is
 held). The flight service publishes tick k at t0 + k·ΔT; its lateness (wall clock at publish −
 due time) lands in its ServiceStats and so in the run's metrics (`bus.flight_lateness`); a tick
 later than one period ΔT is a deadline miss (`bus.deadline_misses`, summed over services).
 Targets: zero deadline misses, lateness p99 ≤ 1 ms.
 
-    .venv/bin/python benchmarks/realtime_lateness.py [--duration 60] [--layout threads] [--quick]
+    .venv/bin/python benchmarks/realtime_lateness.py [--duration 60] [--layout processes] [--quick]
 
 --quick: 2 s. A safe stop (the planner's watchdog) ends the run early; the figures then
 cover the ticks flown before it and `real-time run completed = 0` says so.
@@ -23,6 +24,7 @@ from _common import REPO, figure, header, parser
 from app.report.metrics import compute_metrics
 from app.report.run_data import load_run
 from app.robot import load_robot
+from app.run_command import default_layout
 from app.runtime import RunOptions, RunResult, run_scenario
 from app.scenario import load
 
@@ -53,7 +55,9 @@ def realtime_run(duration_s: float, layout: str, extra: tuple[str, ...]) -> tupl
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration", type=float, default=60.0, help="simulated = wall seconds")
-    p.add_argument("--layout", default="threads", choices=["threads", "processes"])
+    p.add_argument(
+        "--layout", default=default_layout(realtime=True), choices=["threads", "processes"]
+    )
     p.add_argument(
         "--set",
         dest="overrides",
