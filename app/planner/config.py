@@ -44,9 +44,11 @@ class PlannerConfig(Config):
     for the plant's tracking error (measured: ≤ 8e-4 of q̇_max), dimensionless share."""
     position_margin: float = Field(1e-3, ge=0.0, le=0.05)
     """The planner keeps each joint this far inside its range, m or rad (plant tracking reserve)."""
-    torque_margin: float = Field(0.005, ge=0.0, lt=0.2)
+    torque_margin: float = Field(0.02, ge=0.0, lt=0.2)
     """The QP keeps the predicted motor torque within (1 − margin)·τ_max, a reserve for the
-    one-tick lag of M, N, G in eqs. 12–14, dimensionless share."""
+    one-tick lag of M, N, G in eqs. 12–14, dimensionless share. Measured: with every joint at its
+    acceleration limit, reversing each tick, the torque of the commanded state differs from the
+    prediction by up to 1.5 % of τ_max."""
     max_iter: int = Field(30, ge=5, le=1000)
     """PIQP iteration cap per tick; any status but SOLVED counts as infeasible."""
     eps_abs: float = Field(1e-9, gt=0.0, le=1e-3)
