@@ -33,6 +33,11 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/overhead.toml")
+    add_set_option(p)
+
+
+def add_set_option(p: argparse.ArgumentParser) -> None:
+    """`--set KEY=VALUE` (repeatable) into `overrides`, as every command that loads a scenario."""
     p.add_argument(
         "--set",
         dest="overrides",

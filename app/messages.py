@@ -13,6 +13,7 @@ Specific force `f = a - g` (accelerometer sign; `(0, 0, +9.81)` at rest upright)
 from __future__ import annotations
 
 import math
+import time
 from enum import StrEnum
 from typing import ClassVar, TypeVar
 
@@ -211,6 +212,22 @@ def validate(msg: Header) -> Header:
                     f"{type(msg).__name__}.{name} = {value}: norm {norm:.6f}, must be unit"
                 )
     return msg
+
+
+def from_core(cls: type[T], output: object, tick: int, t_s: float, **fields: object) -> T:
+    """A message of `cls` stamped now, its body taken from the same-named attributes of a core's
+    `output` (NumPy arrays become lists, NumPy scalars floats, lists tuples); `fields` give the
+    rest or override."""
+    body: dict[str, object] = {}
+    for name in cls.__struct_fields__:
+        if name in fields or name in ("tick", "t_s", "stamp_ns") or not hasattr(output, name):
+            continue
+        value = getattr(output, name)
+        if hasattr(value, "tolist"):  # ndarray or NumPy scalar
+            value = value.tolist()
+        body[name] = tuple(value) if isinstance(value, list) and value and isinstance(
+            value[0], str) else value  # fmt: skip
+    return cls(tick=tick, t_s=t_s, stamp_ns=time.time_ns(), **body, **fields)
 
 
 def encode(msg: Header) -> bytes:

@@ -44,7 +44,7 @@ def run_command(args: argparse.Namespace) -> int:
     realtime = args.realtime or not args.headless
     options = RunOptions(
         realtime=realtime,
-        layout=args.layout or default_layout(realtime),
+        layout=args.layout,
         out_dir=args.out,
         overrides=tuple(args.overrides),
         scenario_path=Path(args.scenario),
@@ -78,12 +78,6 @@ def run_command(args: argparse.Namespace) -> int:
             print(f"rms: {failure}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
-
-
-def default_layout(realtime: bool) -> str:
-    """Lockstep runs are fastest in one process; real-time runs keep their deadlines best with
-    one interpreter per service (figures in docs/runtime.md#layouts)."""
-    return "processes" if realtime else "threads"
 
 
 def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]:

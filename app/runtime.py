@@ -59,8 +59,8 @@ class StartupError(Exception):
 @dataclass
 class RunOptions:
     realtime: bool = False
-    layout: str = "threads"
-    """'threads' (one process) or 'processes' (one per service)."""
+    layout: str | None = None
+    """'threads' (one process) or 'processes' (one per service); None: `default_layout`."""
     out_dir: Path | None = None
     overrides: tuple[str, ...] = ()
     """The scenario overrides, passed on to service processes."""
@@ -84,6 +84,35 @@ class RunResult:
     failures: list[str]
 
 
+def default_layout(realtime: bool) -> str:
+    """Lockstep runs are fastest in one process; real-time runs keep their deadlines best with
+    one interpreter per service (figures in docs/runtime.md#layouts)."""
+    return "processes" if realtime else "threads"
+
+
+def freeze_heap() -> None:
+    """Collect, then move every object start-up built out of the collector's sight: it lives for
+    the run, and a full collection over it (the imports of SciPy, pydantic, MuJoCo, Pinocchio …)
+    stalls a process for 15–30 ms, long enough to trip the planner's 25 ms watchdog."""
+    gc.collect()
+    gc.freeze()
+
+
+REALTIME_PRIORITY = 10
+"""SCHED_FIFO priority of a real-time service process, where the OS allows it (root, or
+CAP_SYS_NICE / an rtprio limit); the services sleep between ticks, so they never hog a core."""
+
+
+def realtime_priority() -> bool:
+    """Run this process under SCHED_FIFO if allowed: the OS then wakes it at once instead of
+    after other processes' time slices (10–25 ms on two busy cores). False if not allowed."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+    except (PermissionError, AttributeError, OSError):
+        return False
+    return True
+
+
 def service_module(name: str) -> Any:
     """The module holding `make_core(scenario, clock)` and `run(shell, core, scenario, clock)`."""
     if name not in SERVICES:
@@ -105,8 +134,11 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
     module = service_module(name)
     clock = run_clock(scenario, realtime)
     core = module.make_core(scenario, clock)
+    freeze_heap()
+    if realtime:
+        realtime_priority()  # before the session: Zenoh's threads inherit it
     session = open_session(bus)
-    shell = ServiceShell(name, session, bus)
+    shell = ServiceShell(name, session, bus, realtime)
     try:
         module.run(shell, core, scenario, clock)
     finally:
@@ -117,20 +149,23 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
 def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     """Run every service, record, and return when the run is over (see the module docstring)."""
     clock = run_clock(scenario, options.realtime)
+    layout = options.layout or default_layout(options.realtime)
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
     bus = scenario.bus
-    if options.layout == "processes":
+    if options.realtime and layout == "threads":
+        realtime_priority()  # every service is a thread of this process
+    if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus)
+    launcher = ServiceShell("launcher", session, bus, options.realtime)
     for cls in (m.PlantState, m.Command, m.Cue):
         launcher.subscribe(cls)
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus)
+        rec_shell = ServiceShell("recorder", session, bus, options.realtime)
         workers.append(
             _ThreadWorker(
                 "recorder",
@@ -138,14 +173,13 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
                 rec_shell,
             )
         )
-        if options.layout == "processes":
+        if layout == "processes":
             workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
         else:
             workers += _thread_workers(scenario, clock, session, bus, options.local)
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
-        gc.collect()
-        gc.freeze()  # what start-up built lives for the run: later collections need not scan it
+        freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
         completed, safe_stop = _supervise(launcher, clock, workers, options)
@@ -287,7 +321,7 @@ def _thread_workers(
         cores[name] = service_module(name).make_core(scenario, clock)
     workers: list[_Worker] = []
     for name in names:
-        shell = ServiceShell(name, session, bus)
+        shell = ServiceShell(name, session, bus, clock.realtime)
         module, core = service_module(name), cores[name]
         workers.append(
             _ThreadWorker(

@@ -21,11 +21,11 @@ from pathlib import Path
 
 from _common import REPO, figure, header, parser
 
+from app.cli import add_set_option
 from app.report.metrics import compute_metrics
 from app.report.run_data import load_run
 from app.robot import load_robot
-from app.run_command import default_layout
-from app.runtime import RunOptions, RunResult, run_scenario
+from app.runtime import RunOptions, RunResult, default_layout, run_scenario
 from app.scenario import load
 
 
@@ -58,14 +58,7 @@ def main() -> None:
     p.add_argument(
         "--layout", default=default_layout(realtime=True), choices=["threads", "processes"]
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="scenario override, as for `rms run`",
-    )
+    add_set_option(p)
     args = p.parse_args()
     duration = 2.0 if args.quick else args.duration
     header(

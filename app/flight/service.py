@@ -6,8 +6,6 @@ Real time: tick k is published at t0 + k·ΔT; lateness and deadline misses are 
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from app import messages as m
@@ -67,24 +65,7 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
             lateness[tick - 1] = late
             if late > clock.dt:
                 shell.counters.deadline_misses += 1
-        s = source.step()
-        shell.publish(
-            m.Cue(
-                tick=tick,
-                t_s=clock.t_s(tick),
-                stamp_ns=time.time_ns(),
-                f_A=s.f_A.tolist(),
-                omega_A=s.omega_A.tolist(),
-                omega_dot_A=s.omega_dot_A.tolist(),
-                q_LA=s.q_LA.tolist(),
-                euler_rad=s.euler_rad.tolist(),
-                euler_rate_rad_s=s.euler_rate_rad_s.tolist(),
-                altitude_m=float(s.altitude_m),
-                airspeed_mps=float(s.airspeed_mps),
-                load_factor=float(s.load_factor),
-                phase=s.phase,
-            )
-        )
+        shell.publish(m.from_core(m.Cue, source.step(), tick, clock.t_s(tick)))
         shell.last_tick = tick
         shell.maybe_publish_stats(tick, clock.t_s(tick))
 

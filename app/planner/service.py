@@ -93,15 +93,4 @@ def _safe_stop(
 
 
 def _command(tick: int, t_s: float, out: PlannerOutput) -> m.Command:
-    return m.Command(
-        tick=tick,
-        t_s=t_s,
-        stamp_ns=time.time_ns(),
-        q=out.q.tolist(),
-        qd=out.qd.tolist(),
-        qdd=out.qdd.tolist(),
-        tau=out.tau.tolist(),
-        status=m.PlannerStatus(out.status),
-        solve_time_us=float(out.solve_time_us),
-        active_constraints=tuple(out.active_constraints),
-    )
+    return m.from_core(m.Command, out, tick, t_s)

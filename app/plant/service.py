@@ -62,16 +62,4 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
 
 
 def _state(tick: int, t_s: float, out: PlantOutput, refused: int) -> m.PlantState:
-    return m.PlantState(
-        tick=tick,
-        t_s=t_s,
-        stamp_ns=time.time_ns(),
-        q=out.q.tolist(),
-        qd=out.qd.tolist(),
-        tau=out.tau.tolist(),
-        p_WH=out.p_WH.tolist(),
-        q_WH=out.q_WH.tolist(),
-        f_H=out.f_H.tolist(),
-        omega_H=out.omega_H.tolist(),
-        refused_commands=refused,
-    )
+    return m.from_core(m.PlantState, out, tick, t_s, refused_commands=refused)

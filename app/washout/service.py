@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import ServiceShell
@@ -28,18 +26,7 @@ def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClo
         if not isinstance(msg, m.Cue):
             continue
         out = washout.step(msg.f_A, msg.omega_A, msg.q_LA, msg.euler_rad, msg.euler_rate_rad_s)
-        shell.publish(
-            m.Reference(
-                tick=msg.tick,
-                t_s=msg.t_s,
-                stamp_ns=time.time_ns(),
-                p_WH=out.p_WH.tolist(),
-                q_WH=out.q_WH.tolist(),
-                v_WH=out.v_WH.tolist(),
-                omega_WH=out.omega_WH.tolist(),
-                f_H=out.f_H.tolist(),
-            )
-        )
+        shell.publish(m.from_core(m.Reference, out, msg.tick, msg.t_s))
         shell.last_tick = msg.tick
         shell.maybe_publish_stats(msg.tick, msg.t_s)
     shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)
