@@ -44,6 +44,9 @@ from app.scenario import Scenario
 SERVICES = ("flight", "washout", "planner", "plant")
 STARTUP_TIMEOUT_S = 120.0
 UPSTREAM_GRACE_S = 10.0
+MESH_SETTLE_S = 0.5
+"""Sessions of other processes: their tokens reach the launcher through its own links while the
+direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
@@ -98,21 +101,6 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
-REALTIME_PRIORITY = 10
-"""SCHED_FIFO priority of a real-time service process, where the OS allows it (root, or
-CAP_SYS_NICE / an rtprio limit); the services sleep between ticks, so they never hog a core."""
-
-
-def realtime_priority() -> bool:
-    """Run this process under SCHED_FIFO if allowed: the OS then wakes it at once instead of
-    after other processes' time slices (10–25 ms on two busy cores). False if not allowed."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
-    except (PermissionError, AttributeError, OSError):
-        return False
-    return True
-
-
 def service_module(name: str) -> Any:
     """The module holding `make_core(scenario, clock)` and `run(shell, core, scenario, clock)`."""
     if name not in SERVICES:
@@ -135,10 +123,8 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
     clock = run_clock(scenario, realtime)
     core = module.make_core(scenario, clock)
     freeze_heap()
-    if realtime:
-        realtime_priority()  # before the session: Zenoh's threads inherit it
     session = open_session(bus)
-    shell = ServiceShell(name, session, bus, realtime)
+    shell = ServiceShell(name, session, bus)
     try:
         module.run(shell, core, scenario, clock)
     finally:
@@ -154,18 +140,16 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
     bus = scenario.bus
-    if options.realtime and layout == "threads":
-        realtime_priority()  # every service is a thread of this process
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus, options.realtime)
+    launcher = ServiceShell("launcher", session, bus)
     for cls in (m.PlantState, m.Command, m.Cue):
         launcher.subscribe(cls)
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus, options.realtime)
+        rec_shell = ServiceShell("recorder", session, bus)
         workers.append(
             _ThreadWorker(
                 "recorder",
@@ -179,6 +163,8 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             workers += _thread_workers(scenario, clock, session, bus, options.local)
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
+        if layout == "processes" or len(options.local) < len(SERVICES):
+            time.sleep(MESH_SETTLE_S)
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
@@ -321,7 +307,7 @@ def _thread_workers(
         cores[name] = service_module(name).make_core(scenario, clock)
     workers: list[_Worker] = []
     for name in names:
-        shell = ServiceShell(name, session, bus, clock.realtime)
+        shell = ServiceShell(name, session, bus)
         module, core = service_module(name), cores[name]
         workers.append(
             _ThreadWorker(

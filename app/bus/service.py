@@ -43,18 +43,10 @@ class Counters:
 class ServiceShell:
     """Bus plumbing of one service; the service's loop calls `receive` and `publish`."""
 
-    def __init__(
-        self, name: str, session: zenoh.Session, bus: BusConfig, realtime: bool = False
-    ) -> None:
+    def __init__(self, name: str, session: zenoh.Session, bus: BusConfig) -> None:
         self.name = name
         self.session = session
         self.bus = bus
-        self._congestion = (
-            zenoh.CongestionControl.DROP if realtime else zenoh.CongestionControl.BLOCK
-        )
-        """Lockstep never loses a message (a publisher waits for a full queue); in real time a
-        publisher never waits for a slow peer (DESIGN.md: never block the others), and what a
-        full queue drops shows at the receiver as a tick gap, counted."""
         self.counters = Counters()
         self._inbox: queue.SimpleQueue[tuple[type[m.Header] | None, bytes, int]] = (
             queue.SimpleQueue()
@@ -189,7 +181,7 @@ class ServiceShell:
             pub = self.session.declare_publisher(
                 m.key(self.bus.run, topic),
                 express=True,
-                congestion_control=self._congestion,
+                congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE,
             )
             self._publishers[topic] = pub
