@@ -9,6 +9,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
@@ -18,7 +19,7 @@ from rich.table import Table
 from app import messages as m
 from app.cli import UsageError
 from app.report.metrics import compute_metrics
-from app.report.run_data import load_run
+from app.report.run_data import RunData, load_run
 from app.robot import load_robot
 from app.runtime import SERVICES, RunOptions, RunResult, StartupError, free_port, run_scenario
 from app.scenario import Scenario, load
@@ -58,10 +59,7 @@ def run_command(args: argparse.Namespace) -> int:
     except BaseException:
         _stop(viewer)
         raise
-    metrics = compute_metrics(
-        load_run(result.recording), load_robot().limits, scenario.name, result.wall_time_s
-    )
-    metrics.update(run_labels(scenario.name, args.overrides))
+    metrics = run_metrics(result, scenario.name, args.overrides)
     if args.out is not None:
         (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         _write_figures(args.out)
@@ -123,7 +121,19 @@ def _local_services(only: str | None) -> tuple[str, ...]:
     return names
 
 
-def run_labels(scenario: str, overrides: list[str] | tuple[str, ...]) -> dict:
+def run_metrics(
+    result: RunResult, scenario: str, overrides: Sequence[str] = (), run: RunData | None = None
+) -> dict:
+    """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
+    already loaded it), plus how it was made and how it ended."""
+    run = load_run(result.recording) if run is None else run
+    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
+    metrics.update(run_labels(scenario, overrides))
+    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    return metrics
+
+
+def run_labels(scenario: str, overrides: Sequence[str]) -> dict:
     """What metrics.json says about how the run was made: its overrides, and a legend label."""
     return {
         "overrides": list(overrides),

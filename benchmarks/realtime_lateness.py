@@ -22,9 +22,7 @@ from pathlib import Path
 from _common import REPO, figure, header, parser
 
 from app.cli import add_set_option
-from app.report.metrics import compute_metrics
-from app.report.run_data import load_run
-from app.robot import load_robot
+from app.run_command import run_metrics
 from app.runtime import RunOptions, RunResult, default_layout, run_scenario
 from app.scenario import load
 
@@ -47,9 +45,7 @@ def realtime_run(duration_s: float, layout: str, extra: tuple[str, ...]) -> tupl
         )
         if result.failures:
             raise RuntimeError(f"real-time run failed: {result.failures}")
-        return result, compute_metrics(
-            load_run(Path(out)), load_robot().limits, scenario.name, result.wall_time_s
-        )
+        return result, run_metrics(result, scenario.name, overrides)
 
 
 def main() -> None:

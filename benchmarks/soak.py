@@ -21,9 +21,7 @@ from pathlib import Path
 import psutil
 from _common import REPO, figure, header, parser
 
-from app.report.metrics import compute_metrics
-from app.report.run_data import load_run
-from app.robot import load_robot
+from app.run_command import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -39,7 +37,6 @@ def main() -> None:
     header("soak: real-time overhead looped")
     path = REPO / "scenarios" / "overhead.toml"
     scenario = load(path, overrides)
-    limits = load_robot().limits
     me = psutil.Process(os.getpid())
     rss_start = me.memory_info().rss
     t0 = time.perf_counter()
@@ -52,7 +49,7 @@ def main() -> None:
                     realtime=True, out_dir=Path(out), scenario_path=path, overrides=overrides
                 ),
             )
-            metrics = compute_metrics(load_run(out), limits, scenario.name, result.wall_time_s)
+            metrics = run_metrics(result, scenario.name, overrides)
         runs += 1
         completed += result.completed
         bus = metrics["bus"]

@@ -18,10 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from app.report.metrics import compute_metrics
-from app.report.run_data import load_run
-from app.robot import load_robot
-from app.run_command import run_labels
+from app.run_command import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -46,10 +43,7 @@ def run_headless(
         loaded, RunOptions(out_dir=out, layout=layout, scenario_path=path, overrides=overrides)
     )
     assert not result.failures, result.failures
-    metrics = compute_metrics(load_run(out), load_robot().limits, loaded.name, result.wall_time_s)
-    metrics.update(run_labels(loaded.name, overrides))
-    metrics["completed"] = result.completed
-    metrics["safe_stop"] = result.safe_stop
+    metrics = run_metrics(result, loaded.name, overrides)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return out
 

@@ -14,6 +14,7 @@ from app.bus.faults import Poisoner
 from app.report.metrics import compute_metrics
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
+from app.run_command import run_metrics
 from app.runtime import RunOptions, RunResult, free_port, run_scenario
 from app.scenario import load
 
@@ -39,7 +40,7 @@ def faulted_run(out: Path, scenario: str, overrides: tuple[str, ...] = (),
         kill=kill or {}, on_progress=on_progress,
     ))  # fmt: skip
     data = load_run(out)
-    metrics = compute_metrics(data, load_robot().limits, loaded.name, result.wall_time_s)
+    metrics = run_metrics(result, loaded.name, overrides, data)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return FaultedRun(result, data, metrics)
 
