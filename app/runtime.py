@@ -1,8 +1,8 @@
 """Running a scenario: the services on the bus, their start and stop, the recording, the metrics.
 
 Two layouts, same services, same messages, same results (tests/test_runtime.py checks it):
-- `threads` (the embedded default): one process, one Zenoh session shared by every service, each
-  service in its own thread;
+- `inline` (the embedded default): one process, one Zenoh session shared by every service; the
+  pipeline services take turns in one thread (app/bus/driver.py), the recorder has its own;
 - `processes`: one process per service (`rms service NAME`), each with its own Zenoh session, all
   peers on TCP loopback connected to the launcher's listening endpoint.
 docs/runtime.md has the measured figures behind the default.
@@ -36,7 +36,8 @@ import zenoh
 from app import messages as m
 from app.bus import recorder
 from app.bus.clock import RunClock
-from app.bus.config import BusConfig
+from app.bus.config import LAYOUTS, BusConfig
+from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.scenario import Scenario
@@ -63,7 +64,7 @@ class StartupError(Exception):
 class RunOptions:
     realtime: bool = False
     layout: str | None = None
-    """'threads' (one process) or 'processes' (one per service); None: `default_layout`."""
+    """'inline' (one process) or 'processes' (one per service); None: `default_layout`."""
     out_dir: Path | None = None
     overrides: tuple[str, ...] = ()
     """The scenario overrides, passed on to service processes."""
@@ -90,7 +91,7 @@ class RunResult:
 def default_layout(realtime: bool) -> str:
     """Lockstep runs are fastest in one process; real-time runs keep their deadlines best with
     one interpreter per service (figures in docs/runtime.md#layouts)."""
-    return "processes" if realtime else "threads"
+    return "processes" if realtime else "inline"
 
 
 def freeze_heap() -> None:
@@ -126,7 +127,7 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
     session = open_session(bus)
     shell = ServiceShell(name, session, bus)
     try:
-        module.run(shell, core, scenario, clock)
+        run_alone(shell, module.run(shell, core, scenario, clock))
     finally:
         shell.close()
         session.close()
@@ -140,6 +141,8 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
     bus = scenario.bus
+    if layout not in LAYOUTS:
+        raise ValueError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
@@ -154,13 +157,13 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             _ThreadWorker(
                 "recorder",
                 lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
-                rec_shell,
+                [rec_shell],
             )
         )
         if layout == "processes":
             workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
         else:
-            workers += _thread_workers(scenario, clock, session, bus, options.local)
+            workers.append(_inline_worker(scenario, clock, session, bus, options.local))
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
         if layout == "processes" or len(options.local) < len(SERVICES):
@@ -207,13 +210,13 @@ def _supervise(
             if state.tick >= clock.steps and not safe_stop:
                 return True, False
             for name in [n for n, t in kill.items() if state.t_s >= t]:
-                next(w for w in workers if w.name == name).kill()
+                next(w for w in workers if name in w.names).kill()
                 del kill[name]
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
             return False, True
-        dead = {w.name for w in workers if not w.alive()}
+        dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
             return False, safe_stop
         if dead - {"flight", "washout"}:
@@ -230,7 +233,7 @@ def _control(action: m.ControlAction) -> m.Control:
 
 def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) -> None:
     """Block until every worker's liveliness token is visible, or raise StartupError."""
-    wanted = {w.name for w in workers}
+    wanted = {n for w in workers for n in w.names}
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
     while time.monotonic() < deadline:
         for w in workers:
@@ -254,6 +257,8 @@ def free_port() -> int:
 
 class _Worker:
     name: str
+    names: tuple[str, ...]
+    """The services it runs (their liveliness tokens)."""
 
     def alive(self) -> bool: ...
     def join(self, timeout: float) -> None: ...
@@ -263,10 +268,12 @@ class _Worker:
 
 
 class _ThreadWorker(_Worker):
-    def __init__(self, name: str, target: Callable[[], None], shell: ServiceShell) -> None:
+    """A thread of the launcher's process running `target`, which uses `shells`."""
+
+    def __init__(self, name: str, target: Callable[[], None], shells: list[ServiceShell]) -> None:
         self.name = name
+        self.names = tuple(sh.name for sh in shells)
         self.error: BaseException | None = None
-        self._shell = shell
 
         def main() -> None:
             try:
@@ -274,7 +281,8 @@ class _ThreadWorker(_Worker):
             except BaseException as err:  # noqa: BLE001 - reported by the launcher
                 self.error = err
             finally:
-                shell.close()
+                for shell in shells:
+                    shell.close()
 
         self._thread = threading.Thread(target=main, name=f"rms-{name}", daemon=True)
         self._thread.start()
@@ -286,7 +294,7 @@ class _ThreadWorker(_Worker):
         self._thread.join(timeout)
 
     def kill(self) -> None:
-        raise RunFailed(f"cannot kill the in-process service {self.name}; use layout 'processes'")
+        raise RunFailed(f"cannot kill the in-process {self.name}; use layout 'processes'")
 
     def failures(self) -> list[str]:
         return [f"{self.name}: {type(self.error).__name__}: {self.error}"] if self.error else []
@@ -295,26 +303,24 @@ class _ThreadWorker(_Worker):
         return str(self.error) if self.error else None
 
 
-def _thread_workers(
+def _inline_worker(
     scenario: Scenario,
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
     names: tuple[str, ...],
-) -> list[_Worker]:
+) -> _Worker:
+    """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
     cores = {}
     for name in names:  # build every core first: a run starts cleanly or not at all
         cores[name] = service_module(name).make_core(scenario, clock)
-    workers: list[_Worker] = []
+    group = Cooperative()
+    shells = []
     for name in names:
-        shell = ServiceShell(name, session, bus)
-        module, core = service_module(name), cores[name]
-        workers.append(
-            _ThreadWorker(
-                name, lambda mod=module, c=core, sh=shell: mod.run(sh, c, scenario, clock), shell
-            )
-        )
-    return workers
+        shell = ServiceShell(name, session, bus, queue=group.queue)
+        group.add(shell, service_module(name).run(shell, cores[name], scenario, clock))
+        shells.append(shell)
+    return _ThreadWorker("+".join(names), group.run, shells)
 
 
 class _RemoteWorker(_Worker):
@@ -322,6 +328,7 @@ class _RemoteWorker(_Worker):
 
     def __init__(self, name: str, launcher: ServiceShell) -> None:
         self.name = name
+        self.names = (name,)
         self._launcher = launcher
 
     def alive(self) -> bool:
@@ -343,6 +350,7 @@ class _RemoteWorker(_Worker):
 class _ProcessWorker(_Worker):
     def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
         self.name = name
+        self.names = (name,)
         if options.scenario_path is None:
             raise ValueError("layout 'processes' needs the scenario file path")
         cmd = [

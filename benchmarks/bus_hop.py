@@ -4,7 +4,7 @@ The hop is what a service sees: encode (msgpack), Zenoh put (express, reliable, 
 congestion control, as every shell publishes), delivery, the subscriber callback's enqueue, the
 receiving loop's wake-up, decode and validation (app.messages). Two layouts (app.runtime):
 
-- in-process: publisher and subscriber on one shared Zenoh session (layout 'threads');
+- in-process: publisher and subscriber on one shared Zenoh session (layout 'inline');
 - TCP loopback: two sessions of this process, one listening on 127.0.0.1, the other connected
   to it (layout 'processes' puts each service in its own process on the same kind of link).
 

@@ -12,10 +12,10 @@ Three figures per layout:
 
 The run includes writing metrics.json and the report figures. Target: ≤ 600 MB.
 
-    .venv/bin/python benchmarks/peak_rss.py [--scenario overhead] [--layouts threads processes]
+    .venv/bin/python benchmarks/peak_rss.py [--scenario overhead] [--layouts inline processes]
         [--quick]
 
---quick: overhead for 1 simulated second, layout 'threads' only.
+--quick: overhead for 1 simulated second, layout 'inline' only.
 """
 
 from __future__ import annotations
@@ -28,6 +28,8 @@ import time
 
 import psutil
 from _common import REPO, figure, header, parser
+
+from app.bus.config import LAYOUTS
 
 PERIOD_S = 0.05
 MB = 1e6
@@ -95,12 +97,12 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenario", default="overhead")
     p.add_argument(
-        "--layouts", nargs="+", default=["threads", "processes"], choices=["threads", "processes"]
+        "--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS
     )
     args = p.parse_args()
     layouts, overrides = args.layouts, []
     if args.quick:
-        layouts, overrides = ["threads"], ["duration_s=1.0"]
+        layouts, overrides = ["inline"], ["duration_s=1.0"]
     header(
         f"peak memory of `rms run {args.scenario} --headless` (psutil every {PERIOD_S:g} s; "
         "wait4 ru_maxrss)"

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from _common import REPO, figure, header, parser
 
+from app.bus.config import LAYOUTS
 from app.cli import add_set_option
 from app.run_command import run_metrics
 from app.runtime import RunOptions, RunResult, default_layout, run_scenario
@@ -52,7 +53,7 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration", type=float, default=60.0, help="simulated = wall seconds")
     p.add_argument(
-        "--layout", default=default_layout(realtime=True), choices=["threads", "processes"]
+        "--layout", default=default_layout(realtime=True), choices=LAYOUTS
     )
     add_set_option(p)
     args = p.parse_args()

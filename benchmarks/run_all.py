@@ -78,11 +78,11 @@ TARGETS = (
     Target("flight tick p99", 100.0, "µs"),
     Target("bus hop in-process p99", 50.0, "µs"),
     Target("bus hop TCP loopback p99", 300.0, "µs"),
-    Target("speed factor overhead threads", 20.0, "×", at_least=True),
+    Target("speed factor overhead inline", 20.0, "×", at_least=True),
     Target("real-time run completed", 1.0, "", at_least=True, label="1 (60 s, no safe stop)"),
     Target("real-time deadline misses", 0.0, "ticks"),
     Target("real-time lateness p99", 1000.0, "µs"),
-    Target("peak RSS overhead threads process tree", 600.0, "MB"),
+    Target("peak RSS overhead inline process tree", 600.0, "MB"),
     Target("peak PSS overhead processes process tree", 600.0, "MB"),
 )
 

@@ -1,6 +1,6 @@
 """Headless speed factor: simulated time over wall time of whole runs (app.runtime.run_scenario).
 
-Runs each scenario headless (lockstep, every service over real Zenoh) in both layouts, 'threads'
+Runs each scenario headless (lockstep, every service over real Zenoh) in both layouts, 'inline'
 (one process, one shared session) and 'processes' (one process per service, TCP loopback), and
 prints simulated s / wall s, the wall time counted from `start` to the plant's last tick (as
 metrics.json's `speed_factor`), that wall time per tick (to hold against the sum of the four
@@ -11,9 +11,9 @@ In one process the first run also pays one-time loads that later runs reuse.
 Target: overhead ≥ 20× real time.
 
     .venv/bin/python benchmarks/speed_factor.py [--scenarios dive roll overhead]
-        [--layouts threads processes] [--quick]
+        [--layouts inline processes] [--quick]
 
---quick: overhead for 1 simulated second, layout 'threads' only.
+--quick: overhead for 1 simulated second, layout 'inline' only.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from pathlib import Path
 
 from _common import REPO, figure, header, parser
 
+from app.bus.config import LAYOUTS
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -69,13 +70,13 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenarios", nargs="+", default=["dive", "roll", "overhead"])
     p.add_argument(
-        "--layouts", nargs="+", default=["threads", "processes"], choices=["threads", "processes"]
+        "--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS
     )
     args = p.parse_args()
     scenarios, layouts = args.scenarios, args.layouts
     overrides: tuple[str, ...] = ()
     if args.quick:
-        scenarios, layouts, overrides = ["overhead"], ["threads"], ("duration_s=1.0",)
+        scenarios, layouts, overrides = ["overhead"], ["inline"], ("duration_s=1.0",)
     header("headless speed factor: simulated s / wall s (from start to the plant's last tick)")
     for name in scenarios:
         for layout in layouts:

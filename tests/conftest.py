@@ -1,7 +1,7 @@
 """Shared fixtures: headless runs of the real pipeline, each run once per test session.
 
 `headless_run(scenario, *overrides)` runs `scenarios/<scenario>.toml` headless over real Zenoh
-(layout 'threads') and returns its output directory with `run.mcap` and `metrics.json`. Runs are
+(layout 'inline') and returns its output directory with `run.mcap` and `metrics.json`. Runs are
 cached by their arguments in a directory shared by the xdist workers (a file lock keeps two
 workers from running the same one), so every test that needs the overhead flight reads the same
 recording.
@@ -35,7 +35,7 @@ def _cache_root(factory: pytest.TempPathFactory) -> Path:
 
 
 def run_headless(
-    out: Path, scenario: str, overrides: tuple[str, ...] = (), layout: str = "threads"
+    out: Path, scenario: str, overrides: tuple[str, ...] = (), layout: str = "inline"
 ) -> Path:
     path = REPO / "scenarios" / f"{scenario}.toml"
     loaded = load(path, overrides)

@@ -30,7 +30,7 @@ class FaultedRun:
 
 
 def faulted_run(out: Path, scenario: str, overrides: tuple[str, ...] = (),
-                layout: str = "threads", kill: dict[str, float] | None = None,
+                layout: str = "inline", kill: dict[str, float] | None = None,
                 on_progress: Callable[[m.Header], None] | None = None) -> FaultedRun:  # fmt: skip
     """Run `scenarios/<scenario>.toml` headless with faults; the recording, metrics, result."""
     path = REPO / "scenarios" / f"{scenario}.toml"

@@ -35,10 +35,10 @@ FIGURES = {
         "bus hop TCP loopback p99",
     ],
     "speed_factor": [
-        "speed factor overhead threads",
-        "wall per tick overhead threads",
-        "CPU per tick overhead threads",
-        "start-up overhead threads",
+        "speed factor overhead inline",
+        "wall per tick overhead inline",
+        "CPU per tick overhead inline",
+        "start-up overhead inline",
     ],
     "realtime_lateness": [
         "real-time run completed",
@@ -57,9 +57,9 @@ FIGURES = {
         "soak plant limit violations",
     ],
     "peak_rss": [
-        "peak RSS overhead threads process tree",
-        "peak PSS overhead threads process tree",
-        "peak RSS overhead threads largest process",
+        "peak RSS overhead inline process tree",
+        "peak PSS overhead inline process tree",
+        "peak RSS overhead inline largest process",
     ],
 }
 

@@ -28,7 +28,7 @@ def _listening(pid: int) -> list[tuple[str, int]]:
             if c.status == psutil.CONN_LISTEN]  # fmt: skip
 
 
-@pytest.mark.parametrize("layout", ["threads", "processes"])
+@pytest.mark.parametrize("layout", ["inline", "processes"])
 def test_every_listening_socket_of_a_default_run_is_on_loopback(tmp_path, layout):
     seen: list[tuple[str, int]] = []
 

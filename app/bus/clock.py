@@ -38,22 +38,19 @@ class RunClock:
 
 
 class Pacer:
-    """Wall-clock pacing of the real-time flight service: sleep to tick k, measure lateness."""
+    """Wall-clock schedule of the real-time flight service: when tick k is due.
+
+    The flight waits for its inputs until then (a wait, never a spin: a spinning thread would
+    hold the interpreter lock that the other services of its process need)."""
 
     def __init__(self, dt: float) -> None:
         self.dt = dt
-        self.t0 = time.perf_counter()
+        self.t0 = time.monotonic()
 
     def restart(self, tick: int) -> None:
         """Re-anchor after a pause so that `tick` is due now."""
-        self.t0 = time.perf_counter() - tick * self.dt
+        self.t0 = time.monotonic() - tick * self.dt
 
-    def wait(self, tick: int) -> float:
-        """Sleep until tick `tick` is due; return the lateness, s (>= 0).
-
-        Sleep only, never spin: a spinning thread would hold the interpreter lock that the other
-        services of its process need (Linux wakes a sleeper within ~0.1 ms)."""
-        delay = self.t0 + tick * self.dt - time.perf_counter()
-        if delay > 0.0:
-            time.sleep(delay)
-        return max(0.0, time.perf_counter() - (self.t0 + tick * self.dt))
+    def until_due(self, tick: int) -> float:
+        """Seconds until tick `tick` is due; negative: it is late by that much."""
+        return self.t0 + tick * self.dt - time.monotonic()

@@ -8,6 +8,8 @@ from app.config import Config
 
 Topic = Literal["aircraft/cue", "washout/reference", "planner/command", "plant/state"]
 Service = Literal["flight", "washout", "planner", "plant", "recorder", "launcher"]
+LAYOUTS = ("inline", "processes")
+"""How `rms run` lays the services out on this machine (app/runtime.py, docs/runtime.md#layouts)."""
 
 
 class FaultConfig(Config):

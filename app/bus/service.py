@@ -11,10 +11,10 @@ also `invalid`. Nothing that fails a check reaches the core. A run's `[bus.fault
 from __future__ import annotations
 
 import collections
-import queue
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
+from queue import Empty, SimpleQueue
 
 import numpy as np
 import zenoh
@@ -31,6 +31,11 @@ LATENCY_WINDOW = 20000
 """Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
 
 
+_Arrival = tuple["type[m.Header] | None", bytes, int]
+"""A sample as it arrived: its message type (None: a wake-up), payload, arrival time (ns)."""
+Queue = SimpleQueue[tuple["ServiceShell", "type[m.Header] | None", bytes, int]]
+
+
 @dataclass
 class Counters:
     received: int = 0
@@ -40,19 +45,43 @@ class Counters:
     extra: dict[str, float] = field(default_factory=dict)
 
 
-class ServiceShell:
-    """Bus plumbing of one service; the service's loop calls `receive` and `publish`."""
+Inputs = Generator[float | None, "m.Header | None", None]
+"""A service's loop (DESIGN.md pipeline): it yields how long it will wait for its next input
+(s; None: forever; 0.0: only what has arrived) and is sent that input, or None when the wait
+ran out or a service of its `wake_on` vanished. `app.bus.driver` runs it, alone in a thread or
+with others in one thread."""
 
-    def __init__(self, name: str, session: zenoh.Session, bus: BusConfig) -> None:
+EMPTY = object()
+"""`ServiceShell.poll`: nothing is ready."""
+
+
+class ServiceShell:
+    """Bus plumbing of one service; the service's loop receives through it and publishes.
+
+    Args:
+        name: The service's name (liveliness token, stats).
+        session: The Zenoh session it uses.
+        bus: The run's bus configuration.
+        queue: Where its subscriptions put what arrives, tagged with this shell. Its own by
+            default; the services of a `driver.Cooperative` group share the group's.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        session: zenoh.Session,
+        bus: BusConfig,
+        queue: Queue | None = None,
+    ) -> None:
         self.name = name
         self.session = session
         self.bus = bus
         self.counters = Counters()
-        self._inbox: queue.SimpleQueue[tuple[type[m.Header] | None, bytes, int]] = (
-            queue.SimpleQueue()
-        )
+        self.queue: Queue = queue if queue is not None else Queue()
+        self.arrived: collections.deque[_Arrival] = collections.deque()
+        """What the queue delivered to this shell and nobody has looked at yet."""
         self._faults = ReceiveFaults(bus.faults, name) if bus.faults.active else None
-        self._held: tuple[type[m.Header], bytes, int] | None = None
+        self._held: _Arrival | None = None
         self._pending: collections.deque[m.Header] = collections.deque()
         self._release_at = 0.0
         self._guards: dict[type[m.Header], m.TickGuard] = {}
@@ -65,7 +94,7 @@ class ServiceShell:
         self.vanished: set[str] = set()
         """Services whose liveliness token disappeared (dead or disconnected)."""
         self.wake_on: frozenset[str] = frozenset()
-        """Services whose vanishing makes a waiting `receive` return None at once."""
+        """Services whose vanishing ends a wait at once (the loop is sent None)."""
         self.extra_stats: Callable[[], dict[str, float]] = dict
         """Service-specific figures computed when stats are published (not per tick)."""
         self._token: zenoh.LivelinessToken | None = None
@@ -75,11 +104,11 @@ class ServiceShell:
 
     # --- inputs -------------------------------------------------------------------------------
     def subscribe(self, cls: type[m.Header]) -> None:
-        """Route `cls`'s topic into the inbox."""
-        inbox = self._inbox
+        """Route `cls`'s topic into the queue."""
+        put, shell = self.queue.put, self
 
         def enqueue(sample: zenoh.Sample) -> None:
-            inbox.put((cls, sample.payload.to_bytes(), time.time_ns()))
+            put((shell, cls, sample.payload.to_bytes(), time.time_ns()))
 
         if cls in m.PIPELINE_TYPES:
             self._guards[cls] = m.TickGuard()
@@ -88,48 +117,83 @@ class ServiceShell:
             self.session.declare_subscriber(key, zenoh.handlers.Callback(enqueue, indirect=False))
         )
 
-    def receive(self, timeout_s: float | None) -> m.Header | None:
-        """Next valid input message, or None after `timeout_s` (None: wait forever) or when a
-        service of `wake_on` has vanished."""
+    def poll(self) -> m.Header | None | object:
+        """The next valid input that is ready, None for a wake-up (a `wake_on` service vanished),
+        or `EMPTY`. Never waits: a fault-delayed input stays held until `release_at`."""
         if self._pending:
             return self._pending.popleft()
-        deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
             if self._held is None:
-                remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
-                try:
-                    cls, payload, received_ns = self._inbox.get(timeout=remaining)
-                except queue.Empty:
-                    return None
-                if cls is None:  # a wake-up from _on_liveliness
+                if not self.arrived:
+                    return EMPTY
+                self._held = self.arrived.popleft()
+                cls = self._held[0]
+                if cls is None:
+                    self._held = None
                     return None
                 if self._faults is not None:
                     verdict = self._faults.admit(cls.topic)
                     if verdict.drop:
+                        self._held = None
                         continue
                     self._release_at = verdict.release_at
-                self._held = (cls, payload, received_ns)
-            if not self._wait_release(deadline):
-                return None
+            if self._release_at > time.monotonic():
+                return EMPTY
             (cls, payload, received_ns), self._held = self._held, None
             msg = self._accept(cls, payload, received_ns)
             if msg is not None:
                 return msg
 
-    def stop_arrives(self, within_s: float) -> bool:
-        """True if a `stop` control message arrives within `within_s`.
+    def held_until(self) -> float | None:
+        """When a fault-delayed input becomes ready (monotonic s), if one is held."""
+        return self._release_at if self._held is not None else None
+
+    def receive(self, timeout_s: float | None) -> m.Header | None:
+        """Next valid input, or None after `timeout_s` (None: wait forever) or on a wake-up.
+        Blocks the calling thread: for a shell that has its queue to itself."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            deliver(self.queue)
+            msg = self.poll()
+            if msg is not EMPTY:
+                return msg  # type: ignore[return-value]
+            wake = _earliest(deadline, self.held_until())
+            now = time.monotonic()
+            if deadline is not None and now >= deadline:
+                return None
+            try:
+                item = self.queue.get(timeout=None if wake is None else max(0.0, wake - now))
+            except Empty:
+                continue
+            item[0].arrived.append(item[1:])
+
+    def stop_arrives(self, within_s: float) -> Generator[float | None, m.Header | None, bool]:
+        """Part of a service loop (`yield from`): True if a `stop` control message arrives within
+        `within_s`.
 
         A peer's token vanishes when the run is stopped, too, and its vanishing can overtake the
         stop message: a service asks this before it treats a vanished peer as a fault. Messages
-        received meanwhile are kept for `receive`, in order."""
+        received meanwhile are kept for the loop, in order."""
         deadline = time.monotonic() + within_s
+        kept: list[m.Header] = []
         stopped = False
         while not stopped and (left := deadline - time.monotonic()) > 0.0:
-            msg = self.receive(left)
+            msg = yield left
             if msg is not None:
                 stopped = isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP
-                self._pending.append(msg)
+                kept.append(msg)
+        self._pending.extend(kept)
         return stopped
+
+    def sleep_until(self, t_monotonic: float) -> Generator[float | None, m.Header | None, None]:
+        """Part of a service loop (`yield from`): wait until `t_monotonic`, keeping what arrives
+        meanwhile for the loop, in order."""
+        kept: list[m.Header] = []
+        while (left := t_monotonic - time.monotonic()) > 0.0:
+            msg = yield left
+            if msg is not None:
+                kept.append(msg)
+        self._pending.extend(kept)
 
     def receive_batch(self, period_s: float) -> list[m.Header]:
         """Every valid input that arrived during the next `period_s`, in order.
@@ -142,17 +206,6 @@ class ServiceShell:
         while (msg := self.receive(0.0)) is not None:
             batch.append(msg)
         return batch
-
-    def _wait_release(self, deadline: float | None) -> bool:
-        """Sleep out a fault-injected delay burst; False if `deadline` comes first."""
-        wait = self._release_at - time.monotonic()
-        if wait <= 0.0:
-            return True
-        if deadline is not None and deadline < self._release_at:
-            time.sleep(max(0.0, deadline - time.monotonic()))
-            return False
-        time.sleep(wait)
-        return True
 
     def _accept(self, cls: type[m.Header], payload: bytes, received_ns: int) -> m.Header | None:
         guard = self._guards.get(cls)
@@ -224,7 +277,7 @@ class ServiceShell:
             name = str(sample.key_expr).rsplit("/", 1)[-1]
             self.vanished.add(name)
             if name in self.wake_on:
-                self._inbox.put((None, b"", 0))
+                self.queue.put((self, None, b"", 0))
 
     def close(self) -> None:
         for sub in self._subscribers:
@@ -234,3 +287,15 @@ class ServiceShell:
         self._alive_sub.undeclare()
         if self._token is not None:
             self._token.undeclare()
+
+
+def _earliest(*times: float | None) -> float | None:
+    known = [t for t in times if t is not None]
+    return min(known) if known else None
+
+
+def deliver(queue: Queue) -> None:
+    """Hand everything `queue` holds to the shells it is tagged with (never waits)."""
+    while not queue.empty():
+        item = queue.get_nowait()
+        item[0].arrived.append(item[1:])

@@ -10,7 +10,7 @@ import numpy as np
 
 from app import messages as m
 from app.bus.clock import HEADLESS_WATCHDOG_S, Pacer, RunClock
-from app.bus.service import ServiceShell
+from app.bus.service import Inputs, ServiceShell
 from app.flight.core import CueSource, make_cue_source
 from app.scenario import Scenario
 
@@ -19,21 +19,21 @@ def make_core(scenario: Scenario, clock: RunClock) -> CueSource:
     return make_cue_source(scenario)
 
 
-def run(shell: ServiceShell, source: CueSource, scenario: Scenario, clock: RunClock) -> None:
+def run(shell: ServiceShell, source: CueSource, scenario: Scenario, clock: RunClock) -> Inputs:
     shell.subscribe(m.PlantState)
     shell.subscribe(m.Control)
     shell.ready()
     control = _Control()
     while not (control.started or control.stopped):
-        control.handle(shell.receive(None))
+        control.handle((yield None))
     if control.started:
-        _fly(shell, source, clock, control)
+        yield from _fly(shell, source, clock, control)
     while not control.stopped:  # stay alive (a vanished flight means a fault) until the run stops
-        control.handle(shell.receive(None))
+        control.handle((yield None))
     shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)
 
 
-def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Control) -> None:
+def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Control) -> Inputs:
     plant_tick = 0
     pacer = Pacer(clock.dt)
     lateness = np.zeros(clock.steps)
@@ -44,7 +44,11 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
             blocked = control.paused or (
                 not clock.realtime and tick > plant_tick + clock.window_ticks
             )
-            msg = shell.receive(HEADLESS_WATCHDOG_S if blocked else 0.0)
+            if blocked:
+                timeout = HEADLESS_WATCHDOG_S
+            else:  # real time: until the tick is due; lockstep: only what has arrived
+                timeout = max(0.0, pacer.until_due(tick)) if clock.realtime else 0.0
+            msg = yield timeout
             if isinstance(msg, m.PlantState):
                 plant_tick = max(plant_tick, msg.tick)
             was_paused = control.paused
@@ -61,7 +65,7 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
             if msg is None and not blocked:
                 break
         if clock.realtime:
-            late = pacer.wait(tick)
+            late = max(0.0, -pacer.until_due(tick))
             lateness[tick - 1] = late
             if late > clock.dt:
                 shell.counters.deadline_misses += 1

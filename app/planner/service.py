@@ -9,12 +9,13 @@ holds. A restart is explicit (a new run).
 from __future__ import annotations
 
 import time
+from collections.abc import Generator
 
 import numpy as np
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.service import STOP_RACE_S, ServiceShell
+from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
 from app.planner.core import Planner, PlannerOutput
 from app.robot import load_robot
 from app.scenario import Scenario
@@ -26,7 +27,7 @@ def make_core(scenario: Scenario, clock: RunClock) -> Planner:
     return Planner(load_robot(), scenario.planner, clock.dt)
 
 
-def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> None:
+def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> Inputs:
     shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
     shell.wake_on = frozenset(UPSTREAM)  # a vanished upstream is noticed at once, not by timeout
@@ -39,21 +40,23 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
     armed = paused = halted = False
     tick = 0
     while True:
-        msg = shell.receive(timeout if armed and not (paused or halted) else None)
+        msg = yield (timeout if armed and not (paused or halted) else None)
         if isinstance(msg, m.Control):
             if msg.action is m.ControlAction.STOP:
                 break
             if msg.action is m.ControlAction.EMERGENCY_STOP and not halted:
-                tick, halted = _safe_stop(shell, planner, clock, tick, "emergency_stop"), True
+                tick = yield from _safe_stop(shell, planner, clock, tick, "emergency_stop")
+                halted = True
             paused = msg.action is m.ControlAction.PAUSE
             continue
         if halted:
             continue
-        if shell.vanished & UPSTREAM and shell.stop_arrives(STOP_RACE_S):
+        if shell.vanished & UPSTREAM and (yield from shell.stop_arrives(STOP_RACE_S)):
             break  # upstream was stopped, not lost
         if msg is None or shell.vanished & UPSTREAM:
             reason = "upstream_vanished" if shell.vanished & UPSTREAM else "watchdog"
-            tick, halted = _safe_stop(shell, planner, clock, tick, reason), True
+            tick = yield from _safe_stop(shell, planner, clock, tick, reason)
+            halted = True
             continue
         if not isinstance(msg, m.Reference):
             continue
@@ -73,13 +76,13 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
 
 def _safe_stop(
     shell: ServiceShell, planner: Planner, clock: RunClock, tick: int, reason: str
-) -> int:
+) -> Generator[float | None, m.Header | None, int]:
     """Brake every joint to standstill at the base period of the wall clock; return the last tick.
 
     The commands go on at ΔT until every joint is at rest; then the planner publishes nothing
     and the plant holds the last commanded position."""
     shell.counters.extra["safe_stop_reason_" + reason] = 1.0
-    t_next = time.perf_counter()
+    t_next = time.monotonic()
     while True:
         tick += 1
         out = planner.safe_stop_step()
@@ -87,7 +90,7 @@ def _safe_stop(
         if not np.any(out.qd):
             break
         t_next += clock.dt
-        time.sleep(max(0.0, t_next - time.perf_counter()))
+        yield from shell.sleep_until(t_next)
     shell.last_tick = tick
     return tick
 

@@ -12,7 +12,7 @@ import time
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.service import STOP_RACE_S, ServiceShell
+from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
 from app.plant.core import Plant, PlantOutput
 from app.robot import load_robot
 from app.scenario import Scenario
@@ -22,7 +22,7 @@ def make_core(scenario: Scenario, clock: RunClock) -> Plant:
     return Plant(load_robot(), scenario.plant, clock.dt)
 
 
-def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> None:
+def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> Inputs:
     shell.subscribe(m.Command)
     shell.subscribe(m.Control)
     shell.wake_on = frozenset({"planner"})  # hold at once when the planner vanishes
@@ -33,7 +33,7 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
     last_command = time.monotonic()
     while True:
         silent = time.monotonic() - last_command > scenario.plant.command_timeout_s
-        if "planner" in shell.vanished and shell.stop_arrives(STOP_RACE_S):
+        if "planner" in shell.vanished and (yield from shell.stop_arrives(STOP_RACE_S)):
             break  # the planner was stopped, not lost
         hold = started and ("planner" in shell.vanished or (clock.realtime and silent))
         if hold:
@@ -42,7 +42,7 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
             timeout = max(0.0, last_command + scenario.plant.command_timeout_s - time.monotonic())
         else:
             timeout = None
-        msg = shell.receive(timeout)
+        msg = yield timeout
         if isinstance(msg, m.Control):
             if msg.action is m.ControlAction.STOP:
                 break

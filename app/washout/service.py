@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.service import ServiceShell
+from app.bus.service import Inputs, ServiceShell
 from app.robot import load_robot
 from app.scenario import Scenario
 from app.washout.core import Washout
@@ -15,12 +15,12 @@ def make_core(scenario: Scenario, clock: RunClock) -> Washout:
     return Washout(scenario.washout, clock.dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
 
 
-def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClock) -> None:
+def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClock) -> Inputs:
     shell.subscribe(m.Cue)
     shell.subscribe(m.Control)
     shell.ready()
     while True:
-        msg = shell.receive(None)
+        msg = yield None
         if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
             break
         if not isinstance(msg, m.Cue):
