@@ -16,7 +16,7 @@ from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
-from app.bus.config import LAYOUTS, BusConfig
+from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.scenario import REPO, ScenarioError, load, summary
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -76,10 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--layout",
         choices=LAYOUTS,
-        default=None,
-        help="inline: one process, the pipeline in one thread (default of lockstep runs); "
-        "processes: one per service "
-        "(default of real-time runs); docs/runtime.md#layouts",
+        default=DEFAULT_LAYOUT,
+        help="inline (default): one process, the pipeline services in one thread; processes: "
+        "one process per service over TCP loopback; docs/runtime.md#layouts",
     )
     run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
     run.add_argument(

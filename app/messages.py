@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+import typing
 from enum import StrEnum
 from typing import ClassVar, TypeVar
 
@@ -196,38 +197,67 @@ def validate(msg: Header) -> Header:
     """Check finiteness, magnitudes and unit quaternions; return `msg` or raise InvalidMessage."""
     if msg.tick < 0:
         raise InvalidMessage(f"{type(msg).__name__}.tick = {msg.tick}: must be >= 0")
-    for name in msg.__struct_fields__:
+    scalars, vectors, quaternions = _CHECKED[type(msg)]
+    for name in scalars:
+        if not -MAX_ABS_VALUE <= getattr(msg, name) <= MAX_ABS_VALUE:  # False for NaN too
+            raise _not_finite(msg, name)
+    for name in vectors:
+        if not all(-MAX_ABS_VALUE <= v <= MAX_ABS_VALUE for v in getattr(msg, name)):
+            raise _not_finite(msg, name)
+    for name in quaternions:
         value = getattr(msg, name)
-        values = value if isinstance(value, tuple) else (value,)
-        for v in values:
-            if isinstance(v, float) and not (math.isfinite(v) and abs(v) <= MAX_ABS_VALUE):
-                raise InvalidMessage(
-                    f"{type(msg).__name__}.{name} = {value}: must be finite and |x| <= "
-                    f"{MAX_ABS_VALUE:g}"
-                )
-        if name in _QUATERNION_FIELDS:
-            norm = math.sqrt(sum(c * c for c in value))
-            if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
-                raise InvalidMessage(
-                    f"{type(msg).__name__}.{name} = {value}: norm {norm:.6f}, must be unit"
-                )
+        norm = math.sqrt(sum(c * c for c in value))
+        if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
+            raise InvalidMessage(
+                f"{type(msg).__name__}.{name} = {value}: norm {norm:.6f}, must be unit"
+            )
     return msg
+
+
+def _not_finite(msg: Header, name: str) -> InvalidMessage:
+    return InvalidMessage(
+        f"{type(msg).__name__}.{name} = {getattr(msg, name)}: must be finite and |x| <= "
+        f"{MAX_ABS_VALUE:g}"
+    )
+
+
+def _checked_fields(cls: type[Header]) -> tuple[tuple[str, ...], ...]:
+    """`cls`'s float fields, float-tuple fields and quaternion fields, for `validate`."""
+    scalars, vectors = [], []
+    for f in msgspec.structs.fields(cls):
+        if f.type is float:
+            scalars.append(f.name)
+        elif typing.get_origin(f.type) is tuple and float in typing.get_args(f.type):
+            vectors.append(f.name)
+    return tuple(scalars), tuple(vectors), tuple(n for n in vectors if n in _QUATERNION_FIELDS)
+
+
+_CHECKED = {cls: _checked_fields(cls) for cls in MESSAGE_TYPES}
+_BODY_FIELDS = {
+    cls: tuple(n for n in cls.__struct_fields__ if n not in Header.__struct_fields__)
+    for cls in MESSAGE_TYPES
+}
 
 
 def from_core(cls: type[T], output: object, tick: int, t_s: float, **fields: object) -> T:
     """A message of `cls` stamped now, its body taken from the same-named attributes of a core's
-    `output` (NumPy arrays become lists, NumPy scalars floats, lists tuples); `fields` give the
-    rest or override."""
+    `output` (NumPy arrays become lists, NumPy scalars floats, lists of strings tuples); `fields`
+    give the rest or override."""
     body: dict[str, object] = {}
-    for name in cls.__struct_fields__:
-        if name in fields or name in ("tick", "t_s", "stamp_ns") or not hasattr(output, name):
+    for name in _BODY_FIELDS[cls]:
+        if name in fields:
             continue
-        value = getattr(output, name)
+        value = getattr(output, name, _MISSING)
+        if value is _MISSING:
+            continue
         if hasattr(value, "tolist"):  # ndarray or NumPy scalar
             value = value.tolist()
         body[name] = tuple(value) if isinstance(value, list) and value and isinstance(
             value[0], str) else value  # fmt: skip
     return cls(tick=tick, t_s=t_s, stamp_ns=time.time_ns(), **body, **fields)
+
+
+_MISSING = object()
 
 
 def encode(msg: Header) -> bytes:

@@ -36,7 +36,7 @@ import zenoh
 from app import messages as m
 from app.bus import recorder
 from app.bus.clock import RunClock
-from app.bus.config import LAYOUTS, BusConfig
+from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
@@ -63,8 +63,8 @@ class StartupError(Exception):
 @dataclass
 class RunOptions:
     realtime: bool = False
-    layout: str | None = None
-    """'inline' (one process) or 'processes' (one per service); None: `default_layout`."""
+    layout: str = DEFAULT_LAYOUT
+    """'inline' (one process) or 'processes' (one per service), docs/runtime.md#layouts."""
     out_dir: Path | None = None
     overrides: tuple[str, ...] = ()
     """The scenario overrides, passed on to service processes."""
@@ -86,12 +86,6 @@ class RunResult:
     safe_stop: bool
     wall_time_s: float
     failures: list[str]
-
-
-def default_layout(realtime: bool) -> str:
-    """Lockstep runs are fastest in one process; real-time runs keep their deadlines best with
-    one interpreter per service (figures in docs/runtime.md#layouts)."""
-    return "processes" if realtime else "inline"
 
 
 def freeze_heap() -> None:
@@ -136,7 +130,7 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
 def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     """Run every service, record, and return when the run is over (see the module docstring)."""
     clock = run_clock(scenario, options.realtime)
-    layout = options.layout or default_layout(options.realtime)
+    layout = options.layout
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
@@ -148,15 +142,14 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus)
-    for cls in (m.PlantState, m.Command, m.Cue):
-        launcher.subscribe(cls)
+    watch = _Watch()
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus)
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
+                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher"), watch),
                 [rec_shell],
             )
         )
@@ -171,7 +164,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, clock, workers, options)
+        completed, safe_stop = _supervise(launcher, watch, clock, workers, options)
         wall = time.perf_counter() - t0
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
@@ -184,8 +177,33 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     return RunResult(recording, completed, safe_stop, wall, failures)
 
 
+class _Watch:
+    """The newest cue, command and plant state the recorder wrote, and whether the planner
+    reported a safe stop (written by the recorder's thread, read by the launcher's)."""
+
+    def __init__(self) -> None:
+        self.latest: dict[type[m.Header], m.Header] = {}
+        self.safe_stop = False
+
+    def __call__(self, msg: m.Header) -> None:
+        if isinstance(msg, (m.Cue, m.Command, m.PlantState)):
+            self.latest[type(msg)] = msg
+        if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
+            self.safe_stop = True
+
+    def news(self, seen: dict[type[m.Header], m.Header]) -> dict[type[m.Header], m.Header]:
+        """What changed since `seen` (updated in place)."""
+        new = {cls: msg for cls, msg in list(self.latest.items()) if seen.get(cls) is not msg}
+        seen.update(new)
+        return new
+
+
 def _supervise(
-    launcher: ServiceShell, clock: RunClock, workers: list[_Worker], options: RunOptions
+    launcher: ServiceShell,
+    watch: _Watch,
+    clock: RunClock,
+    workers: list[_Worker],
+    options: RunOptions,
 ) -> tuple[bool, bool]:
     """Watch the run until it is over; return (completed, safe_stop).
 
@@ -193,14 +211,12 @@ def _supervise(
     service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
     run as failed."""
     kill = dict(options.kill)
-    safe_stop = False
     first_death: float | None = None
+    seen: dict[type[m.Header], m.Header] = {}
     while True:
-        latest: dict[type[m.Header], m.Header] = {}
-        for msg in launcher.receive_batch(MONITOR_PERIOD_S):
-            latest[type(msg)] = msg
-            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-                safe_stop = True
+        time.sleep(MONITOR_PERIOD_S)
+        latest = watch.news(seen)
+        safe_stop = watch.safe_stop
         for msg in latest.values():
             if options.on_progress is not None:
                 options.on_progress(msg)

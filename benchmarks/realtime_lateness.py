@@ -21,10 +21,10 @@ from pathlib import Path
 
 from _common import REPO, figure, header, parser
 
-from app.bus.config import LAYOUTS
+from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
 from app.cli import add_set_option
 from app.run_command import run_metrics
-from app.runtime import RunOptions, RunResult, default_layout, run_scenario
+from app.runtime import RunOptions, RunResult, run_scenario
 from app.scenario import load
 
 
@@ -53,7 +53,7 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration", type=float, default=60.0, help="simulated = wall seconds")
     p.add_argument(
-        "--layout", default=default_layout(realtime=True), choices=LAYOUTS
+        "--layout", default=DEFAULT_LAYOUT, choices=LAYOUTS
     )
     add_set_option(p)
     args = p.parse_args()

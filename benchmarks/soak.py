@@ -1,10 +1,10 @@
 """Soak: real-time overhead flights back to back for a wall-time budget (default 10 minutes).
 
-Each loop is one real-time run of scenarios/overhead.toml (the real-time default layout, one
-process per service: a fresh bus and services each time, the way a lab session repeats the
-maneuver). Prints the RSS of this process — the launcher, recorder and metrics, which live across
-the loops — at the start and the end (a leak shows as growth across loops), and per run and in
-total the deadline misses, dropped messages, completion and plant limit violations.
+Each loop is one real-time run of scenarios/overhead.toml in the default layout (inline: every
+service in this process, with a fresh bus and fresh cores each time, the way a lab session
+repeats the maneuver). Prints the RSS of this process at the start and the end (a leak shows as
+growth across loops), and per run and in total the deadline misses, dropped messages, completion
+and plant limit violations.
 
     .venv/bin/python benchmarks/soak.py [--duration-s 600] [--quick]
 

@@ -10,6 +10,9 @@ Topic = Literal["aircraft/cue", "washout/reference", "planner/command", "plant/s
 Service = Literal["flight", "washout", "planner", "plant", "recorder", "launcher"]
 LAYOUTS = ("inline", "processes")
 """How `rms run` lays the services out on this machine (app/runtime.py, docs/runtime.md#layouts)."""
+DEFAULT_LAYOUT = "inline"
+"""Fastest in lockstep, and in real time a stall holds the whole pipeline together, so no
+service sees another one's stall as a lost input (figures in docs/runtime.md#layouts)."""
 
 
 class FaultConfig(Config):

@@ -1,5 +1,8 @@
 """Recorder service: subscribes to every topic of the run and writes the MCAP recording.
 
+What it writes it also shows to `observe` (the launcher's view of the run, app/runtime.py), so
+the launcher's process decodes each sample once.
+
 It records until the run is stopped, then waits briefly for every service's final stats so the
 recording holds the run's counters too.
 """
@@ -7,6 +10,7 @@ recording holds the run's counters too.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from app import messages as m
@@ -19,7 +23,13 @@ BATCH_PERIOD_S = 0.05
 """The recorder wakes 20 times a second and writes what arrived (see receive_batch)."""
 
 
-def run(shell: ServiceShell, path: Path, clock: RunClock, services: tuple[str, ...]) -> None:
+def run(
+    shell: ServiceShell,
+    path: Path,
+    clock: RunClock,
+    services: tuple[str, ...],
+    observe: Callable[[m.Header], None],
+) -> None:
     writer = RecordingWriter(path)
     for cls in m.MESSAGE_TYPES:
         shell.subscribe(cls)
@@ -32,6 +42,7 @@ def run(shell: ServiceShell, path: Path, clock: RunClock, services: tuple[str, .
         ):
             for msg in shell.receive_batch(BATCH_PERIOD_S):
                 writer.write(msg)
+                observe(msg)
                 if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
                     stopped_at = stopped_at or time.monotonic()
                 elif isinstance(msg, m.ServiceStats) and stopped_at is not None:

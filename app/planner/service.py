@@ -60,8 +60,8 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if not isinstance(msg, m.Reference):
             continue
-        armed = True
         tick = msg.tick
+        armed = tick < clock.steps  # after the run's last tick no reference is due
         out = planner.step(
             np.asarray(msg.p_WH),
             np.asarray(msg.q_WH),

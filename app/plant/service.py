@@ -35,10 +35,11 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
         silent = time.monotonic() - last_command > scenario.plant.command_timeout_s
         if "planner" in shell.vanished and (yield from shell.stop_arrives(STOP_RACE_S)):
             break  # the planner was stopped, not lost
-        hold = started and ("planner" in shell.vanished or (clock.realtime and silent))
+        due = tick < clock.steps  # after the run's last tick a silent planner is no fault
+        hold = started and ("planner" in shell.vanished or (clock.realtime and silent and due))
         if hold:
             timeout = clock.dt
-        elif started and clock.realtime:
+        elif started and clock.realtime and due:
             timeout = max(0.0, last_command + scenario.plant.command_timeout_s - time.monotonic())
         else:
             timeout = None
