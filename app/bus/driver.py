@@ -27,6 +27,11 @@ def run_alone(shell: ServiceShell, loop: Inputs) -> None:
         pass
 
 
+BURST = 16
+"""A loop goes on while it has input, up to this many turns in a row: in lockstep each core then
+handles the ticks of the credit window back to back while its code and data are in the caches."""
+
+
 class Cooperative:
     """Several service loops taking turns in one thread (round robin), in the order added.
 
@@ -51,7 +56,9 @@ class Cooperative:
             deliver(self.queue)
             went_on = False
             for turn in running:
-                if turn.resume_if_ready():
+                for _ in range(BURST):
+                    if not turn.resume_if_ready():
+                        break
                     went_on = True
                     deliver(self.queue)
             if went_on:

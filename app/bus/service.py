@@ -14,7 +14,7 @@ import collections
 import time
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
-from queue import Empty, SimpleQueue
+from queue import Empty
 
 import numpy as np
 import zenoh
@@ -22,6 +22,7 @@ import zenoh
 from app import messages as m
 from app.bus.config import BusConfig
 from app.bus.faults import ReceiveFaults
+from app.bus.mailbox import Mailbox
 
 STATS_PERIOD_S = 1.0
 STOP_RACE_S = 0.05
@@ -33,7 +34,7 @@ LATENCY_WINDOW = 20000
 
 _Arrival = tuple["type[m.Header] | None", bytes, int]
 """A sample as it arrived: its message type (None: a wake-up), payload, arrival time (ns)."""
-Queue = SimpleQueue[tuple["ServiceShell", "type[m.Header] | None", bytes, int]]
+Queue = Mailbox[tuple["ServiceShell", "type[m.Header] | None", bytes, int]]
 
 
 @dataclass
