@@ -91,7 +91,8 @@ class RunResult:
 def freeze_heap() -> None:
     """Collect, then move every object start-up built out of the collector's sight: it lives for
     the run, and a full collection over it (the imports of SciPy, pydantic, MuJoCo, Pinocchio …)
-    stalls a process for 15–30 ms, long enough to trip the planner's 25 ms watchdog."""
+    stalls a process for 15–30 ms, long enough to trip the planner's 25 ms watchdog. A process
+    that runs several scenarios unfreezes after each (`run_scenario`)."""
     gc.collect()
     gc.freeze()
 
@@ -173,6 +174,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             w.join(timeout=10.0)
         launcher.close()
         session.close()
+        gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = [f for w in workers for f in w.failures()]
     return RunResult(recording, completed, safe_stop, wall, failures)
 

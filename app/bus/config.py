@@ -18,7 +18,7 @@ service sees another one's stall as a lost input (figures in docs/runtime.md#lay
 class FaultConfig(Config):
     """Receive-side fault injection (`[bus.faults]`, tests and soak runs; off by default).
 
-    Applied in `ServiceShell.receive` of the named services to the named pipeline topics, as if
+    Applied in `ServiceShell.poll` of the named services to the named pipeline topics, as if
     the network had lost or held the samples: a dropped sample never reaches the shell's checks,
     so the tick guard counts it as a gap (`dropped`). Seeded: in lockstep the same run drops the
     same ticks. In lockstep a loss of `window_ticks` consecutive cues stalls the credit window;

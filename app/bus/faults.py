@@ -2,7 +2,7 @@
 
 Two pieces:
 
-- `ReceiveFaults`: what `ServiceShell.receive` applies when `[bus.faults]` names the service — a
+- `ReceiveFaults`: what `ServiceShell.poll` applies when `[bus.faults]` names the service — a
   seeded share of the samples of the named topics is lost, and every `delay_every`-th sample
   starts a delay burst of `delay_s` during which nothing leaves the inbox (the network held it).
 - `Poisoner`: its own Zenoh session on the run's keys, publishing hostile payloads — NaN, ±inf,
