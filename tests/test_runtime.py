@@ -3,8 +3,10 @@ the same trajectories in one process and in one process per service, and a real-
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -139,3 +141,33 @@ def test_services_started_elsewhere_join_the_run(tmp_path: Path, headless_run) -
     np.testing.assert_array_equal(
         _trajectories(tmp_path)[0], _trajectories(headless_run("overhead", *SHORT))[0]
     )
+
+
+def test_realtime_inline_run_rides_out_stalls_of_its_process(tmp_path: Path) -> None:
+    """The default layout in real time with the default 25 ms watchdogs: the run's process is
+    stopped for 80 ms (SIGSTOP, SIGCONT) every 0.4 s. Every service and the simulated robot
+    wait together, so the ticks come late but no watchdog trips: the run completes without a safe
+    stop (docs/runtime.md#layouts)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app", "run", "scenarios/lateral_step.toml", "--headless",
+         "--realtime", "--set", "duration_s=5", "--out", str(tmp_path)],
+        cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    stalls = 0
+    try:
+        time.sleep(0.5)
+        while proc.poll() is None:
+            proc.send_signal(signal.SIGSTOP)
+            time.sleep(0.08)
+            proc.send_signal(signal.SIGCONT)
+            stalls += 1
+            time.sleep(0.4)
+        assert proc.wait(timeout=60) == 0, proc.stderr.read().decode()[-2000:]
+    finally:
+        proc.kill()
+    metrics = read_metrics(tmp_path)
+    assert metrics["completed"], metrics
+    assert metrics["solver"]["safe_stop_steps"] == 0, metrics["solver"]
+    assert metrics["planner_status_ticks"]["safe_stop"] == 0
+    # the stalls did land in the flight: each leaves a run of ticks late by more than a period
+    assert metrics["bus"]["deadline_misses"] >= 2 * 10, (stalls, metrics["bus"])
