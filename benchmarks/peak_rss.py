@@ -96,9 +96,7 @@ def peak_memory(scenario: str, layout: str, overrides: list[str]) -> tuple[float
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenario", default="overhead")
-    p.add_argument(
-        "--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS
-    )
+    p.add_argument("--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS)
     args = p.parse_args()
     layouts, overrides = args.layouts, []
     if args.quick:

@@ -52,9 +52,7 @@ def realtime_run(duration_s: float, layout: str, extra: tuple[str, ...]) -> tupl
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--duration", type=float, default=60.0, help="simulated = wall seconds")
-    p.add_argument(
-        "--layout", default=DEFAULT_LAYOUT, choices=LAYOUTS
-    )
+    p.add_argument("--layout", default=DEFAULT_LAYOUT, choices=LAYOUTS)
     add_set_option(p)
     args = p.parse_args()
     duration = 2.0 if args.quick else args.duration

@@ -69,9 +69,7 @@ def speed(scenario_name: str, layout: str, overrides: tuple[str, ...]) -> Headle
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--scenarios", nargs="+", default=["dive", "roll", "overhead"])
-    p.add_argument(
-        "--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS
-    )
+    p.add_argument("--layouts", nargs="+", default=list(LAYOUTS), choices=LAYOUTS)
     args = p.parse_args()
     scenarios, layouts = args.scenarios, args.layouts
     overrides: tuple[str, ...] = ()

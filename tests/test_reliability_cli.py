@@ -30,3 +30,18 @@ def test_misuse_exits_2_with_one_line(argv, names):
     assert done.returncode == 2, done.stderr
     assert len(lines) == 1 and names in lines[0], lines
     assert "Traceback" not in done.stderr
+
+
+def test_launcher_refuses_an_rms_python_it_cannot_run(tmp_path):
+    """`RMS_PYTHON` names the interpreter to build `.venv` with: one that does not run is an
+    error naming it, not a silent fallback to another Python."""
+    for name in ("rms", "pyproject.toml"):
+        (tmp_path / name).write_bytes((REPO / name).read_bytes())
+    (tmp_path / "rms").chmod(0o755)
+    env = {"PATH": "/usr/bin:/bin", "RMS_PYTHON": str(tmp_path / "no-such-python")}
+    done = subprocess.run([str(tmp_path / "rms"), "check", OVERHEAD], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    wanted = f"rms: RMS_PYTHON={env['RMS_PYTHON']}: not a runnable Python 3.11 or newer"
+    assert done.stderr.strip() == wanted
+    assert not (tmp_path / ".venv").exists()

@@ -2,10 +2,11 @@
 
 A shell subscribes to its input topics; every sample lands in a FIFO mailbox (a callback that
 only enqueues; app/bus/mailbox.py), so the service's loop (`Inputs`) can wait on several topics
-with a timeout (watchdogs). A received payload is decoded and validated (app.messages), checked for a forward-going tick per
-topic, and counted: gaps in the tick sequence and refused payloads are `dropped`, refusals are
-also `invalid`. Nothing that fails a check reaches the core. A run's `[bus.faults]` table
-(app/bus/faults.py) may lose or hold samples before those checks, as a faulty network would.
+with a timeout (watchdogs). A received payload is decoded and validated (app.messages), checked
+for a forward-going tick per topic, and counted: gaps in the tick sequence and refused payloads
+are `dropped`, refusals are also `invalid`. Nothing that fails a check reaches the core. A run's
+`[bus.faults]` table (app/bus/faults.py) may lose or hold samples before those checks, as a
+faulty network would.
 """
 
 from __future__ import annotations
