@@ -36,6 +36,7 @@ import csv
 import functools
 import json
 import math
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
@@ -234,7 +235,9 @@ def run_omct(
     if workers == 1:
         batches = [_run_one(job) for job in jobs]
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        # forkserver: a fork of this (multi-threaded) process could deadlock in the child
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
             batches = list(pool.map(_run_one, jobs))
     order = list(TESTS)
     results = [r for batch in batches for r in batch]
