@@ -130,14 +130,14 @@ def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -
 
 def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     """Run every service, record, and return when the run is over (see the module docstring)."""
-    clock = run_clock(scenario, options.realtime)
     layout = options.layout
+    if layout not in LAYOUTS:
+        raise ValueError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
+    clock = run_clock(scenario, options.realtime)
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
     bus = scenario.bus
-    if layout not in LAYOUTS:
-        raise ValueError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
