@@ -29,6 +29,7 @@ SCRIPTS = (
     "washout_step",
     "planner_tick",
     "plant_tick",
+    "core_chain",
     "bus_hop",
     "speed_factor",
     "realtime_lateness",

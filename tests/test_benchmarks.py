@@ -28,6 +28,7 @@ FIGURES = {
         "planner same QPs quadprog p99",
     ],
     "plant_tick": ["plant tick median", "plant tick p99"],
+    "core_chain": ["chain planner median", "chain tick median", "chain speed factor ceiling"],
     "bus_hop": [
         "bus hop in-process median",
         "bus hop in-process p99",
