@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import time
-from queue import Empty
 
 from app.bus.service import EMPTY, Inputs, Queue, ServiceShell, deliver
 
@@ -68,12 +67,7 @@ class Cooperative:
                 (t for turn in running for t in turn.wake_times() if t is not None),
                 default=None,
             )
-            timeout = None if wake is None else max(0.0, wake - time.monotonic())
-            try:
-                item = self.queue.get(timeout=timeout)
-            except Empty:
-                continue
-            item[0].arrived.append(item[1:])
+            deliver(self.queue, wait_s=None if wake is None else max(0.0, wake - time.monotonic()))
 
 
 class _Turn:

@@ -163,11 +163,7 @@ class ServiceShell:
             now = time.monotonic()
             if deadline is not None and now >= deadline:
                 return None
-            try:
-                item = self.queue.get(timeout=None if wake is None else max(0.0, wake - now))
-            except Empty:
-                continue
-            item[0].arrived.append(item[1:])
+            deliver(self.queue, wait_s=None if wake is None else max(0.0, wake - now))
 
     def stop_arrives(self, within_s: float) -> Generator[float | None, m.Header | None, bool]:
         """Part of a service loop (`yield from`): True if a `stop` control message arrives within
@@ -176,31 +172,28 @@ class ServiceShell:
         A peer's token vanishes when the run is stopped, too, and its vanishing can overtake the
         stop message: a service asks this before it treats a vanished peer as a fault. Messages
         received meanwhile are kept for the loop, in order."""
-        deadline = time.monotonic() + within_s
-        kept: list[m.Header] = []
-        stopped = False
-        while not stopped and (left := deadline - time.monotonic()) > 0.0:
-            msg = yield left
-            if msg is not None:
-                stopped = isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP
-                kept.append(msg)
-        self._pending.extend(kept)
-        return stopped
+        return (yield from self.sleep_until(time.monotonic() + within_s, ends_on=_is_stop))
 
-    def sleep_until(self, t_monotonic: float) -> Generator[float | None, m.Header | None, None]:
-        """Part of a service loop (`yield from`): wait until `t_monotonic`, keeping what arrives
-        meanwhile for the loop, in order."""
+    def sleep_until(
+        self, t_monotonic: float, ends_on: Callable[[m.Header], bool] | None = None
+    ) -> Generator[float | None, m.Header | None, bool]:
+        """Part of a service loop (`yield from`): wait until `t_monotonic`, or until a message
+        for which `ends_on` is true has come (then return True), keeping what arrives meanwhile
+        for the loop, in order."""
         kept: list[m.Header] = []
-        while (left := t_monotonic - time.monotonic()) > 0.0:
+        ended = False
+        while not ended and (left := t_monotonic - time.monotonic()) > 0.0:
             msg = yield left
             if msg is not None:
+                ended = ends_on is not None and ends_on(msg)
                 kept.append(msg)
         self._pending.extend(kept)
+        return ended
 
     def receive_batch(self, period_s: float) -> list[m.Header]:
         """Every valid input that arrived during the next `period_s`, in order.
 
-        For observers that need not wake per message (recorder, launcher): a thread that sleeps
+        For an observer that need not wake per message (the recorder): a thread that sleeps
         while its inbox fills costs the pipeline nothing, one woken per message costs it a GIL
         hand-off each time."""
         time.sleep(period_s)
@@ -296,8 +289,19 @@ def _earliest(*times: float | None) -> float | None:
     return min(known) if known else None
 
 
-def deliver(queue: Queue) -> None:
-    """Hand everything `queue` holds to the shells it is tagged with (never waits)."""
+def deliver(queue: Queue, wait_s: float | None = 0.0) -> None:
+    """Hand everything `queue` holds to the shells it is tagged with; if it is empty, first wait
+    up to `wait_s` (None: for ever) for something to arrive."""
+    if wait_s != 0.0 and queue.empty():
+        try:
+            item = queue.get(timeout=wait_s)
+        except Empty:
+            return
+        item[0].arrived.append(item[1:])
     while not queue.empty():
         item = queue.get_nowait()
         item[0].arrived.append(item[1:])
+
+
+def _is_stop(msg: m.Header) -> bool:
+    return isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP
