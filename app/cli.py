@@ -93,8 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
         "with rms service and the run waits for them (docs/runtime.md#two-machines)",
     )
 
-    service = sub.add_parser("service", help="run one service alone, for runs over machines")
-    service.add_argument("name", help="flight, washout, planner, plant or viewer")
+    service = sub.add_parser(
+        "service", help="run services alone in one process, for runs over machines"
+    )
+    service.add_argument(
+        "name",
+        help="flight, washout, planner, plant, or several of them comma-separated (one process, "
+        "taking turns in one thread, e.g. planner,plant); or viewer",
+    )
     _add_scenario(service)
     service.add_argument(
         "--connect",
@@ -186,13 +192,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_service(args: argparse.Namespace) -> int:
-    from app.runtime import SERVICES, run_service
+    from app.run_command import service_names
+    from app.runtime import run_service
 
-    names = (*SERVICES, "viewer")
-    if args.name not in names:
-        raise UsageError(
-            f"rms service: unknown service {args.name!r} (allowed: {', '.join(names)})"
-        )
+    names = (
+        None
+        if args.name == "viewer"
+        else service_names(args.name, "rms service", alone=("viewer",))
+    )
     scenario = load(args.scenario, args.overrides)
     update: dict = {"connect": args.connect}
     if args.listen:
@@ -203,12 +210,12 @@ def cmd_service(args: argparse.Namespace) -> int:
         bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
     except ValidationError as err:
         raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
-    if args.name == "viewer":
+    if names is None:
         from app.viewer.service import run_viewer_service
 
         run_viewer_service(bus, args.host, args.port, args.allow_controls, args.parent_pid)
         return EXIT_OK
-    run_service(args.name, scenario, bus, args.realtime)
+    run_service(names, scenario, bus, args.realtime)
     return EXIT_OK
 
 

@@ -2,8 +2,9 @@
 
 Each topic's payload is a `msgspec.Struct`, encoded as msgpack on the bus and as JSON (with a JSON
 Schema from the same struct) in recordings. Decoding checks the shape (fixed-length tuples), the
-types, finiteness, bounded magnitudes and unit-norm quaternions; `TickGuard` checks that ticks
-go forward. Anything that fails raises `InvalidMessage` and is dropped by the caller.
+types, finiteness and bounded magnitudes (`Num`: in msgspec's decoder, as it decodes), and
+unit-norm quaternions; `TickGuard` checks that ticks go forward. Anything that fails raises
+`InvalidMessage` and is dropped by the caller.
 
 Frames and units (DESIGN.md): SI; W world (z up), H head (FLU), A aircraft head (FLU), L local level
 (x north, y west, z up). Quaternions `[w, x, y, z]`, Hamilton, `q_XY` maps Y coordinates into X.
@@ -13,22 +14,26 @@ Specific force `f = a - g` (accelerometer sign; `(0, 0, +9.81)` at rest upright)
 from __future__ import annotations
 
 import math
+import re
 import time
-import typing
+from collections.abc import Callable
 from enum import StrEnum
-from typing import ClassVar, TypeVar
+from typing import Annotated, Any, ClassVar, TypeVar
 
 import msgspec
-
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
-Joints = tuple[float, float, float, float, float, float, float]
 
 N_JOINTS = 7
 QUAT_NORM_TOLERANCE = 1e-3
 """|1 - |q|| above this is a non-unit quaternion."""
 MAX_ABS_VALUE = 1e6
 """Any number beyond this is physically implausible for every field here (m, m/s², rad/s, N·m)."""
+
+Num = Annotated[float, msgspec.Meta(ge=-MAX_ABS_VALUE, le=MAX_ABS_VALUE)]
+"""A float the decoders check in C as they decode: NaN fails both bounds, ±inf one of them."""
+Tick = Annotated[int, msgspec.Meta(ge=0)]
+Vec3 = tuple[Num, Num, Num]
+Quat = tuple[Num, Num, Num, Num]
+Joints = tuple[Num, Num, Num, Num, Num, Num, Num]
 
 
 class InvalidMessage(ValueError):
@@ -38,9 +43,9 @@ class InvalidMessage(ValueError):
 class Header(msgspec.Struct, frozen=True, kw_only=True):
     """Fields every message carries (DESIGN.md "Time")."""
 
-    tick: int
+    tick: Tick
     """k-th base period ΔT since the run started."""
-    t_s: float
+    t_s: Num
     """Simulation time, s (tick · ΔT)."""
     stamp_ns: int
     """Wall clock at publish, ns (time.time_ns), for latency figures only."""
@@ -62,9 +67,9 @@ class Cue(Header, frozen=True, kw_only=True):
     """Aerospace ZYX Euler angles (roll φ, pitch θ, yaw ψ) of A in L, rad."""
     euler_rate_rad_s: Vec3
     """Their time derivatives (φ̇, θ̇, ψ̇), rad/s."""
-    altitude_m: float
+    altitude_m: Num
     airspeed_mps: float
-    load_factor: float
+    load_factor: Num
     """n_z in g, positive pulling the pilot into the seat."""
     phase: str
     """Name of the maneuver segment being flown."""
@@ -105,7 +110,7 @@ class Command(Header, frozen=True, kw_only=True):
     tau: Joints
     """Expected joint torques (N, N·m) from inverse dynamics of (q, qd, qdd)."""
     status: PlannerStatus
-    solve_time_us: float
+    solve_time_us: Num
     active_constraints: tuple[str, ...]
     """Names of the active constraint rows, e.g. "torque[2]", "stop[0]"."""
 
@@ -162,9 +167,9 @@ class ServiceStats(Header, frozen=True, kw_only=True):
     """Of `dropped`: refused as malformed, non-finite, implausible or out of order."""
     deadline_misses: int
     """Ticks whose handling took longer than the base period (real-time mode)."""
-    latency_us_median: float
+    latency_us_median: Num
     """Bus hop latency of its inputs (receive wall clock − publish stamp), µs."""
-    latency_us_p99: float
+    latency_us_p99: Num
     counters: dict[str, float] = {}
     """Service-specific counters, e.g. the planner's infeasible_steps."""
 
@@ -185,6 +190,7 @@ T = TypeVar("T", bound=Header)
 _QUATERNION_FIELDS = {"q_LA", "q_WH"}
 _encoder = msgspec.msgpack.Encoder()
 _decoders = {cls: msgspec.msgpack.Decoder(cls) for cls in MESSAGE_TYPES}
+_json_decoders = {cls: msgspec.json.Decoder(cls) for cls in MESSAGE_TYPES}
 _json_encoder = msgspec.json.Encoder()
 
 
@@ -193,18 +199,8 @@ def key(run: str, topic: str) -> str:
     return f"rms/{run}/{topic}"
 
 
-def validate(msg: Header) -> Header:
-    """Check finiteness, magnitudes and unit quaternions; return `msg` or raise InvalidMessage."""
-    if msg.tick < 0:
-        raise InvalidMessage(f"{type(msg).__name__}.tick = {msg.tick}: must be >= 0")
-    scalars, vectors, quaternions = _CHECKED[type(msg)]
-    for name in scalars:
-        if not -MAX_ABS_VALUE <= getattr(msg, name) <= MAX_ABS_VALUE:  # False for NaN too
-            raise _not_finite(msg, name)
-    for name in vectors:
-        if not all(-MAX_ABS_VALUE <= v <= MAX_ABS_VALUE for v in getattr(msg, name)):
-            raise _not_finite(msg, name)
-    for name in quaternions:
+def _check_quaternions(msg: T) -> T:
+    for name in _QUATERNIONS[type(msg)]:
         value = getattr(msg, name)
         norm = math.sqrt(sum(c * c for c in value))
         if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
@@ -214,25 +210,26 @@ def validate(msg: Header) -> Header:
     return msg
 
 
-def _not_finite(msg: Header, name: str) -> InvalidMessage:
-    return InvalidMessage(
-        f"{type(msg).__name__}.{name} = {getattr(msg, name)}: must be finite and |x| <= "
-        f"{MAX_ABS_VALUE:g}"
-    )
+_QUATERNIONS = {
+    cls: tuple(n for n in cls.__struct_fields__ if n in _QUATERNION_FIELDS) for cls in MESSAGE_TYPES
+}
+_OUT_OF_BOUNDS = re.compile(r"^Expected `(float|int)` [<>]=.* - at `\$\.(\w+)")
 
 
-def _checked_fields(cls: type[Header]) -> tuple[tuple[str, ...], ...]:
-    """`cls`'s float fields, float-tuple fields and quaternion fields, for `validate`."""
-    scalars, vectors = [], []
-    for f in msgspec.structs.fields(cls):
-        if f.type is float:
-            scalars.append(f.name)
-        elif typing.get_origin(f.type) is tuple and float in typing.get_args(f.type):
-            vectors.append(f.name)
-    return tuple(scalars), tuple(vectors), tuple(n for n in vectors if n in _QUATERNION_FIELDS)
+def _refusal(
+    cls: type[Header], payload: bytes, untyped: Callable[[bytes], object], err: Exception
+) -> InvalidMessage:
+    """What is wrong with `payload`, naming the field and its value when a bound failed."""
+    bound = _OUT_OF_BOUNDS.match(str(err))
+    if bound is None:
+        return InvalidMessage(f"{cls.__name__}: {err}")
+    kind, name = bound.groups()
+    value = untyped(payload)[name]  # type: ignore[index]
+    value = tuple(value) if isinstance(value, list) else value
+    rule = "must be >= 0" if kind == "int" else f"must be finite and |x| <= {MAX_ABS_VALUE:g}"
+    return InvalidMessage(f"{cls.__name__}.{name} = {value}: {rule}")
 
 
-_CHECKED = {cls: _checked_fields(cls) for cls in MESSAGE_TYPES}
 _BODY_FIELDS = {
     cls: tuple(n for n in cls.__struct_fields__ if n not in Header.__struct_fields__)
     for cls in MESSAGE_TYPES
@@ -266,12 +263,24 @@ def encode(msg: Header) -> bytes:
 
 
 def decode(cls: type[T], payload: bytes | bytearray | memoryview) -> T:
-    """Decode and validate bus bytes into `cls`, or raise InvalidMessage naming what is wrong."""
+    """Decode and check bus bytes (msgpack) into `cls`, or raise InvalidMessage naming what is
+    wrong."""
+    return _decode(cls, _decoders[cls], msgspec.msgpack.decode, payload)
+
+
+def decode_json(cls: type[T], data: bytes) -> T:
+    """Decode and check a recorded message (JSON) into `cls`, like `decode`."""
+    return _decode(cls, _json_decoders[cls], msgspec.json.decode, data)
+
+
+def _decode(cls: type[T], decoder: Any, untyped: Callable[[bytes], object], payload: Any) -> T:
     try:
-        msg = _decoders[cls].decode(payload)
-    except (msgspec.DecodeError, msgspec.ValidationError) as err:
+        msg = decoder.decode(payload)
+    except msgspec.ValidationError as err:
+        raise _refusal(cls, bytes(payload), untyped, err) from None
+    except msgspec.DecodeError as err:
         raise InvalidMessage(f"{cls.__name__}: {err}") from None
-    return validate(msg)
+    return _check_quaternions(msg)
 
 
 def to_json(msg: Header) -> bytes:

@@ -109,15 +109,23 @@ def _stop(viewer: subprocess.Popen | None) -> None:
 
 
 def _local_services(only: str | None) -> tuple[str, ...]:
-    if only is None:
-        return SERVICES
-    names = tuple(n.strip() for n in only.split(",") if n.strip())
+    return SERVICES if only is None else service_names(only, "rms run --only")
+
+
+def service_names(text: str, where: str, alone: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The services a comma-separated list names, each once, or a UsageError naming `where`
+    (`alone`: other names `where` takes on their own, for the error's list)."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
     unknown = [n for n in names if n not in SERVICES]
-    if unknown or not names:
-        raise UsageError(
-            f"rms run --only {only!r}: unknown service {', '.join(unknown) or '(none given)'} "
-            f"(allowed: {', '.join(SERVICES)})"
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if unknown or twice or not names:
+        wrong = (
+            f"named twice: {', '.join(twice)}"
+            if twice and not unknown
+            else f"unknown service {', '.join(unknown) or '(none given)'}"
         )
+        allowed = ", ".join(SERVICES) + "".join(f"; or {n} alone" for n in alone)
+        raise UsageError(f"{where} {text!r}: {wrong} (allowed: {allowed})")
     return names
 
 

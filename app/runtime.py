@@ -113,19 +113,55 @@ def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
     )
 
 
-def run_service(name: str, scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
-    """One service alone in this process (`rms service NAME`), until the run is stopped."""
-    module = service_module(name)
+def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+    """Services alone in this process (`rms service NAME[,NAME…]`), until the run is stopped:
+    one blocks its thread on its own queue; several share one session and take turns in one
+    thread, as in layout `inline` (e.g. planner and plant together on the robot's machine)."""
     clock = run_clock(scenario, realtime)
-    core = module.make_core(scenario, clock)
+    cores = build_cores(scenario, clock, names)
     freeze_heap()
     session = open_session(bus)
-    shell = ServiceShell(name, session, bus)
     try:
-        run_alone(shell, module.run(shell, core, scenario, clock))
+        if len(names) == 1:
+            shell = ServiceShell(names[0], session, bus)
+            try:
+                run_alone(
+                    shell, service_module(names[0]).run(shell, cores[names[0]], scenario, clock)
+                )
+            finally:
+                shell.close()
+        else:
+            group, shells = cooperative_group(scenario, clock, session, bus, cores)
+            try:
+                group.run()
+            finally:
+                for shell in shells:
+                    shell.close()
     finally:
-        shell.close()
         session.close()
+
+
+def build_cores(scenario: Scenario, clock: RunClock, names: tuple[str, ...]) -> dict[str, Any]:
+    """Every named service's core, all built before any runs: a run starts cleanly or not at
+    all."""
+    return {name: service_module(name).make_core(scenario, clock) for name in names}
+
+
+def cooperative_group(
+    scenario: Scenario,
+    clock: RunClock,
+    session: zenoh.Session,
+    bus: BusConfig,
+    cores: dict[str, Any],
+) -> tuple[Cooperative, list[ServiceShell]]:
+    """The services of `cores` taking turns in one thread (driver.Cooperative), on `session`."""
+    group = Cooperative()
+    shells = []
+    for name, core in cores.items():
+        shell = ServiceShell(name, session, bus, queue=group.queue)
+        group.add(shell, service_module(name).run(shell, core, scenario, clock))
+        shells.append(shell)
+    return group, shells
 
 
 def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
@@ -329,15 +365,8 @@ def _inline_worker(
     names: tuple[str, ...],
 ) -> _Worker:
     """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
-    cores = {}
-    for name in names:  # build every core first: a run starts cleanly or not at all
-        cores[name] = service_module(name).make_core(scenario, clock)
-    group = Cooperative()
-    shells = []
-    for name in names:
-        shell = ServiceShell(name, session, bus, queue=group.queue)
-        group.add(shell, service_module(name).run(shell, cores[name], scenario, clock))
-        shells.append(shell)
+    cores = build_cores(scenario, clock, names)
+    group, shells = cooperative_group(scenario, clock, session, bus, cores)
     return _ThreadWorker("+".join(names), group.run, shells)
 
 

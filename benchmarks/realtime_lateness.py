@@ -1,14 +1,15 @@
 """Real-time lateness at 250 Hz: the overhead flight paced by the wall clock for 60 s.
 
-A real-time run (`RunOptions(realtime=True)`, layout 'processes' — the default of `rms run`
-in real time — unless told) of
-scenarios/overhead.toml stretched to 60 s (`duration_s=60`: the last segment, level flight, is
-held). The flight service publishes tick k at t0 + k·ΔT; its lateness (wall clock at publish −
-due time) lands in its ServiceStats and so in the run's metrics (`bus.flight_lateness`); a tick
-later than one period ΔT is a deadline miss (`bus.deadline_misses`, summed over services).
+A real-time run (`RunOptions(realtime=True)`, layout 'inline', the default of `rms run`, unless
+told) of scenarios/overhead.toml stretched to 60 s (`duration_s=60`: the last segment, level
+flight, is held). The flight service publishes tick k at t0 + k·ΔT; its lateness (wall clock at
+publish − due time) lands in its ServiceStats and so in the run's metrics
+(`bus.flight_lateness`); a tick later than one period ΔT is a deadline miss
+(`bus.deadline_misses`, summed over services).
 Targets: zero deadline misses, lateness p99 ≤ 1 ms.
 
-    .venv/bin/python benchmarks/realtime_lateness.py [--duration 60] [--layout processes] [--quick]
+    .venv/bin/python benchmarks/realtime_lateness.py [--duration 60]
+        [--layout inline|processes] [--quick]
 
 --quick: 2 s. A safe stop (the planner's watchdog) ends the run early; the figures then
 cover the ticks flown before it and `real-time run completed = 0` says so.

@@ -7,6 +7,9 @@ metrics.json's `speed_factor`), that wall time per tick (to hold against the sum
 cores' tick times: what the bus, the shells and the scheduling add), the CPU time per tick of
 every process of the run (start-up included: in layout 'processes' each service process's
 imports and core build count too), and the start-up (cores built, services ready) separately.
+Then each service's busy time per tick (metrics.json `bus.busy_us_per_tick`: its own steps, core
+and shell, not its waits; in layout 'inline' it includes waits for the interpreter lock that
+another thread of the process holds, the recorder's mostly).
 In one process the first run also pays one-time loads that later runs reuse.
 Target: overhead ≥ 20× real time.
 
@@ -27,6 +30,7 @@ from pathlib import Path
 from _common import REPO, figure, header, parser
 
 from app.bus.config import LAYOUTS
+from app.run_command import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -41,6 +45,7 @@ class HeadlessRun:
     """Cores built and services ready, before `start`."""
     cpu_s: float
     """CPU time (user + system) of this process and its service processes, start-up included."""
+    busy_us_per_tick: dict[str, float]
 
 
 def cpu_s() -> float:
@@ -59,11 +64,13 @@ def speed(scenario_name: str, layout: str, overrides: tuple[str, ...]) -> Headle
             RunOptions(layout=layout, out_dir=Path(out), overrides=overrides, scenario_path=path),
         )
         total, cpu = time.perf_counter() - t0, cpu_s() - cpu0
-    if result.failures or not result.completed:
-        raise RuntimeError(f"{scenario_name} ({layout}) did not complete: {result.failures}")
+        if result.failures or not result.completed:
+            raise RuntimeError(f"{scenario_name} ({layout}) did not complete: {result.failures}")
+        busy = run_metrics(result, scenario.name)["bus"]["busy_us_per_tick"]
     return HeadlessRun(
-        scenario.steps, scenario.duration_s, result.wall_time_s, total - result.wall_time_s, cpu
-    )
+        scenario.steps, scenario.duration_s, result.wall_time_s, total - result.wall_time_s, cpu,
+        busy,
+    )  # fmt: skip
 
 
 def main() -> None:
@@ -87,6 +94,8 @@ def main() -> None:
             figure(f"wall per tick {name} {layout}", run.wall_s / run.ticks * 1e6, "µs", fmt=".0f")
             figure(f"CPU per tick {name} {layout}", run.cpu_s / run.ticks * 1e6, "µs", fmt=".0f")
             figure(f"start-up {name} {layout}", run.startup_s, "s", fmt=".2f")
+            for service, us in run.busy_us_per_tick.items():
+                figure(f"busy per tick {name} {layout} {service}", us, "µs", fmt=".0f")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,13 @@ OVERHEAD = "scenarios/overhead.toml"
         (["run", OVERHEAD, "--headless", "--set", "washout.k_acx=1"], "washout.k_acx"),
         (["run", OVERHEAD, "--headless", "--set", "duration_s=abc"], "duration_s = 'abc'"),
         (["run", OVERHEAD, "--headless", "--set", "bus.faults.drop_share=2"], "drop_share"),
-        (["service", "pilot", OVERHEAD], "unknown service 'pilot'"),
+        (["service", "pilot", OVERHEAD], "rms service 'pilot': unknown service pilot"),
+        (["service", "plant,plant", OVERHEAD], "'plant,plant': named twice: plant"),
+        (["service", "planner,viewer", OVERHEAD], "unknown service viewer"),
+        (
+            ["run", OVERHEAD, "--only", "flight,pilot"],
+            "--only 'flight,pilot': unknown service pilot",
+        ),
         (["run", OVERHEAD, "--layout", "cloud"], "--layout"),
     ],
 )

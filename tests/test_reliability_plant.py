@@ -42,7 +42,7 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
     scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
     plant_bus = scenario.bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     service = threading.Thread(
-        target=run_service, args=("plant", scenario, plant_bus, False), daemon=True
+        target=run_service, args=(("plant",), scenario, plant_bus, False), daemon=True
     )
     service.start()
     poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}))

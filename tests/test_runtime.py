@@ -43,6 +43,12 @@ def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> 
         "plant",
         "recorder",
     }
+    busy = metrics["bus"]["busy_us_per_tick"]
+    assert set(busy) >= {"flight", "washout", "planner", "plant", "recorder"}, busy
+    # inline: the pipeline services take turns in one thread, so their busy times add up to
+    # less than the wall time per tick
+    pipeline_us = sum(busy[n] for n in ("flight", "washout", "planner", "plant"))
+    assert 0.0 < pipeline_us < metrics["wall_time_s"] / metrics["steps"] * 1e6, busy
 
 
 def _trajectories(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -101,9 +107,13 @@ def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> Non
     assert "deadline misses" in done.stdout + done.stderr
 
 
-def test_services_started_elsewhere_join_the_run(tmp_path: Path, headless_run) -> None:
+@pytest.mark.parametrize("remote_processes", [("planner", "plant"), ("planner,plant",)])
+def test_services_started_elsewhere_join_the_run(
+    tmp_path: Path, headless_run, remote_processes: tuple[str, ...]
+) -> None:
     """The two-machine layout on one machine: the launcher starts flight and washout and waits;
-    planner and plant come up as `rms service` processes that connect to its endpoint."""
+    planner and plant come up as `rms service` processes that connect to its endpoint, one
+    process each or both in one (taking turns in one thread)."""
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     path = REPO / "scenarios" / "overhead.toml"
@@ -127,7 +137,7 @@ def test_services_started_elsewhere_join_the_run(tmp_path: Path, headless_run) -
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
         )
-        for name in ("planner", "plant")
+        for name in remote_processes
     ]
     try:
         result = run_scenario(
@@ -137,7 +147,7 @@ def test_services_started_elsewhere_join_the_run(tmp_path: Path, headless_run) -
     finally:
         codes = [p.wait(timeout=30) for p in remote]
     assert result.completed and not result.failures, result
-    assert codes == [0, 0], [p.stderr.read().decode()[-500:] for p in remote]
+    assert codes == [0] * len(remote), [p.stderr.read().decode()[-500:] for p in remote]
     np.testing.assert_array_equal(
         _trajectories(tmp_path)[0], _trajectories(headless_run("overhead", *SHORT))[0]
     )

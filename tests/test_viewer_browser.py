@@ -4,6 +4,7 @@ projects it, follow its motion, and raise no JavaScript error. Screenshots go to
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import threading
@@ -31,7 +32,11 @@ CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no
                  "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]  # fmt: skip
 VIEWPORT = {"width": 1280, "height": 800}
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+SHOTS = (
+    Path(__file__).resolve().parents[1] / "docs" if os.environ.get("RMS_UPDATE_DOC_SHOTS") else None
+)
+"""Where the screenshots of the pages go: the docs' own with RMS_UPDATE_DOC_SHOTS=1, else the
+test's temporary directory (a test run leaves the tracked files alone)."""
 ORANGE_HUE = (15 / 360, 40 / 360)
 """Hue band of the model's KUKA orange (0.96, 0.45, 0.05: 26°) under any shading."""
 MIN_ROBOT_PIXELS = 2000
@@ -183,7 +188,7 @@ class Publisher:
         self.session.close()
 
 
-def test_live_page_shows_the_robot_and_follows_it(browser, robot):
+def test_live_page_shows_the_robot_and_follows_it(browser, robot, tmp_path):
     run, endpoint = f"view{uuid.uuid4().hex[:8]}", f"tcp/127.0.0.1:{free_port()}"
     publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]))
     viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), port=0, robot=robot)
@@ -202,7 +207,7 @@ def test_live_page_shows_the_robot_and_follows_it(browser, robot):
         while time.monotonic() < deadline and not np.allclose(viewer.core.links.data.qpos[:7], q_b):
             time.sleep(0.05)
         time.sleep(1.0)
-        mask_b = orange_mask(page.shot(DOCS / "viewer_live.png"))
+        mask_b = orange_mask(page.shot((SHOTS or tmp_path) / "viewer_live.png"))
         check_robot_in_box(mask_b, box_b)
         changed = (mask_a ^ mask_b).sum() / max((mask_a | mask_b).sum(), 1)
         assert changed > 0.3, f"only {changed:.0%} of the robot's pixels changed after it moved"
@@ -236,7 +241,7 @@ def test_replay_page_shows_the_recording(browser, robot, tmp_path):
         check_robot_in_box(mask_a, box_a)
         viewer.seek(1.5)
         time.sleep(1.0)
-        mask_b = orange_mask(page.shot(DOCS / "viewer_replay.png"))
+        mask_b = orange_mask(page.shot((SHOTS or tmp_path) / "viewer_replay.png"))
         check_robot_in_box(mask_b, robot_box(robot, q0 + MOVE, camera, fov))
         assert (mask_a ^ mask_b).sum() > 0.3 * (mask_a | mask_b).sum()
         assert page.errors == [], page.errors

@@ -18,10 +18,16 @@ from app.bus.service import EMPTY, Inputs, Queue, ServiceShell, deliver
 
 def run_alone(shell: ServiceShell, loop: Inputs) -> None:
     """Run `loop` to its end in this thread, its waits blocking on `shell`'s queue."""
+    busy = shell.counters
     try:
         timeout = next(loop)
         while True:
-            timeout = loop.send(shell.receive(timeout))
+            msg = shell.receive(timeout)
+            t0 = time.perf_counter()
+            try:
+                timeout = loop.send(msg)
+            finally:
+                busy.busy_s += time.perf_counter() - t0
     except StopIteration:
         pass
 
@@ -95,9 +101,12 @@ class _Turn:
         return self.deadline, self.shell.held_until()
 
     def _go_on(self, msg: object, first: bool = False) -> None:
+        t0 = time.perf_counter()
         try:
             timeout = next(self.loop) if first else self.loop.send(msg)  # type: ignore[arg-type]
         except StopIteration:
             self.done = True
             return
+        finally:
+            self.shell.counters.busy_s += time.perf_counter() - t0
         self.deadline = None if timeout is None else time.monotonic() + timeout

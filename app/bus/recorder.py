@@ -20,7 +20,7 @@ from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
 BATCH_PERIOD_S = 0.05
-"""The recorder wakes 20 times a second and writes what arrived (see receive_batch)."""
+"""The recorder wakes 20 times a second and writes what arrived (see ServiceShell.drain)."""
 
 
 def run(
@@ -40,7 +40,9 @@ def run(
         while stopped_at is None or (
             final < set(services) and time.monotonic() < stopped_at + STATS_GRACE_S
         ):
-            for msg in shell.receive_batch(BATCH_PERIOD_S):
+            time.sleep(BATCH_PERIOD_S)
+            t0 = time.perf_counter()
+            for msg in shell.drain():
                 writer.write(msg)
                 observe(msg)
                 if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
@@ -48,6 +50,7 @@ def run(
                 elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
                     final.add(msg.service)
                 shell.last_tick = max(shell.last_tick, msg.tick)
+            shell.counters.busy_s += time.perf_counter() - t0
         shell.counters.extra["recorded_messages"] = float(writer.count)
         writer.write(shell.stats(shell.last_tick, clock.t_s(shell.last_tick)))
     finally:

@@ -13,7 +13,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO
 
-import msgspec
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
@@ -57,17 +56,16 @@ def read_recording(
 ) -> Iterator[m.Header]:
     """Every valid message of a recording (a .mcap file or a run directory), in file order.
 
-    A message that does not decode into its struct or fails `messages.validate` is skipped and
-    reported to `on_invalid` with the reason."""
-    decoders = {cls.topic: msgspec.json.Decoder(cls) for cls in m.MESSAGE_TYPES}
+    A message that does not decode into its struct or fails its checks (`messages.decode_json`)
+    is skipped and reported to `on_invalid` with the reason."""
     with open(find_recording(path), "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            decoder = decoders.get(channel.topic)
-            if decoder is None:
+            cls = m.BY_TOPIC.get(channel.topic)
+            if cls is None:
                 continue
             try:
-                yield m.validate(decoder.decode(message.data))
-            except (msgspec.DecodeError, msgspec.ValidationError, m.InvalidMessage) as err:
+                yield m.decode_json(cls, message.data)
+            except m.InvalidMessage as err:
                 if on_invalid is not None:
                     on_invalid(f"{channel.topic}: {err}")
 

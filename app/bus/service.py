@@ -44,6 +44,9 @@ class Counters:
     dropped: int = 0
     invalid: int = 0
     deadline_misses: int = 0
+    busy_s: float = 0.0
+    """Wall time the service spent in its own steps (core and shell work, not its waits), s:
+    added by whatever runs its loop (app/bus/driver.py, the recorder)."""
     extra: dict[str, float] = field(default_factory=dict)
 
 
@@ -190,13 +193,12 @@ class ServiceShell:
         self._pending.extend(kept)
         return ended
 
-    def receive_batch(self, period_s: float) -> list[m.Header]:
-        """Every valid input that arrived during the next `period_s`, in order.
+    def drain(self) -> list[m.Header]:
+        """Every valid input that has arrived, in order, without waiting.
 
-        For an observer that need not wake per message (the recorder): a thread that sleeps
-        while its inbox fills costs the pipeline nothing, one woken per message costs it a GIL
-        hand-off each time."""
-        time.sleep(period_s)
+        For an observer that need not wake per message (the recorder sleeps between drains): a
+        thread that sleeps while its inbox fills costs the pipeline nothing, one woken per message
+        costs it an interpreter-lock hand-off each time."""
         batch = []
         while (msg := self.receive(0.0)) is not None:
             batch.append(msg)
@@ -257,7 +259,7 @@ class ServiceShell:
             deadline_misses=c.deadline_misses,
             latency_us_median=float(np.median(lat)) if n else 0.0,
             latency_us_p99=float(np.percentile(lat, 99)) if n else 0.0,
-            counters={**c.extra, **self.extra_stats()},
+            counters={"busy_s": c.busy_s, **c.extra, **self.extra_stats()},
         )
 
     # --- liveliness and shutdown ----------------------------------------------------------------

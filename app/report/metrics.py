@@ -242,7 +242,8 @@ def _solver(run: RunData) -> dict:
 
 def _bus(run: RunData) -> dict:
     """Drops and deadline misses summed over services; hop latency: the median of the services'
-    medians and the largest of their p99s (receive wall clock − publish stamp)."""
+    medians and the largest of their p99s (receive wall clock − publish stamp); each service's
+    busy time (its own steps, not its waits) per tick it handled."""
     stats = list(run.stats.values())
     hops = [s for s in stats if s.received > 0]
     flight = run.stats.get("flight")
@@ -260,6 +261,11 @@ def _bus(run: RunData) -> dict:
             "p99": float(max((s.latency_us_p99 for s in hops), default=0.0)),
         },
         "flight_lateness": lateness,
+        "busy_us_per_tick": {
+            s.service: s.counters["busy_s"] / max(s.tick, 1) * 1e6
+            for s in stats
+            if s.counters.get("busy_s", 0.0) > 0.0
+        },
         "services_reporting": sorted(run.stats),
     }
 
