@@ -68,7 +68,7 @@ class Cue(Header, frozen=True, kw_only=True):
     euler_rate_rad_s: Vec3
     """Their time derivatives (φ̇, θ̇, ψ̇), rad/s."""
     altitude_m: Num
-    airspeed_mps: float
+    airspeed_mps: Num
     load_factor: Num
     """n_z in g, positive pulling the pilot into the seat."""
     phase: str

@@ -98,6 +98,34 @@ def test_round_trip_bus_and_json(msg: m.Header) -> None:
     assert cls.__name__ in schema["$defs"]
 
 
+def _number_fields(msg: m.Header) -> list[tuple[str, object]]:
+    """`msg`'s float fields and float-tuple fields, with their values."""
+    return [
+        (name, value)
+        for name in msg.__struct_fields__
+        if isinstance(value := getattr(msg, name), float)
+        or (isinstance(value, tuple) and value and isinstance(value[0], float))
+    ]
+
+
+@pytest.mark.parametrize("bad", [math.nan, -math.inf, 1e9])
+@pytest.mark.parametrize("msg", samples(), ids=lambda s: type(s).__name__)
+def test_every_number_of_every_message_is_checked(msg: m.Header, bad: float) -> None:
+    """Each float field, and the first element of each float tuple, set to NaN, -inf or an
+    implausible 1e9 is refused on the bus and in a recording, naming the field."""
+    cls = type(msg)
+    fields = _number_fields(msg)
+    assert fields, cls
+    for name, value in fields:
+        wrong = bad if isinstance(value, float) else (bad, *value[1:])
+        body = {**msgspec.structs.asdict(msg), name: wrong}
+        with pytest.raises(m.InvalidMessage, match=rf"{cls.__name__}\.{name} = .*must be finite"):
+            m.decode(cls, msgspec.msgpack.encode(body))
+        if math.isfinite(bad):  # JSON has no NaN or inf
+            with pytest.raises(m.InvalidMessage, match=rf"{cls.__name__}\.{name} = "):
+                m.decode_json(cls, msgspec.json.encode(body))
+
+
 def test_every_topic_has_one_struct() -> None:
     assert set(m.BY_TOPIC) == {
         "aircraft/cue",
