@@ -16,6 +16,7 @@ computed from that recording.
 
 from __future__ import annotations
 
+import functools
 import gc
 import importlib
 import os
@@ -121,23 +122,19 @@ def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, real
     cores = build_cores(scenario, clock, names)
     freeze_heap()
     session = open_session(bus)
+    if len(names) == 1:
+        name = names[0]
+        shells = [ServiceShell(name, session, bus)]
+        loop = service_module(name).run(shells[0], cores[name], scenario, clock)
+        run: Callable[[], None] = functools.partial(run_alone, shells[0], loop)
+    else:
+        group, shells = cooperative_group(scenario, clock, session, bus, cores)
+        run = group.run
     try:
-        if len(names) == 1:
-            shell = ServiceShell(names[0], session, bus)
-            try:
-                run_alone(
-                    shell, service_module(names[0]).run(shell, cores[names[0]], scenario, clock)
-                )
-            finally:
-                shell.close()
-        else:
-            group, shells = cooperative_group(scenario, clock, session, bus, cores)
-            try:
-                group.run()
-            finally:
-                for shell in shells:
-                    shell.close()
+        run()
     finally:
+        for shell in shells:
+            shell.close()
         session.close()
 
 

@@ -18,7 +18,7 @@ from app.bus.service import EMPTY, Inputs, Queue, ServiceShell, deliver
 
 def run_alone(shell: ServiceShell, loop: Inputs) -> None:
     """Run `loop` to its end in this thread, its waits blocking on `shell`'s queue."""
-    busy = shell.counters
+    counters = shell.counters
     try:
         timeout = next(loop)
         while True:
@@ -27,7 +27,7 @@ def run_alone(shell: ServiceShell, loop: Inputs) -> None:
             try:
                 timeout = loop.send(msg)
             finally:
-                busy.busy_s += time.perf_counter() - t0
+                counters.busy_s += time.perf_counter() - t0
     except StopIteration:
         pass
 
