@@ -199,8 +199,9 @@ class ServiceShell:
         For an observer that need not wake per message (the recorder sleeps between drains): a
         thread that sleeps while its inbox fills costs the pipeline nothing, one woken per message
         costs it an interpreter-lock hand-off each time."""
+        deliver(self.queue)
         batch = []
-        while (msg := self.receive(0.0)) is not None:
+        while isinstance(msg := self.poll(), m.Header):
             batch.append(msg)
         return batch
 
