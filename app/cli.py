@@ -1,6 +1,7 @@
-"""The `rms` command line (DESIGN.md "Command line and outputs").
+"""The `rms` command line: one subcommand per job, errors as one line and an exit status.
 
-Exit status: 0 done, 1 the run failed, 2 bad input or usage (one line, no traceback).
+Exit statuses (app/errors.py): 0 done, 1 the run failed, 2 bad input or usage (one line naming
+what is wrong, no traceback).
 """
 
 from __future__ import annotations
@@ -17,13 +18,8 @@ from rich.console import Console
 from rich.table import Table
 
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
-from app.scenario import REPO, ScenarioError, load, summary
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-
-
-class UsageError(Exception):
-    """Bad input or usage: printed as one line, exit status 2."""
+from app.errors import EXIT_FAILED, EXIT_OK, RmsError, UsageError
+from app.scenario import REPO, load, summary
 
 
 class _Parser(argparse.ArgumentParser):
@@ -192,8 +188,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_service(args: argparse.Namespace) -> int:
-    from app.run_command import service_names
-    from app.runtime import run_service
+    from app.runtime import run_service, service_names
 
     names = (
         None
@@ -279,10 +274,10 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_test(argparse.Namespace(pytest_args=argv[1:]))
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, ScenarioError) as err:
+    except RmsError as err:
         for line in str(err).splitlines():
             print(line if line.startswith("rms") else f"rms: {line}", file=sys.stderr)
-        return EXIT_USAGE
+        return err.exit_status
     except KeyboardInterrupt:
         return EXIT_FAILED
 

@@ -22,6 +22,8 @@ from typing import Annotated, Any, ClassVar, TypeVar
 
 import msgspec
 
+from app.errors import InvalidMessage
+
 N_JOINTS = 7
 QUAT_NORM_TOLERANCE = 1e-3
 """|1 - |q|| above this is a non-unit quaternion."""
@@ -34,10 +36,6 @@ Tick = Annotated[int, msgspec.Meta(ge=0)]
 Vec3 = tuple[Num, Num, Num]
 Quat = tuple[Num, Num, Num, Num]
 Joints = tuple[Num, Num, Num, Num, Num, Num, Num]
-
-
-class InvalidMessage(ValueError):
-    """A message that must be dropped: undecodable, malformed, non-finite or implausible."""
 
 
 class Header(msgspec.Struct, frozen=True, kw_only=True):

@@ -24,6 +24,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from app.errors import ConfigError
+
 ROBOT_DIR = pathlib.Path(__file__).resolve().parent.parent / "robot"
 MJCF_PATH = ROBOT_DIR / "kr500_cell.xml"
 LIMITS_PATH = ROBOT_DIR / "limits.toml"
@@ -149,14 +151,14 @@ def load_robot() -> Robot:
     pin_model = pin.buildModelFromMJCF(str(MJCF_PATH))
     joint_names = tuple(mj_model.joint(i).name for i in range(mj_model.njnt))
     if tuple(pin_model.names[1:]) != joint_names:
-        raise ValueError(f"joint order differs: MuJoCo {joint_names}, Pinocchio {pin_model.names}")
+        raise ConfigError(f"joint order differs: MuJoCo {joint_names}, Pinocchio {pin_model.names}")
     if np.any(mj_model.dof_damping != 0.0) or np.any(mj_model.dof_frictionloss != 0.0):
-        raise ValueError(f"{MJCF_PATH}: joint damping and frictionloss must be zero (module doc)")
+        raise ConfigError(f"{MJCF_PATH}: joint damping and frictionloss must be zero (module doc)")
     limits = _read_limits(joint_names, mj_model.jnt_range[:, 0], mj_model.jnt_range[:, 1])
 
     actuated = tuple(mj_model.joint(mj_model.actuator_trnid[i, 0]).name for i in range(mj_model.nu))
     if actuated != joint_names:
-        raise ValueError(f"actuators {actuated} must drive the joints {joint_names} in order")
+        raise ConfigError(f"actuators {actuated} must drive the joints {joint_names} in order")
     mj_model.actuator_ctrlrange[:] = np.column_stack([-limits.tau_max, limits.tau_max])
     mj_model.actuator_forcerange[:] = mj_model.actuator_ctrlrange
     mj_model.actuator_ctrllimited[:] = 1

@@ -17,14 +17,12 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
-from app.cli import UsageError
+from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
 from app.report.metrics import compute_metrics
 from app.report.run_data import RunData, load_run
 from app.robot import load_robot
-from app.runtime import SERVICES, RunOptions, RunResult, StartupError, free_port, run_scenario
+from app.runtime import SERVICES, RunOptions, RunResult, free_port, run_scenario, service_names
 from app.scenario import Scenario, load
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -55,7 +53,7 @@ def run_command(args: argparse.Namespace) -> int:
         result = _run_with_progress(scenario, options, console)
     except StartupError as err:
         print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
-        return EXIT_USAGE
+        return EXIT_BAD_INPUT
     except BaseException:
         _stop(viewer)
         raise
@@ -110,23 +108,6 @@ def _stop(viewer: subprocess.Popen | None) -> None:
 
 def _local_services(only: str | None) -> tuple[str, ...]:
     return SERVICES if only is None else service_names(only, "rms run --only")
-
-
-def service_names(text: str, where: str, alone: tuple[str, ...] = ()) -> tuple[str, ...]:
-    """The services a comma-separated list names, each once, or a UsageError naming `where`
-    (`alone`: other names `where` takes on their own, for the error's list)."""
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    unknown = [n for n in names if n not in SERVICES]
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if unknown or twice or not names:
-        wrong = (
-            f"named twice: {', '.join(twice)}"
-            if twice and not unknown
-            else f"unknown service {', '.join(unknown) or '(none given)'}"
-        )
-        allowed = ", ".join(SERVICES) + "".join(f"; or {n} alone" for n in alone)
-        raise UsageError(f"{where} {text!r}: {wrong} (allowed: {allowed})")
-    return names
 
 
 def run_metrics(

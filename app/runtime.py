@@ -41,6 +41,7 @@ from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
+from app.errors import ConfigError, RunFailed, StartupError, UsageError
 from app.scenario import Scenario
 
 SERVICES = ("flight", "washout", "planner", "plant")
@@ -51,14 +52,6 @@ MESH_SETTLE_S = 0.5
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
-
-
-class RunFailed(Exception):
-    """The run could not complete: a service died or failed, or the robot was safe-stopped."""
-
-
-class StartupError(Exception):
-    """The run refused to start (a core could not be built); the message says why."""
 
 
 @dataclass
@@ -98,10 +91,27 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
+def service_names(text: str, where: str, alone: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The services a comma-separated list names, each once, or a UsageError naming `where`
+    (`alone`: other names `where` takes on their own, for the error's list)."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in SERVICES]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if unknown or twice or not names:
+        wrong = (
+            f"named twice: {', '.join(twice)}"
+            if twice and not unknown
+            else f"unknown service {', '.join(unknown) or '(none given)'}"
+        )
+        allowed = ", ".join(SERVICES) + "".join(f"; or {n} alone" for n in alone)
+        raise UsageError(f"{where} {text!r}: {wrong} (allowed: {allowed})")
+    return names
+
+
 def service_module(name: str) -> Any:
     """The module holding `make_core(scenario, clock)` and `run(shell, core, scenario, clock)`."""
     if name not in SERVICES:
-        raise ValueError(f"unknown service {name!r} (allowed: {', '.join(SERVICES)})")
+        raise ConfigError(f"unknown service {name!r} (allowed: {', '.join(SERVICES)})")
     return importlib.import_module(f"app.{name}.service")
 
 
@@ -165,7 +175,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     """Run every service, record, and return when the run is over (see the module docstring)."""
     layout = options.layout
     if layout not in LAYOUTS:
-        raise ValueError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
+        raise ConfigError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
     clock = run_clock(scenario, options.realtime)
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -396,7 +406,7 @@ class _ProcessWorker(_Worker):
         self.name = name
         self.names = (name,)
         if options.scenario_path is None:
-            raise ValueError("layout 'processes' needs the scenario file path")
+            raise ConfigError("layout 'processes' needs the scenario file path")
         cmd = [
             sys.executable,
             "-m",

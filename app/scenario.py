@@ -17,6 +17,7 @@ from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from app.bus.config import BusConfig
 from app.config import Config
+from app.errors import ScenarioError
 from app.flight.config import AircraftConfig, Segment, SyntheticConfig
 from app.planner.config import PlannerConfig
 from app.plant.config import PlantConfig
@@ -71,10 +72,6 @@ class Scenario(Config):
     def steps(self) -> int:
         """Number of base periods in the run."""
         return round(self.duration_s / self.sample_time_s)
-
-
-class ScenarioError(Exception):
-    """Bad scenario or override: `str()` is the full message, one line per problem."""
 
 
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:

@@ -5,8 +5,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner, PlannerError
+from app.planner.core import Planner
 from app.robot import load_robot
 
 DT = 0.004
@@ -158,7 +159,7 @@ def test_nan_free_garbage_reference_holds_pose():
 
 
 def test_bad_start_is_rejected():
-    with pytest.raises(PlannerError, match="q0"):
+    with pytest.raises(ConfigError, match="q0"):
         Planner(ROBOT, PlannerConfig(), DT, q0=LIM.q_max + 1.0)
-    with pytest.raises(PlannerError, match="dt"):
+    with pytest.raises(ConfigError, match="dt"):
         Planner(ROBOT, PlannerConfig(), 0.0)

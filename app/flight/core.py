@@ -11,12 +11,13 @@ from typing import Protocol
 
 from pydantic import ValidationError
 
+from app.errors import ConfigError, ScenarioError
 from app.flight.autopilot import ManeuverAutopilot
 from app.flight.config import AircraftFile, load_aircraft
 from app.flight.cue import CueSample, cue_from_state
-from app.flight.model import FlightModel, TrimError
+from app.flight.model import FlightModel
 from app.flight.synthetic import SyntheticCueSource
-from app.scenario import AIRCRAFT_DIR, Scenario, ScenarioError
+from app.scenario import AIRCRAFT_DIR, Scenario
 
 
 class CueSource(Protocol):
@@ -43,7 +44,7 @@ class JSBSimCueSource:
                 ic.heading_deg,
                 scenario.sample_time_s,
             )
-        except TrimError as err:
+        except ConfigError as err:
             raise ScenarioError(
                 f"{scenario.name}: aircraft {scenario.aircraft.model!r} ({aircraft.jsbsim_model})"
                 f" does not trim at {ic.altitude_ft:g} ft, {ic.airspeed_kt:g} kt, heading "

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.errors import ConfigError
+
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
 
@@ -25,10 +27,6 @@ FT = 0.3048
 """m per ft."""
 KT = 1852.0 / 3600.0
 """m/s per kt."""
-
-
-class TrimError(RuntimeError):
-    """JSBSim could not trim the aircraft at the initial condition."""
 
 
 @dataclass
@@ -103,7 +101,7 @@ class FlightModel:
             airspeed, true heading).
         dt_s: integration step, s.
     Raises:
-        TrimError: the trim did not converge.
+        ConfigError: JSBSim has no such model, or the trim did not converge.
     """
 
     def __init__(
@@ -133,9 +131,9 @@ class FlightModel:
                     trimmed = False
         said = "; ".join(line.strip() for line in console if line.strip())
         if not loaded:
-            raise TrimError(f"JSBSim has no aircraft model {jsbsim_model!r} ({said})")
+            raise ConfigError(f"JSBSim has no aircraft model {jsbsim_model!r} ({said})")
         if not trimmed:
-            raise TrimError(f"trim failed ({said or 'no convergence'})")
+            raise ConfigError(f"trim failed ({said or 'no convergence'})")
         self.fdm = fdm
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_airspeed_mps = fdm["velocities/vt-fps"] * FT

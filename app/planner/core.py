@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
 from app.planner.constraints import (
     AccelerationLimit,
@@ -73,10 +74,6 @@ class PlannerOutput:
     """Wall time of the whole tick, µs."""
 
 
-class PlannerError(ValueError):
-    """A planner parameter does not fit the robot (raised at construction)."""
-
-
 class Planner:
     """Optimization-based planner of one robot. Starts at rest at `q0` (default `q_home`).
 
@@ -93,18 +90,18 @@ class Planner:
         limits = _planning_limits(robot.limits, config)
         n = robot.pin_model.nv
         if not (np.isfinite(dt) and 0.0 < dt <= 0.1):
-            raise PlannerError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
+            raise ConfigError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
         for name in ("qd_max", "qdd_max", "tau_max"):
             value = getattr(limits, name)
             if value.shape != (n,) or not np.all(np.isfinite(value)) or np.any(value <= 0.0):
-                raise PlannerError(f"robot limit {name} = {value}: expected {n} positive values")
+                raise ConfigError(f"robot limit {name} = {value}: expected {n} positive values")
         if np.any(limits.q_min >= limits.q_max):
-            raise PlannerError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
+            raise ConfigError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
         q_ref = robot.q_home if config.q_ref is None else np.asarray(config.q_ref, dtype=float)
         q0 = robot.q_home if q0 is None else np.asarray(q0, dtype=float)
         for name, value in (("q_ref", q_ref), ("q0", q0)):
             if np.any(value < limits.q_min) or np.any(value > limits.q_max):
-                raise PlannerError(
+                raise ConfigError(
                     f"{name} = {value}: outside the joint range [{limits.q_min}, {limits.q_max}]"
                 )
         self.robot, self.config, self.dt, self.n = robot, config, float(dt), n

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from app.errors import ConfigError
 from app.plant.config import PlantConfig
 from app.plant.controller import JointController
 from app.plant.guard import CommandGuard
@@ -64,7 +65,7 @@ class Plant:
         q0: Initial joint position (7,), at rest; defaults to `robot.q_home`.
 
     Raises:
-        ValueError: `dt` is not a whole number of substeps, or `q0` is outside the limits.
+        ConfigError: `dt` is not a whole number of substeps, or `q0` is outside the limits.
     """
 
     def __init__(
@@ -72,7 +73,7 @@ class Plant:
     ) -> None:
         substeps = round(dt / config.timestep_s)
         if substeps < 1 or abs(substeps * config.timestep_s - dt) > 1e-9 * dt:
-            raise ValueError(
+            raise ConfigError(
                 f"dt = {dt} s is not a whole number of plant.timestep_s = {config.timestep_s} s"
             )
         q0 = np.array(robot.q_home if q0 is None else q0, dtype=float)
@@ -80,7 +81,7 @@ class Plant:
         if q0.shape != limits.q_min.shape or not np.all(
             (limits.q_min <= q0) & (q0 <= limits.q_max)
         ):
-            raise ValueError(f"q0 = {q0.tolist()} is outside [q_min, q_max] or not of shape (7,)")
+            raise ConfigError(f"q0 = {q0.tolist()} is outside [q_min, q_max] or not of shape (7,)")
         self._robot = robot
         self._model = copy.deepcopy(robot.mj_model)
         self._model.opt.timestep = config.timestep_s
@@ -89,7 +90,7 @@ class Plant:
         mujoco.mj_forward(self._model, self._data)
         self._views = (self._data.qpos, self._data.qvel, self._data.ctrl, self._data.qfrc_applied)
         if np.any(self._model.actuator_gear[:, 0] != 1.0):
-            raise ValueError("the plant drives each joint by a motor of gear 1 (ctrl = torque)")
+            raise ConfigError("the plant drives each joint by a motor of gear 1 (ctrl = torque)")
         self._guard = CommandGuard(limits, dt, config.guard_tolerance)
         self._reference = JointReference(
             q0, dt, substeps, config.hold_deceleration * limits.qdd_max

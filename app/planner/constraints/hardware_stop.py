@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.errors import ConfigError
 from app.planner.constraints.base import BoxLimit
 from app.planner.state import TickState
 
@@ -52,7 +53,7 @@ class HardwareStopLimit(BoxLimit):
         self.qdd_max = np.asarray(qdd_max, dtype=float)
         self.qdd_brake = np.asarray(qdd_brake, dtype=float)
         if np.any(self.qdd_brake <= 0.0) or np.any(self.qdd_brake > self.qdd_max):
-            raise ValueError(f"qdd_brake = {self.qdd_brake}: need 0 < q̈_brake ≤ q̈_max")
+            raise ConfigError(f"qdd_brake = {self.qdd_brake}: need 0 < q̈_brake ≤ q̈_max")
         n = len(self.q_min)
         self.braking = np.zeros(n, dtype=bool)
         """Joints whose braking condition (eq. 26) held in the last `compute_bounds`."""
