@@ -9,7 +9,6 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
@@ -18,9 +17,7 @@ from rich.table import Table
 
 from app import messages as m
 from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
-from app.report.metrics import compute_metrics
-from app.report.run_data import RunData, load_run
-from app.robot import load_robot
+from app.report.metrics import run_metrics
 from app.runtime import SERVICES, RunOptions, RunResult, free_port, run_scenario, service_names
 from app.scenario import Scenario, load
 
@@ -108,26 +105,6 @@ def _stop(viewer: subprocess.Popen | None) -> None:
 
 def _local_services(only: str | None) -> tuple[str, ...]:
     return SERVICES if only is None else service_names(only, "rms run --only")
-
-
-def run_metrics(
-    result: RunResult, scenario: str, overrides: Sequence[str] = (), run: RunData | None = None
-) -> dict:
-    """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
-    already loaded it), plus how it was made and how it ended."""
-    run = load_run(result.recording) if run is None else run
-    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
-    metrics.update(run_labels(scenario, overrides))
-    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
-    return metrics
-
-
-def run_labels(scenario: str, overrides: Sequence[str]) -> dict:
-    """What metrics.json says about how the run was made: its overrides, and a legend label."""
-    return {
-        "overrides": list(overrides),
-        "label": f"{scenario} ({', '.join(overrides)})" if overrides else scenario,
-    }
 
 
 def _write_figures(out: Path) -> None:

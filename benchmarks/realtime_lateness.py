@@ -24,7 +24,7 @@ from _common import REPO, figure, header, parser
 
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
 from app.cli import add_set_option
-from app.run_command import run_metrics
+from app.report.metrics import run_metrics
 from app.runtime import RunOptions, RunResult, run_scenario
 from app.scenario import load
 

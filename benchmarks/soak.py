@@ -21,7 +21,7 @@ from pathlib import Path
 import psutil
 from _common import REPO, figure, header, parser
 
-from app.run_command import run_metrics
+from app.report.metrics import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 

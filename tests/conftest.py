@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from app.run_command import run_metrics
+from app.report.metrics import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 

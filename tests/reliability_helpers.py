@@ -11,10 +11,9 @@ import numpy as np
 
 from app import messages as m
 from app.bus.faults import Poisoner
-from app.report.metrics import compute_metrics
+from app.report.metrics import compute_metrics, run_metrics
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
-from app.run_command import run_metrics
 from app.runtime import RunOptions, RunResult, free_port, run_scenario
 from app.scenario import load
 

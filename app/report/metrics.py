@@ -22,12 +22,17 @@ both the cue and the plant state have, with a the aircraft cue and d the deliver
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from app.report.run_data import RunData, Series
-from app.robot import Limits
+from app.report.run_data import RunData, Series, load_run
+from app.robot import Limits, load_robot
+
+if TYPE_CHECKING:
+    from app.runtime import RunResult
 
 EXACT_TOLERANCE = 1e-9
 PLANNER_TORQUE_TOLERANCE = 0.01
@@ -39,6 +44,26 @@ RATE_THRESHOLD_RAD_S = math.radians(3.0)
 """Perception threshold of angular rate, rad/s (3°/s)."""
 FALSE_CUE_MIN_DURATION_S = 0.1
 CHANNELS = ("f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z")
+
+
+def run_metrics(
+    result: RunResult, scenario: str, overrides: Sequence[str] = (), run: RunData | None = None
+) -> dict:
+    """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
+    already loaded it), plus how it was made and how it ended."""
+    run = load_run(result.recording) if run is None else run
+    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
+    metrics.update(run_labels(scenario, overrides))
+    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    return metrics
+
+
+def run_labels(scenario: str, overrides: Sequence[str]) -> dict:
+    """What metrics.json says about how the run was made: its overrides, and a legend label."""
+    return {
+        "overrides": list(overrides),
+        "label": f"{scenario} ({', '.join(overrides)})" if overrides else scenario,
+    }
 
 
 def compute_metrics(
