@@ -18,7 +18,15 @@ from rich.table import Table
 from app import messages as m
 from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
 from app.report.metrics import run_metrics
-from app.runtime import SERVICES, RunOptions, RunResult, free_port, run_scenario, service_names
+from app.runtime import (
+    SERVICES,
+    RunMonitor,
+    RunOptions,
+    RunResult,
+    free_port,
+    run_scenario,
+    service_names,
+)
 from app.scenario import Scenario, load
 
 
@@ -47,7 +55,8 @@ def run_command(args: argparse.Namespace) -> int:
         local=local,
     )
     try:
-        result = _run_with_progress(scenario, options, console)
+        with ProgressMonitor(console, scenario) as monitor:
+            result = run_scenario(scenario, options, monitor)
     except StartupError as err:
         print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -113,44 +122,49 @@ def _write_figures(out: Path) -> None:
     write_run_figures(out)
 
 
-def _run_with_progress(scenario: Scenario, options: RunOptions, console: Console) -> RunResult:
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
-        TextColumn("×{task.fields[speed]:5.1f}"),
-        TextColumn("{task.fields[phase]}"),
-        TextColumn("[yellow]{task.fields[status]}"),
-        TimeElapsedColumn(),
-    )
-    with Progress(
-        *columns,
-        console=console,
-        transient=False,
-        disable=not console.is_terminal and "pytest" in sys.modules,
-    ) as progress:
-        task = progress.add_task(
+class ProgressMonitor(RunMonitor):
+    """The run in the terminal: a progress bar with simulated time, speed factor, maneuver phase
+    and planner status (hidden when the output is no terminal, as under pytest)."""
+
+    def __init__(self, console: Console, scenario: Scenario) -> None:
+        columns = (
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
+            TextColumn("×{task.fields[speed]:5.1f}"),
+            TextColumn("{task.fields[phase]}"),
+            TextColumn("[yellow]{task.fields[status]}"),
+            TimeElapsedColumn(),
+        )
+        hidden = not console.is_terminal and "pytest" in sys.modules
+        self.progress = Progress(*columns, console=console, transient=False, disable=hidden)
+        self.task = self.progress.add_task(
             scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0, phase="", status=""
         )
-        t0 = time.perf_counter()
-        last = [0.0]
+        self.duration_s = scenario.duration_s
+        self._t0 = time.perf_counter()
+        self._last = 0.0
 
-        def on_progress(msg: m.Header) -> None:
-            now = time.perf_counter()
-            if isinstance(msg, m.Cue):
-                progress.update(task, phase=msg.phase)
-            elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
-                progress.update(task, status=str(msg.status))
-            elif isinstance(msg, m.PlantState) and now - last[0] > 0.1:
-                last[0] = now
-                progress.update(
-                    task, completed=msg.t_s, sim=msg.t_s, speed=msg.t_s / max(now - t0, 1e-9)
-                )
+    def __enter__(self) -> ProgressMonitor:
+        self.progress.start()
+        return self
 
-        options.on_progress = on_progress
-        result = run_scenario(scenario, options)
-        progress.update(task, completed=scenario.duration_s if result.completed else None)
-    return result
+    def __exit__(self, *_exc: object) -> None:
+        self.progress.stop()
+
+    def seen(self, msg: m.Header) -> None:
+        now = time.perf_counter()
+        if isinstance(msg, m.Cue):
+            self.progress.update(self.task, phase=msg.phase)
+        elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
+            self.progress.update(self.task, status=str(msg.status))
+        elif isinstance(msg, m.PlantState) and now - self._last > 0.1:
+            self._last = now
+            speed = msg.t_s / max(now - self._t0, 1e-9)
+            self.progress.update(self.task, completed=msg.t_s, sim=msg.t_s, speed=speed)
+
+    def finished(self, result: RunResult) -> None:
+        self.progress.update(self.task, completed=self.duration_s if result.completed else None)
 
 
 def _print_summary(console: Console, scenario: Scenario, result: RunResult, metrics: dict) -> None:

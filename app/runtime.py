@@ -63,8 +63,6 @@ class RunOptions:
     overrides: tuple[str, ...] = ()
     """The scenario overrides, passed on to service processes."""
     scenario_path: Path | None = None
-    on_progress: Callable[[m.Header], None] | None = None
-    """Called from the launcher thread with each plant state, cue and command it sees."""
     local: tuple[str, ...] = SERVICES
     """The services this launcher starts; the others run elsewhere (`rms service NAME`) and the
     run waits for their liveliness tokens."""
@@ -80,6 +78,24 @@ class RunResult:
     safe_stop: bool
     wall_time_s: float
     failures: list[str]
+
+
+class RunMonitor:
+    """Watches a run from the launcher: the terminal's progress bar, a test that acts at a given
+    simulated time. This base class ignores everything.
+
+    The launcher looks at the run `1 / MONITOR_PERIOD_S` times a second through a shell of its
+    own. Both methods run on the launcher's thread and must return quickly."""
+
+    def seen(self, msg: m.Header) -> None:
+        """At each look: the newest cue, command and plant state, and every control message."""
+
+    def finished(self, result: RunResult) -> None:
+        """The run is over (called once, after the recording is closed)."""
+
+
+WATCHED = (m.Cue, m.Command, m.PlantState, m.Control)
+"""What the launcher's shell subscribes to: progress, phase, planner status, completion."""
 
 
 def freeze_heap() -> None:
@@ -171,8 +187,12 @@ def cooperative_group(
     return group, shells
 
 
-def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
-    """Run every service, record, and return when the run is over (see the module docstring)."""
+def run_scenario(
+    scenario: Scenario, options: RunOptions, monitor: RunMonitor | None = None
+) -> RunResult:
+    """Run every service, record, and return when the run is over (see the module docstring);
+    `monitor` is told what the launcher sees."""
+    monitor = monitor or RunMonitor()
     layout = options.layout
     if layout not in LAYOUTS:
         raise ConfigError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
@@ -186,14 +206,15 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus)
-    watch = _Watch()
+    for cls in WATCHED:
+        launcher.subscribe(cls)
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus)
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher"), watch),
+                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
                 [rec_shell],
             )
         )
@@ -208,7 +229,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, watch, clock, workers, options)
+        completed, safe_stop = _supervise(launcher, clock, workers, options, monitor)
         wall = time.perf_counter() - t0
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
@@ -219,52 +240,41 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = [f for w in workers for f in w.failures()]
-    return RunResult(recording, completed, safe_stop, wall, failures)
-
-
-class _Watch:
-    """The newest cue, command and plant state the recorder wrote, and whether the planner
-    reported a safe stop (written by the recorder's thread, read by the launcher's)."""
-
-    def __init__(self) -> None:
-        self.latest: dict[type[m.Header], m.Header] = {}
-        self.safe_stop = False
-
-    def __call__(self, msg: m.Header) -> None:
-        if isinstance(msg, (m.Cue, m.Command, m.PlantState)):
-            self.latest[type(msg)] = msg
-        if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-            self.safe_stop = True
-
-    def news(self, seen: dict[type[m.Header], m.Header]) -> dict[type[m.Header], m.Header]:
-        """What changed since `seen` (updated in place)."""
-        new = {cls: msg for cls, msg in list(self.latest.items()) if seen.get(cls) is not msg}
-        seen.update(new)
-        return new
+    result = RunResult(recording, completed, safe_stop, wall, failures)
+    monitor.finished(result)
+    return result
 
 
 def _supervise(
     launcher: ServiceShell,
-    watch: _Watch,
     clock: RunClock,
     workers: list[_Worker],
     options: RunOptions,
+    monitor: RunMonitor,
 ) -> tuple[bool, bool]:
-    """Watch the run until it is over; return (completed, safe_stop).
+    """Watch the run through the launcher's shell until it is over; return (completed,
+    safe_stop).
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
     service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
     run as failed."""
     kill = dict(options.kill)
     first_death: float | None = None
-    seen: dict[type[m.Header], m.Header] = {}
+    safe_stop = False
     while True:
         time.sleep(MONITOR_PERIOD_S)
-        latest = watch.news(seen)
-        safe_stop = watch.safe_stop
+        t0 = time.perf_counter()
+        latest: dict[type[m.Header], m.Header] = {}
+        for msg in launcher.drain():
+            if isinstance(msg, m.Control):
+                monitor.seen(msg)
+                continue
+            latest[type(msg)] = msg
+            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
+                safe_stop = True
         for msg in latest.values():
-            if options.on_progress is not None:
-                options.on_progress(msg)
+            monitor.seen(msg)
+        launcher.counters.busy_s += time.perf_counter() - t0
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick

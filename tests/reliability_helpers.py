@@ -14,7 +14,7 @@ from app.bus.faults import Poisoner
 from app.report.metrics import compute_metrics, run_metrics
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
-from app.runtime import RunOptions, RunResult, free_port, run_scenario
+from app.runtime import RunMonitor, RunOptions, RunResult, free_port, run_scenario
 from app.scenario import load
 
 REPO = Path(__file__).resolve().parent.parent
@@ -30,18 +30,31 @@ class FaultedRun:
 
 def faulted_run(out: Path, scenario: str, overrides: tuple[str, ...] = (),
                 layout: str = "inline", kill: dict[str, float] | None = None,
-                on_progress: Callable[[m.Header], None] | None = None) -> FaultedRun:  # fmt: skip
+                monitor: RunMonitor | None = None) -> FaultedRun:  # fmt: skip
     """Run `scenarios/<scenario>.toml` headless with faults; the recording, metrics, result."""
     path = REPO / "scenarios" / f"{scenario}.toml"
     loaded = load(path, overrides)
     result = run_scenario(loaded, RunOptions(
-        layout=layout, out_dir=out, overrides=overrides, scenario_path=path,
-        kill=kill or {}, on_progress=on_progress,
-    ))  # fmt: skip
+        layout=layout, out_dir=out, overrides=overrides, scenario_path=path, kill=kill or {},
+    ), monitor)  # fmt: skip
     data = load_run(out)
     metrics = run_metrics(result, loaded.name, overrides, data)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return FaultedRun(result, data, metrics)
+
+
+class OnceAt(RunMonitor):
+    """Calls `action(state)` once, with the first plant state at or after `t_s` (simulated, s);
+    that state is `done` afterwards."""
+
+    def __init__(self, t_s: float, action: Callable[[m.PlantState], object]) -> None:
+        self.t_s, self.action = t_s, action
+        self.done: m.PlantState | None = None
+
+    def seen(self, msg: m.Header) -> None:
+        if self.done is None and isinstance(msg, m.PlantState) and msg.t_s >= self.t_s:
+            self.done = msg
+            self.action(msg)
 
 
 def _from_tick(s: Series, tick: int) -> Series:

@@ -8,6 +8,7 @@ from app.planner.config import PlannerConfig
 from app.robot import load_robot
 from tests.reliability_helpers import (
     ZERO_VIOLATIONS,
+    OnceAt,
     assert_braked_to_rest,
     faulted_run,
     first_safe_stop_tick,
@@ -20,16 +21,11 @@ STOP_AT_S = 26.0
 
 def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
     poisoner, overrides = poisoner_and_overrides("estop")
-    pressed: list[int] = []
-
-    def on_progress(msg: m.Header) -> None:
-        if not pressed and isinstance(msg, m.PlantState) and msg.t_s >= STOP_AT_S:
-            poisoner.control(m.ControlAction.EMERGENCY_STOP, msg.tick, msg.t_s)
-            pressed.append(msg.tick)
-
+    press = OnceAt(
+        STOP_AT_S, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s)
+    )
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides),
-                          on_progress=on_progress)  # fmt: skip
+        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press)
     finally:
         poisoner.close()
     assert run.result.safe_stop and not run.result.completed and not run.result.failures
@@ -37,7 +33,7 @@ def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
     assert data.stats["planner"].counters.get("safe_stop_reason_emergency_stop") == 1.0
     assert any(c.action is m.ControlAction.EMERGENCY_STOP for c in data.controls)
     # the planner stopped within a window of the press (lockstep: the flight leads by W ticks)
-    assert 0 < first_safe_stop_tick(data) - pressed[0] <= 64
+    assert 0 < first_safe_stop_tick(data) - press.done.tick <= 64
     assert_braked_to_rest(data, load_robot().limits, PlannerConfig().brake_share)
     after = violations_from(data, first_safe_stop_tick(data) - 1)
     assert after == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from app import messages as m
-from app.bus.faults import POISON_KINDS, poisoned_payloads
+from app.bus.faults import POISON_KINDS, Poisoner, poisoned_payloads
+from app.runtime import RunMonitor
 from tests.reliability_helpers import ZERO_VIOLATIONS, faulted_run, poisoner_and_overrides
 
 POISON_AT_S = 2.0
@@ -41,27 +42,38 @@ def test_every_poison_kind_is_refused_by_decode_or_tick_guard():
         raise AssertionError(f"{kind} payload accepted")
 
 
-def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
-    poisoner, overrides = poisoner_and_overrides("poison")
-    latest: dict[type, m.Header] = {}
-    sent = {}
+class _PoisonOnce(RunMonitor):
+    """Once the run is under way, every hostile variant of the newest cue, command and state (and
+    of a reference) on their keys, and an empty cue sample; `sent` counts them by type."""
 
-    def on_progress(msg: m.Header) -> None:
-        latest[type(msg)] = msg
-        if sent or msg.t_s < POISON_AT_S or len(latest) < 3:
+    def __init__(self, poisoner: Poisoner) -> None:
+        self.poisoner = poisoner
+        self.latest: dict[type, m.Header] = {}
+        self.sent: dict[type, int] = {}
+
+    def seen(self, msg: m.Header) -> None:
+        if isinstance(msg, m.Control):
+            return
+        self.latest[type(msg)] = msg
+        if self.sent or msg.t_s < POISON_AT_S or len(self.latest) < 3:
             return
         ref = m.Reference(tick=msg.tick, t_s=msg.t_s, stamp_ns=msg.stamp_ns,
                           p_WH=(1.0, 0.0, 2.0), q_WH=(1.0, 0.0, 0.0, 0.0), v_WH=(0.0, 0.0, 0.0),
                           omega_WH=(0.0, 0.0, 0.0), f_H=(0.0, 0.0, 9.81))  # fmt: skip
+        latest = self.latest
         for template in (latest[m.Cue], ref, latest[m.Command], latest[m.PlantState]):
-            sent[type(template)] = poisoner.poison(template)
-        poisoner.put("aircraft/cue", b"")  # an empty sample too
+            self.sent[type(template)] = self.poisoner.poison(template)
+        self.poisoner.put("aircraft/cue", b"")  # an empty sample too
 
+
+def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
+    poisoner, overrides = poisoner_and_overrides("poison")
+    monitor = _PoisonOnce(poisoner)
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=5", *overrides),
-                          on_progress=on_progress)  # fmt: skip
+        run = faulted_run(tmp_path, "overhead", ("duration_s=5", *overrides), monitor=monitor)
     finally:
         poisoner.close()
+    sent = monitor.sent
     sent[m.Cue] += 1
     assert run.result.completed and not run.result.failures, run.result.failures
     stats = run.data.stats

@@ -12,12 +12,11 @@ import psutil
 import pytest
 import zenoh
 
-from app import messages as m
 from app.bus.config import BusConfig
 from app.bus.session import open_session
 from app.runtime import free_port
 from app.viewer.live import start_live_viewer
-from tests.reliability_helpers import faulted_run
+from tests.reliability_helpers import OnceAt, faulted_run
 
 LOOPBACK = {"127.0.0.1", "::1"}
 
@@ -31,13 +30,8 @@ def _listening(pid: int) -> list[tuple[str, int]]:
 @pytest.mark.parametrize("layout", ["inline", "processes"])
 def test_every_listening_socket_of_a_default_run_is_on_loopback(tmp_path, layout):
     seen: list[tuple[str, int]] = []
-
-    def on_progress(msg: m.Header) -> None:
-        if not seen and isinstance(msg, m.PlantState) and msg.t_s >= 0.5:
-            seen.extend(_listening(os.getpid()))
-
-    run = faulted_run(tmp_path, "overhead", ("duration_s=1",), layout=layout,
-                      on_progress=on_progress)  # fmt: skip
+    look = OnceAt(0.5, lambda _state: seen.extend(_listening(os.getpid())))
+    run = faulted_run(tmp_path, "overhead", ("duration_s=1",), layout=layout, monitor=look)
     assert run.result.completed
     assert seen, "no listening socket found: the run has at least the launcher's"
     assert {ip for ip, _ in seen} <= LOOPBACK, seen

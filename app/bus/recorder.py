@@ -1,8 +1,5 @@
 """Recorder service: subscribes to every topic of the run and writes the MCAP recording.
 
-What it writes it also shows to `observe` (the launcher's view of the run, app/runtime.py), so
-the launcher's process decodes each sample once.
-
 It records until the run is stopped, then waits briefly for every service's final stats so the
 recording holds the run's counters too.
 """
@@ -10,7 +7,6 @@ recording holds the run's counters too.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 from app import messages as m
@@ -28,7 +24,6 @@ def run(
     path: Path,
     clock: RunClock,
     services: tuple[str, ...],
-    observe: Callable[[m.Header], None],
 ) -> None:
     writer = RecordingWriter(path)
     for cls in m.MESSAGE_TYPES:
@@ -44,7 +39,6 @@ def run(
             t0 = time.perf_counter()
             for msg in shell.drain():
                 writer.write(msg)
-                observe(msg)
                 if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
                     stopped_at = stopped_at or time.monotonic()
                 elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
