@@ -1,5 +1,6 @@
 """The four cores one after the other, tick by tick, with no bus: flight → washout → planner →
-plant, each built as its service builds it, each output made into its message as its shell does.
+plant, each built and fed as its service does (app/chain.py), each output made into its message
+as its shell does.
 Per tick, µs (median): each core, the message building, the chain; and the speed factor the
 chain alone would allow, ΔT / chain (a ceiling for one interpreter: the headless run adds the
 bus and the recorder). Overhead scenario.
@@ -17,6 +18,7 @@ import numpy as np
 from _common import REPO, figure, header, parser
 
 from app import messages as m
+from app.chain import planner_step, plant_step, washout_step
 from app.runtime import SERVICES, run_clock, service_module
 from app.scenario import load
 
@@ -41,18 +43,15 @@ def main() -> None:
         t1 = now()
         cue = m.from_core(m.Cue, out, k, t_s)
         t2 = now()
-        out = washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+        out = washout_step(washout, cue)
         t3 = now()
         ref = m.from_core(m.Reference, out, k, t_s)
         t4 = now()
-        out = planner.step(
-            np.asarray(ref.p_WH), np.asarray(ref.q_WH), np.asarray(ref.v_WH),
-            np.asarray(ref.omega_WH),
-        )  # fmt: skip
+        out = planner_step(planner, ref)
         t5 = now()
         cmd = m.from_core(m.Command, out, k, t_s)
         t6 = now()
-        out = plant.step(cmd.q, cmd.qd, cmd.qdd)
+        out = plant_step(plant, cmd)
         t7 = now()
         m.from_core(m.PlantState, out, k, t_s)
         t8 = now()

@@ -16,15 +16,15 @@ import numpy as np
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
+from app.chain import make_planner, planner_step
 from app.planner.core import Planner, PlannerOutput
-from app.robot import load_robot
 from app.scenario import Scenario
 
 UPSTREAM = {"flight", "washout"}
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Planner:
-    return Planner(load_robot(), scenario.planner, clock.dt)
+    return make_planner(scenario.planner, clock.dt)
 
 
 def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> Inputs:
@@ -62,13 +62,7 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         tick = msg.tick
         armed = tick < clock.steps  # after the run's last tick no reference is due
-        out = planner.step(
-            np.asarray(msg.p_WH),
-            np.asarray(msg.q_WH),
-            np.asarray(msg.v_WH),
-            np.asarray(msg.omega_WH),
-        )
-        shell.publish(_command(tick, msg.t_s, out))
+        shell.publish(_command(tick, msg.t_s, planner_step(planner, msg)))
         shell.last_tick = tick
         shell.maybe_publish_stats(tick, msg.t_s)
     shell.maybe_publish_stats(tick, clock.t_s(tick), force=True)

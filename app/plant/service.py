@@ -13,13 +13,13 @@ import time
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
+from app.chain import make_plant, plant_step
 from app.plant.core import Plant, PlantOutput
-from app.robot import load_robot
 from app.scenario import Scenario
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Plant:
-    return Plant(load_robot(), scenario.plant, clock.dt)
+    return make_plant(scenario.plant, clock.dt)
 
 
 def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> Inputs:
@@ -51,7 +51,7 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
         if isinstance(msg, m.Command):
             started, last_command = True, time.monotonic()
             tick = max(msg.tick, tick + 1)  # after held ticks that overran it, the next free one
-            out = plant.step(msg.q, msg.qd, msg.qdd)
+            out = plant_step(plant, msg)
         elif hold:
             tick += 1
             out = plant.step()

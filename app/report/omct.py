@@ -1,8 +1,9 @@
 """Objective motion cueing test (OMCT), in the manner of ICAO 9625 Attachment F.
 
 One sine per test and frequency drives the cores directly, no bus: the synthetic cue source
-(`app.flight.synthetic`, level 1 g flight plus the sine) → `Washout` → `Planner` → `Plant`, one
-tick of ΔT each, from rest at the home position. Inputs (aircraft channels, A frame, FLU):
+(`app.flight.synthetic`, level 1 g flight plus the sine) → the cueing chain (`app.chain.CoreChain`:
+washout → planner → plant), one tick of ΔT each, from rest at the home position. Inputs
+(aircraft channels, A frame, FLU):
 
 - rotations p, q, r (rad/s; ω_A = (p, −q, −r)): a rate sine of amplitude Φ ω, i.e. an attitude
   swing of Φ = min(`ROTATION_ANGLE_RAD`, `ROTATION_RATE_RAD_S` / ω); the specific force stays
@@ -44,16 +45,14 @@ from pathlib import Path
 
 import numpy as np
 
+from app.chain import CoreChain
 from app.flight.config import SyntheticConfig, SyntheticSignal
 from app.flight.synthetic import SyntheticCueSource
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner
 from app.plant.config import PlantConfig
-from app.plant.core import Plant
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.robot import Robot, load_robot
 from app.washout.config import WashoutConfig
-from app.washout.core import Washout
 
 FREQUENCIES_RAD_S = tuple(0.1 * 10 ** (0.2 * k) for k in range(12))
 QUICK_FREQUENCIES_RAD_S = (FREQUENCIES_RAD_S[8], FREQUENCIES_RAD_S[10], FREQUENCIES_RAD_S[11])
@@ -137,7 +136,6 @@ def simulate(
     plant: PlantConfig,
 ) -> dict[str, np.ndarray]:
     """Run the cores on one sine and return the fit window's signals by name (module table)."""
-    robot = _robot()
     source = SyntheticCueSource(
         SyntheticConfig(
             signals=[
@@ -152,9 +150,7 @@ def simulate(
         ),
         dt,
     )
-    wash = Washout(washout, dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
-    plan = Planner(robot, planner, dt)
-    robot_plant = Plant(robot, plant, dt)
+    chain = CoreChain(washout, planner, plant, dt, _robot())
     first = round(settle_s / dt)
     n = first + round(window_s / dt)
     rows = n - first
@@ -162,9 +158,7 @@ def simulate(
     f_H, w_H, q_WH = np.empty((rows, 3)), np.empty((rows, 3)), np.empty((rows, 4))
     for k in range(n):
         cue = source.step()
-        ref = wash.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
-        cmd = plan.step(ref.p_WH, ref.q_WH, ref.v_WH, ref.omega_WH)
-        out = robot_plant.step(cmd.q, cmd.qd, cmd.qdd)
+        out = chain.step(cue).state
         if k >= first:
             i = k - first
             f_A[i], w_A[i], euler[i] = cue.f_A, cue.omega_A, cue.euler_rad

@@ -5,14 +5,13 @@ from __future__ import annotations
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import Inputs, ServiceShell
-from app.robot import load_robot
+from app.chain import make_washout, washout_step
 from app.scenario import Scenario
 from app.washout.core import Washout
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Washout:
-    robot = load_robot()
-    return Washout(scenario.washout, clock.dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
+    return make_washout(scenario.washout, clock.dt)
 
 
 def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClock) -> Inputs:
@@ -25,8 +24,7 @@ def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClo
             break
         if not isinstance(msg, m.Cue):
             continue
-        out = washout.step(msg.f_A, msg.omega_A, msg.q_LA, msg.euler_rad, msg.euler_rate_rad_s)
-        shell.publish(m.from_core(m.Reference, out, msg.tick, msg.t_s))
+        shell.publish(m.from_core(m.Reference, washout_step(washout, msg), msg.tick, msg.t_s))
         shell.last_tick = msg.tick
         shell.maybe_publish_stats(msg.tick, msg.t_s)
     shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)

@@ -1,0 +1,112 @@
+"""The cueing chain washout → planner → plant, built and fed in one place.
+
+Every user of the chain builds it here and feeds each core from the previous one's output: the
+service shells (one core each, between bus messages), the objective motion cueing test
+(app/report/omct.py) and benchmarks/core_chain.py (all cores in one loop, no bus).
+
+- `make_washout`, `make_planner`, `make_plant`: the cores of one robot at sample time ΔT. The
+  washout's neutral head position is the head at the robot's home pose, where planner and plant
+  start.
+- `washout_step`, `planner_step`, `plant_step`: one core's tick from what the stage before it
+  produced. A core's output and the bus message made from it carry the same field names
+  (app/messages.py `from_core`), so each takes either.
+- `CoreChain`: the three cores after a cue source, one tick each, no bus.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from app.planner.config import PlannerConfig
+from app.planner.core import Planner, PlannerOutput
+from app.plant.config import PlantConfig
+from app.plant.core import Plant, PlantOutput
+from app.robot import Robot, load_robot
+from app.washout.config import WashoutConfig
+from app.washout.core import Washout, WashoutOutput
+
+
+class AircraftCue(Protocol):
+    """What the washout reads of a cue (`CueSample` or `messages.Cue`)."""
+
+    f_A: np.ndarray | tuple[float, ...]
+    omega_A: np.ndarray | tuple[float, ...]
+    q_LA: np.ndarray | tuple[float, ...]
+    euler_rad: np.ndarray | tuple[float, ...]
+    euler_rate_rad_s: np.ndarray | tuple[float, ...]
+
+
+class HeadReference(Protocol):
+    """What the planner reads of a head reference (`WashoutOutput` or `messages.Reference`)."""
+
+    p_WH: np.ndarray | tuple[float, ...]
+    q_WH: np.ndarray | tuple[float, ...]
+    v_WH: np.ndarray | tuple[float, ...]
+    omega_WH: np.ndarray | tuple[float, ...]
+
+
+class JointCommand(Protocol):
+    """What the plant reads of a command (`PlannerOutput` or `messages.Command`)."""
+
+    q: np.ndarray | tuple[float, ...]
+    qd: np.ndarray | tuple[float, ...]
+    qdd: np.ndarray | tuple[float, ...]
+
+
+def make_washout(config: WashoutConfig, dt: float, robot: Robot | None = None) -> Washout:
+    robot = robot or load_robot()
+    return Washout(config, dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
+
+
+def make_planner(config: PlannerConfig, dt: float, robot: Robot | None = None) -> Planner:
+    return Planner(robot or load_robot(), config, dt)
+
+
+def make_plant(config: PlantConfig, dt: float, robot: Robot | None = None) -> Plant:
+    return Plant(robot or load_robot(), config, dt)
+
+
+def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
+    return washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+
+
+def planner_step(planner: Planner, reference: HeadReference) -> PlannerOutput:
+    return planner.step(reference.p_WH, reference.q_WH, reference.v_WH, reference.omega_WH)
+
+
+def plant_step(plant: Plant, command: JointCommand) -> PlantOutput:
+    return plant.step(command.q, command.qd, command.qdd)
+
+
+@dataclass
+class ChainTick:
+    """What each core gave in one tick."""
+
+    reference: WashoutOutput
+    command: PlannerOutput
+    state: PlantOutput
+
+
+class CoreChain:
+    """Washout, planner and plant of one robot, one tick each per cue (no bus).
+
+    Args:
+        washout, planner, plant: the cores' parameters (the scenario's tables).
+        dt: sample time ΔT, s.
+        robot: the robot model (default: `load_robot()`).
+    """
+
+    def __init__(self, washout: WashoutConfig, planner: PlannerConfig, plant: PlantConfig,
+                 dt: float, robot: Robot | None = None) -> None:  # fmt: skip
+        robot = robot or load_robot()
+        self.washout = make_washout(washout, dt, robot)
+        self.planner = make_planner(planner, dt, robot)
+        self.plant = make_plant(plant, dt, robot)
+
+    def step(self, cue: AircraftCue) -> ChainTick:
+        reference = washout_step(self.washout, cue)
+        command = planner_step(self.planner, reference)
+        return ChainTick(reference, command, plant_step(self.plant, command))
