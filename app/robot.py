@@ -79,7 +79,8 @@ class Robot:
     head_site_id: int
     """MuJoCo site id of the head."""
     q_home: np.ndarray
-    """(7,) home pose, q_ref of eq. 33: cell upright, pilot facing +x of W, q_WH = identity."""
+    """(7,) home pose, the default posture of eq. 33 (`planner.q_posture`): cell upright, pilot
+    facing +x of W, q_WH = identity."""
     joint_names: tuple[str, ...]
     _data: pin.Data
     """Scratch data of ``head_pose`` (not thread-safe; use ``new_pin_data`` elsewhere)."""

@@ -14,7 +14,7 @@ def test_paper_defaults():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("kp", -1.0), ("k1", 0.0), ("brake_share", 1.5), ("max_iter", 1), ("q_ref", [0.0] * 6)],
+    [("kp", -1.0), ("k1", 0.0), ("brake_share", 1.5), ("max_iter", 1), ("q_posture", [0.0] * 6)],
 )
 def test_bad_values_are_rejected(field, value):
     with pytest.raises(ValidationError, match=field):

@@ -66,8 +66,8 @@ def test_limits_hold_for_any_reference(start, jumps, quat):
     for k in range(ticks):
         direction, speed, distance, omega, w = jumps[k * len(jumps) // ticks]
         p_ref = p0 + distance * direction
-        q_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
-        outputs.append(planner.step(p_ref, q_ref, speed * direction, 3.0 * omega))
+        quat_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
+        outputs.append(planner.step(p_ref, quat_ref, speed * direction, 3.0 * omega))
     counts = violations(outputs, ROBOT.new_pin_data(), q0)
     assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
 

@@ -4,7 +4,13 @@ import numpy as np
 import pinocchio as pin
 
 from app.planner.config import PlannerConfig
-from app.planner.criteria import HeadTracking, NullspaceDamping, PostureTask, Regularization
+from app.planner.criteria import (
+    Criterion,
+    HeadTracking,
+    NullspaceDamping,
+    PostureTask,
+    Regularization,
+)
 from app.planner.model_terms import ModelTerms
 from app.planner.state import TickState
 from app.robot import load_robot
@@ -66,11 +72,11 @@ def test_nullspace_damping_is_one_row_on_axis_1():
 
 
 def test_posture_row_is_the_linearised_potential():
-    q_ref = ROBOT.q_home + 0.1
+    q_posture = ROBOT.q_home + 0.1
     k3 = 0.2
     s = state()
-    A, b = rows(PostureTask(q_ref, k3), s)
-    H = lambda q: k3 * (q_ref - q) @ (q_ref - q)  # noqa: E731  (eq. 33)
+    A, b = rows(PostureTask(q_posture, k3), s)
+    H = lambda q: k3 * (q_posture - q) @ (q_posture - q)  # noqa: E731  (eq. 33)
     dq = np.full(7, 1e-4)
     np.testing.assert_allclose(H(s.q) - H(s.q + dq), A[0] @ dq, rtol=1e-2)  # eq. 34
     np.testing.assert_allclose(b[0], H(s.q))
@@ -80,3 +86,17 @@ def test_regularization_is_a_scaled_identity():
     A, b = rows(Regularization(1e-4), state())
     np.testing.assert_array_equal(A, 1e-4 * np.eye(7))
     assert not b.any()
+
+
+def test_every_criterion_the_planner_stacks_is_a_criterion():
+    from app.planner.core import Planner
+
+    planner = Planner(ROBOT, PlannerConfig(), DT)
+    assert [type(c) for c in planner.criteria] == [
+        HeadTracking,
+        NullspaceDamping,
+        PostureTask,
+        Regularization,
+    ]
+    assert all(isinstance(c, Criterion) for c in planner.criteria)
+    assert sum(c.size for c in planner.criteria) == planner.A.shape[0]

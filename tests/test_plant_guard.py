@@ -43,18 +43,18 @@ def test_just_beyond_a_limit_is_refused(setup, row: str, joint: int) -> None:
     over = 1.0 + 10 * TOL
     if row == "q":
         cmd["q"][joint] = limits.q_max[joint] + 10 * TOL * (limits.q_max - limits.q_min)[joint]
-        q_ref = cmd["q"]
+        q_track = cmd["q"]
     elif row == "step":
         cmd["q"][joint] += over * limits.qd_max[joint] * DT
-        q_ref = q
+        q_track = q
     elif row == "step at speed":
         cmd["qd"][joint] = limits.qd_max[joint]
         cmd["q"][joint] += (0.5 + over) * limits.qd_max[joint] * DT
-        q_ref = q
+        q_track = q
     else:
         cmd[row][joint] = -over * getattr(limits, f"{row}_max")[joint]
-        q_ref = q
-    assert not guard.accept(cmd["q"], cmd["qd"], cmd["qdd"], q_ref)
+        q_track = q
+    assert not guard.accept(cmd["q"], cmd["qd"], cmd["qdd"], q_track)
     assert guard.refused == 1
 
 
@@ -74,9 +74,9 @@ def test_a_command_the_reference_can_only_rejoin_with_a_jerk_is_refused() -> Non
     command is accepted from the reference state that the consistent stream would have."""
     limits = load_robot().limits
     guard = CommandGuard(limits, DT, 1e-6)
-    q_ref = (limits.q_min + limits.q_max) / 2
+    q_track = (limits.q_min + limits.q_max) / 2
     qd = 0.5 * limits.qd_max
-    q = q_ref + DT * qd + 0.5 * DT * qd  # one tick on at constant speed, from a moving reference
-    assert guard.accept(q, qd, np.zeros(7), q_ref, qd)
-    assert not guard.accept(q, qd, np.zeros(7), q_ref, np.zeros(7))  # reference at rest
+    q = q_track + DT * qd + 0.5 * DT * qd  # one tick on at constant speed, from a moving reference
+    assert guard.accept(q, qd, np.zeros(7), q_track, qd)
+    assert not guard.accept(q, qd, np.zeros(7), q_track, np.zeros(7))  # reference at rest
     assert guard.refused == 1

@@ -22,12 +22,13 @@ class PlannerConfig(Config):
     """Weight of the null-space damping of axis 1 (eq. 32, K2 = k2·diag[1, 0, …]),
     dimensionless."""
     k3: float = Field(0.01, ge=0.0)
-    """Weight of the posture potential toward q_ref (eqs. 33–34, K3 = k3·I),
+    """Weight of the posture potential toward q_posture (eqs. 33–34, K3 = k3·I),
     1/rad² (1/m² for axis 1)."""
     watchdog_s: float = Field(0.025, gt=0.0, le=1.0)
     """No fresh valid reference for this long: brake to standstill (safe_stop), s."""
-    q_ref: list[float] | None = None
-    """Preferred posture q_ref of eq. 33, 7 values (m, then rad); None: the robot's q_home."""
+    q_posture: list[float] | None = None
+    """Preferred null-space posture (q_ref of eq. 33), 7 values (m, then rad), each inside its
+    joint range by at least position_margin; None: the robot's home pose q_home."""
     regularization: float = Field(1e-4, ge=0.0, le=1e-2)
     """Weight λ of the Tikhonov rows λ·I Δq = 0 (keeps A of full column rank), dimensionless."""
     orientation_weight_m: float = Field(1.0, gt=0.0)
@@ -57,7 +58,9 @@ class PlannerConfig(Config):
     """A constraint is reported active when its scaled slack is below this, dimensionless."""
 
     @model_validator(mode="after")
-    def _q_ref_length(self) -> "PlannerConfig":
-        if self.q_ref is not None and len(self.q_ref) != 7:
-            raise ValueError(f"q_ref has {len(self.q_ref)} values: expected 7 (m, then rad)")
+    def _q_posture_length(self) -> "PlannerConfig":
+        if self.q_posture is not None and len(self.q_posture) != 7:
+            raise ValueError(
+                f"q_posture has {len(self.q_posture)} values: expected 7 (m, then rad)"
+            )
         return self

@@ -9,9 +9,9 @@ Per tick, from its own commanded state `q^{i−1}, Δq^{i−1}` (never the plant
    Tikhonov regularisation.
 4. PIQP solves eq. 27; `q^i = q^{i−1} + Δq^i`, `q̇^i = Δq^i/ΔT`, `q̈^i = (Δq^i − Δq^{i−1})/ΔT²`.
 
-Status: `tracking` after a solved QP; `braking` when a hardware-stop bound brakes a joint or
-when the QP failed and the braking step was used; `safe_stop` from `safe_stop_step` until
-`restart`.
+Status, from the planner's state: `safe_stop` from `safe_stop_step` until `restart`; `braking`
+when the QP failed and the braking step was used, or when the solved step sits on a bound that
+the hardware-stop limit set (eqs. 22–26: that joint brakes toward its stop); `tracking` else.
 
 Fallback (any QP status but SOLVED, counted in `infeasible_steps`): the *braking step*, every
 joint decelerating at its `q̈_brake = brake_share · q̈_max` toward rest without reversing,
@@ -40,9 +40,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from app.errors import ConfigError
+from app.messages import PlannerStatus
 from app.planner.config import PlannerConfig
 from app.planner.constraints import (
     AccelerationLimit,
+    BoxLimit,
     HardwareStopLimit,
     PositionLimit,
     SpeedLimit,
@@ -66,8 +68,8 @@ class PlannerOutput:
     qdd: np.ndarray
     tau: np.ndarray
     """Expected motor torque of the commanded acceleration, (7,)."""
-    status: str
-    """'tracking' | 'braking' | 'safe_stop'."""
+    status: PlannerStatus
+    """tracking | braking | safe_stop (module docstring)."""
     active_constraints: list[str] = field(default_factory=list)
     """Rows at their bound, e.g. ["torque[2]", "speed[0]", "stop[3]"]."""
     solve_time_us: float = 0.0
@@ -97,9 +99,11 @@ class Planner:
                 raise ConfigError(f"robot limit {name} = {value}: expected {n} positive values")
         if np.any(limits.q_min >= limits.q_max):
             raise ConfigError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
-        q_ref = robot.q_home if config.q_ref is None else np.asarray(config.q_ref, dtype=float)
+        q_posture = (
+            robot.q_home if config.q_posture is None else np.asarray(config.q_posture, float)
+        )
         q0 = robot.q_home if q0 is None else np.asarray(q0, dtype=float)
-        for name, value in (("q_ref", q_ref), ("q0", q0)):
+        for name, value in (("planner.q_posture", q_posture), ("q0", q0)):
             if np.any(value < limits.q_min) or np.any(value > limits.q_max):
                 raise ConfigError(
                     f"{name} = {value}: outside the joint range [{limits.q_min}, {limits.q_max}]"
@@ -125,7 +129,7 @@ class Planner:
         self.criteria = [
             self.tracking,
             NullspaceDamping(config.k2),
-            PostureTask(q_ref, config.k3),
+            PostureTask(q_posture, config.k3),
             Regularization(config.regularization, n),
         ]
         m = sum(c.size for c in self.criteria)
@@ -159,19 +163,16 @@ class Planner:
         self.tracking.reset()
 
     def step(
-        self,
-        p_ref_WH: np.ndarray,
-        q_ref_WH: np.ndarray,
-        v_ref_WH: np.ndarray,
-        omega_ref_WH: np.ndarray,
+        self, p_WH: np.ndarray, q_WH: np.ndarray, v_WH: np.ndarray, omega_WH: np.ndarray
     ) -> PlannerOutput:
-        """One tick toward the head reference: position (m), quaternion [w, x, y, z], velocity
-        (m/s) and angular velocity (rad/s), all in W. In safe_stop this is `safe_stop_step`."""
+        """One tick toward the head reference (the washout's): position `p_WH` (m), orientation
+        `q_WH` ([w, x, y, z], H into W), velocity `v_WH` (m/s) and angular velocity `omega_WH`
+        (rad/s), all in W. In safe_stop this is `safe_stop_step`."""
         if self.in_safe_stop:
             return self.safe_stop_step()
         t0 = time.perf_counter()
         self._prepare()
-        self.tracking.set_reference(p_ref_WH, q_ref_WH, v_ref_WH, omega_ref_WH)
+        self.tracking.set_reference(p_WH, q_WH, v_WH, omega_WH)
         stack_criteria(self.criteria, self.state, self.A, self.b)
         t_assembled = time.perf_counter()
         solved = self.qp.solve(self.A, self.b, self.G, self.h_l, self.h_u, self.lower, self.upper)
@@ -179,10 +180,11 @@ class Planner:
         self.timing_us[2] = self.qp.solve_time_us
         if solved:
             step, active = self.qp.step, self._active(self.qp)
-            status = "braking" if any(a.startswith("stop") for a in active) else "tracking"
+            stopping = self._on_bound_of(self.stop, self.qp)
+            status = PlannerStatus.BRAKING if stopping else PlannerStatus.TRACKING
         else:
             self.infeasible_steps += 1
-            step, active, status = self._braking_step(), [], "braking"
+            step, active, status = self._braking_step(), [], PlannerStatus.BRAKING
         self.tracking.integrate = solved and not active  # anti-windup
         return self._commit(step, status, active, t0)
 
@@ -218,7 +220,7 @@ class Planner:
                     target[rest] = 0.0
                 else:
                     self.infeasible_steps += 1
-        return self._commit(target, "safe_stop", active, t0)
+        return self._commit(target, PlannerStatus.SAFE_STOP, active, t0)
 
     # ---------------------------------------------------------------------------- private
 
@@ -240,13 +242,27 @@ class Planner:
         slowed = np.maximum(np.abs(d) - self.qdd_brake * self.dt**2, 0.0)
         return np.copysign(slowed, d)
 
+    def _bound_sources(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each joint, the index in `box_limits` of the limit that set its lower bound and of
+        the one that set its upper bound this tick."""
+        return np.argmax(self._lowers, axis=0), np.argmin(self._uppers, axis=0)
+
+    def _on_bound_of(self, limit: BoxLimit, qp: QpSolver) -> bool:
+        """True if the last solve left some joint on a bound that `limit` set."""
+        if not qp.any_active:
+            return False
+        k = self.box_limits.index(limit)
+        lower_src, upper_src = self._bound_sources()
+        return bool(np.any(qp.active_lower & (lower_src == k))) or bool(
+            np.any(qp.active_upper & (upper_src == k))
+        )
+
     def _active(self, qp: QpSolver) -> list[str]:
         """Names of the rows at their bound; a box bound is named after the limit that set it."""
         if not qp.any_active:
             return []
         names = []
-        lower_src = np.argmax(self._lowers, axis=0)
-        upper_src = np.argmin(self._uppers, axis=0)
+        lower_src, upper_src = self._bound_sources()
         for j in np.flatnonzero(qp.active_lower):
             names.append(f"{self.box_limits[lower_src[j]].name}[{j}]")
         for j in np.flatnonzero(qp.active_upper):
@@ -254,7 +270,9 @@ class Planner:
         names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows))
         return names
 
-    def _commit(self, step: np.ndarray, status: str, active: list[str], t0: float) -> PlannerOutput:
+    def _commit(
+        self, step: np.ndarray, status: PlannerStatus, active: list[str], t0: float
+    ) -> PlannerOutput:
         """Integrate the step (eqs. 4, 11) and report it."""
         state, dt = self.state, self.dt
         tau = self.torque.predicted_torque(state, step)

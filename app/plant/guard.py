@@ -5,19 +5,19 @@ A command `(q, q̇, q̈)` is accepted only if every entry is finite and
     q_min − ε·(q_max − q_min) ≤ q ≤ q_max + ε·(q_max − q_min)      hardware stops
     |q̇| ≤ (1 + ε)·q̇_max                                            speed (eq. 15)
     |q̈| ≤ (1 + ε)·q̈_max                                            acceleration (eq. 16)
-    |(q − ΔT·q̇/2) − q_ref| ≤ (1 + ε)·q̇_max·ΔT                       step per tick (eqs. 17–18)
+    |(q − ΔT·q̇/2) − q_track| ≤ (1 + ε)·q̇_max·ΔT                     step per tick (eqs. 17–18)
     |a(0)|, |a(ΔT)| ≤ (1 + ε)·q̈_max                                  re-join (eq. 16)
 
-with ε = `PlantConfig.guard_tolerance` and `q_ref` the plant's reference position at the start of
-the tick. Within a tick the reference moves from q_ref to q − ΔT·q̇/2 (the command delayed by
-half a tick, eq. 11, `reference.py`); the last row refuses reference steps a joint could not make
-at its speed limit within one sample time ΔT. For consistent commands the step is
-ΔT·(q̇_{k−1} + q̇_k)/2, inside the bound whenever the speeds are.
+with ε = `PlantConfig.guard_tolerance` and `(q_track, qd_track)` the joint controllers' tracking
+reference (`reference.py`) at the start of the tick. Within a tick the reference moves from
+q_track to q − ΔT·q̇/2 (the command delayed by half a tick, eq. 11); the step row refuses
+reference steps a joint could not make at its speed limit within one sample time ΔT. For
+consistent commands the step is ΔT·(q̇_{k−1} + q̇_k)/2, inside the bound whenever the speeds are.
 
 The re-join rows bound the acceleration at both ends of the tick's cubic from the reference state
-(q_ref, v_ref) to (q − ΔT·q̇/2, q̇), with Δ = q − ΔT·q̇/2 − q_ref:
+(q_track, qd_track) to (q − ΔT·q̇/2, q̇), with Δ = q − ΔT·q̇/2 − q_track:
 
-    a(0) = (6Δ − ΔT·(4·v_ref + 2·q̇)) / ΔT²,    a(ΔT) = (−6Δ + ΔT·(2·v_ref + 4·q̇)) / ΔT²
+    a(0) = (6Δ − ΔT·(4·qd_track + 2·q̇)) / ΔT²,    a(ΔT) = (−6Δ + ΔT·(2·qd_track + 4·q̇)) / ΔT²
 
 For a consistent command stream both equal q̈ of the command (so they hold whenever it does);
 they refuse a command that the reference could only re-join with a jerk beyond the drives, as
@@ -45,7 +45,7 @@ class CommandGuard:
         qd_max = (1.0 + tolerance) * limits.qd_max
         qdd_max = (1.0 + tolerance) * limits.qdd_max
         step_max = qd_max * dt
-        # rows: q, q̇, q̈, (q − ΔT·q̇/2) − q_ref
+        # rows: q, q̇, q̈, (q − ΔT·q̇/2) − q_track
         self._upper = np.stack([limits.q_max + slack, qd_max, qdd_max, step_max])
         self._lower = np.stack([limits.q_min - slack, -qd_max, -qdd_max, -step_max])
         self._rows = np.zeros_like(self._upper)
@@ -62,39 +62,39 @@ class CommandGuard:
         q: np.ndarray,
         qd: np.ndarray,
         qdd: np.ndarray,
-        q_ref: np.ndarray,
-        v_ref: np.ndarray | None = None,
+        q_track: np.ndarray,
+        qd_track: np.ndarray | None = None,
     ) -> bool:
         """True if the command `(q, q̇, q̈)` (each shape (7,)) may be followed from the reference
-        state `(q_ref, v_ref)`; without `v_ref` the re-join rows are not checked.
+        state `(q_track, qd_track)`; without `qd_track` the re-join rows are not checked.
 
         A refused command increments `refused`. NaN fails every comparison, ±inf every bound.
         """
         rows, inside = self._rows, self._inside
-        ok = q.shape == qd.shape == qdd.shape == q_ref.shape
+        ok = q.shape == qd.shape == qdd.shape == q_track.shape
         if ok:
             rows[0] = q
             rows[1] = qd
             rows[2] = qdd
             np.multiply(qd, -self._half_dt, out=rows[3])
             rows[3] += q
-            rows[3] -= q_ref
+            rows[3] -= q_track
             np.less_equal(self._lower, rows, out=inside)
             ok = bool(inside.all())
             np.less_equal(rows, self._upper, out=inside)
             ok = ok and bool(inside.all())
-        if ok and v_ref is not None:
-            ok = self._rejoin_within_limits(rows[3], qd, v_ref)
+        if ok and qd_track is not None:
+            ok = self._rejoin_within_limits(rows[3], qd, qd_track)
         if not ok:
             self.refused += 1
         return ok
 
-    def _rejoin_within_limits(self, step: np.ndarray, qd: np.ndarray, v_ref: np.ndarray) -> bool:
+    def _rejoin_within_limits(self, step: np.ndarray, qd: np.ndarray, qd_track: np.ndarray) -> bool:
         """|a(0)| and |a(ΔT)| of the re-join cubic within q̈_max (module docstring)."""
         dt, a, six_step = self._dt, self._a, self._step
         np.multiply(step, 6.0 / dt**2, out=six_step)
-        a[:] = six_step - (4.0 * v_ref + 2.0 * qd) / dt
+        a[:] = six_step - (4.0 * qd_track + 2.0 * qd) / dt
         if np.any(np.abs(a) > self._qdd_max):
             return False
-        a[:] = (2.0 * v_ref + 4.0 * qd) / dt - six_step
+        a[:] = (2.0 * qd_track + 4.0 * qd) / dt - six_step
         return not np.any(np.abs(a) > self._qdd_max)

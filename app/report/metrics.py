@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from app import messages as m
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
 
@@ -310,4 +311,4 @@ def _aircraft(cue: Series, dt: float) -> dict:
 
 def _status_counts(command: Series) -> dict:
     statuses = command.text.get("status", [])
-    return {name: statuses.count(name) for name in ("tracking", "braking", "safe_stop")}
+    return {status.value: statuses.count(status.value) for status in m.PlannerStatus}

@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.planner.criteria.base import Criterion
 from app.planner.state import TickState
 
 
-class NullspaceDamping:
+class NullspaceDamping(Criterion):
     """Args: k2: weight of the damping row, dimensionless (0 switches it off)."""
 
     name = "nullspace_damping"

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.planner.criteria.base import Criterion
 from app.planner.state import TickState
 
 
-class Regularization:
+class Regularization(Criterion):
     """Args: weight: λ, dimensionless; n: number of joints."""
 
     name = "regularization"

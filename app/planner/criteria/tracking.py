@@ -27,11 +27,12 @@ import math
 import numpy as np
 
 from app.planner.config import PlannerConfig
+from app.planner.criteria.base import Criterion
 from app.planner.rotations import quaternion_to_matrix, rotation_error
 from app.planner.state import TickState
 
 
-class HeadTracking:
+class HeadTracking(Criterion):
     """K1 rows of eq. 35: `K1 W J Δq = K1 W Δx_PID`. Call `set_reference` before each tick."""
 
     name = "tracking"
