@@ -1,4 +1,4 @@
-"""Every message on the bus, defined once (DESIGN.md "Topics").
+"""Every message on the bus, defined once (the topics of docs/conventions.md#topics).
 
 Each topic's payload is a `msgspec.Struct`, encoded as msgpack on the bus and as JSON (with a JSON
 Schema from the same struct) in recordings. Decoding checks the shape (fixed-length tuples), the
@@ -6,9 +6,10 @@ types, finiteness and bounded magnitudes (`Num`: in msgspec's decoder, as it dec
 unit-norm quaternions; `TickGuard` checks that ticks go forward. Anything that fails raises
 `InvalidMessage` and is dropped by the caller.
 
-Frames and units (DESIGN.md): SI; W world (z up), H head (FLU), A aircraft head (FLU), L local level
-(x north, y west, z up). Quaternions `[w, x, y, z]`, Hamilton, `q_XY` maps Y coordinates into X.
-Specific force `f = a - g` (accelerometer sign; `(0, 0, +9.81)` at rest upright).
+Frames and units (docs/conventions.md#frames-units-signs): SI; W world (z up), H head (FLU),
+A aircraft head (FLU), L local level (x north, y west, z up). Quaternions `[w, x, y, z]`,
+Hamilton, `q_XY` maps Y coordinates into X. Specific force `f = a - g` (accelerometer sign;
+`(0, 0, +9.81)` at rest upright).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ Joints = tuple[Num, Num, Num, Num, Num, Num, Num]
 
 
 class Header(msgspec.Struct, frozen=True, kw_only=True):
-    """Fields every message carries (DESIGN.md "Time")."""
+    """Fields every message carries (docs/conventions.md#time)."""
 
     tick: Tick
     """k-th base period ΔT since the run started."""
@@ -150,9 +151,9 @@ class Control(Header, frozen=True, kw_only=True):
 class ServiceStats(Header, frozen=True, kw_only=True):
     """`rms/<run>/stats`, from each service about once a second and at its end: its counters.
 
-    Not in DESIGN.md's table (decided here, see docs/runtime.md): run metrics are computed from
-    the recording, so what only a service knows (drops, deadline misses, hop latency) travels on
-    the bus and into the recording too. `tick` is the last tick the service handled.
+    Run metrics are computed from the recording (docs/conventions.md#decisions), so what only a
+    service knows (drops, deadline misses, hop latency) travels on the bus and into the recording
+    too. `tick` is the last tick the service handled.
     """
 
     topic: ClassVar[str] = "stats"
@@ -292,7 +293,7 @@ def json_schema(cls: type[Header]) -> dict:
 
 
 class TickGuard:
-    """Drops messages whose tick does not go forward (DESIGN.md safety rules)."""
+    """Drops messages whose tick does not go forward (docs/conventions.md#safety-rules)."""
 
     def __init__(self) -> None:
         self.last_tick = -1

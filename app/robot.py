@@ -75,7 +75,7 @@ class Robot:
     limits: Limits
     counterbalance: Counterbalance
     head_frame_id: int
-    """Pinocchio frame id of the head site (frame H of DESIGN.md)."""
+    """Pinocchio frame id of the head site (frame H, docs/conventions.md#frames-units-signs)."""
     head_site_id: int
     """MuJoCo site id of the head."""
     q_home: np.ndarray

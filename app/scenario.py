@@ -1,4 +1,4 @@
-"""The scenario schema (DESIGN.md "Scenario files"): load, override, validate, explain errors.
+"""The scenario schema (docs/conventions.md#scenario-files): load, override, validate, explain.
 
 A scenario is one TOML file. Every table is a `Config` owned by the part it configures (flight,
 washout, planner, plant, bus); this module only composes them, applies `--set KEY=VALUE`
@@ -34,7 +34,7 @@ class Scenario(Config):
     duration_s: float = Field(gt=0.0, le=3600.0)
     """Simulated time of the run, s."""
     sample_time_s: float = Field(0.004, ge=0.001, le=0.02)
-    """Base period ΔT of every service, s (DESIGN.md "Time"; 4 ms = 250 Hz)."""
+    """Base period ΔT of every service, s (docs/conventions.md#time; 4 ms = 250 Hz)."""
     cue_source: Literal["jsbsim", "synthetic"] = "jsbsim"
     """Where the cue comes from: JSBSim flying the segments, or a synthetic signal."""
     aircraft: AircraftConfig = AircraftConfig()

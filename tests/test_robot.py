@@ -90,7 +90,7 @@ def test_home_pose_holds_the_cell_upright(robot):
     np.testing.assert_allclose(d.qacc, 0.0, atol=1e-9)
     np.testing.assert_allclose(d.sensor("head_pos").data, p, atol=1e-12)
     np.testing.assert_allclose(abs(d.sensor("head_quat").data @ quat), 1.0, atol=1e-12)
-    # at rest the accelerometer reads f = a - g = (0, 0, +g) in H (DESIGN.md)
+    # at rest the accelerometer reads f = a - g = (0, 0, +g) in H (docs/conventions.md)
     np.testing.assert_allclose(d.sensor("head_accel").data, [0.0, 0.0, G0], atol=1e-9)
     np.testing.assert_allclose(d.sensor("head_gyro").data, 0.0, atol=1e-12)
 

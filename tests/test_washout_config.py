@@ -1,4 +1,4 @@
-"""WashoutConfig: paper defaults, bounds, and the scenario keys of DESIGN.md."""
+"""WashoutConfig: paper defaults, bounds, and the scenario keys of docs/conventions.md."""
 
 from __future__ import annotations
 

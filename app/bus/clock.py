@@ -1,4 +1,4 @@
-"""Pacing of a run (DESIGN.md "Time"): headless lockstep or real time.
+"""Pacing of a run (docs/conventions.md#time): headless lockstep or real time.
 
 Headless: the flight service may run at most `window_ticks` ahead of the plant's last state
 (credit-based flow control) and nothing depends on wall time, so runs are deterministic.

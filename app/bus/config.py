@@ -47,7 +47,7 @@ class BusConfig(Config):
     run: str = Field("default", pattern=r"^[A-Za-z0-9_\-]+$")
     """Run name: topics are rms/<run>/…"""
     listen: list[str] = ["tcp/127.0.0.1:0"]
-    """Zenoh endpoints to listen on (loopback by default; DESIGN.md safety rules)."""
+    """Zenoh endpoints to listen on (loopback by default: docs/conventions.md#safety-rules)."""
     connect: list[str] = []
     """Zenoh endpoints to connect to (other machines' services or a router)."""
     window_ticks: int = Field(4, ge=1, le=64)

@@ -1,4 +1,4 @@
-"""The run recording: every topic in one MCAP file (DESIGN.md "Command line and outputs").
+"""The run recording: every topic in one MCAP file (docs/conventions.md#command-line-and-outputs).
 
 One channel per topic (channel topic = the topic string, e.g. "plant/state"), JSON message
 encoding with a JSON Schema generated from the message struct (schema name = struct name), zstd

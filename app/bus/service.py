@@ -51,10 +51,10 @@ class Counters:
 
 
 Inputs = Generator[float | None, "m.Header | None", None]
-"""A service's loop (DESIGN.md pipeline): it yields how long it will wait for its next input
-(s; None: forever; 0.0: only what has arrived) and is sent that input, or None when the wait
-ran out or a service of its `wake_on` vanished. `app.bus.driver` runs it, alone in a thread or
-with others in one thread."""
+"""A service's loop (docs/runtime.md#inputs-validation-counters): it yields how long it will
+wait for its next input (s; None: forever; 0.0: only what has arrived) and is sent that input, or
+None when the wait ran out or a service of its `wake_on` vanished. `app.bus.driver` runs it,
+alone in a thread or with others in one thread."""
 
 EMPTY = object()
 """`ServiceShell.poll`: nothing is ready."""

@@ -1,4 +1,4 @@
-"""One way to open a Zenoh session (DESIGN.md safety rules: loopback by default).
+"""One way to open a Zenoh session (loopback by default: docs/conventions.md#safety-rules).
 
 Peer mode, multicast scouting off, listening on the configured endpoints (loopback only unless the
 user asks) and connecting to the configured ones. A peer with no `listen` endpoint would listen

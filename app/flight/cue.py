@@ -1,4 +1,4 @@
-"""The cue: what the pilot feels, in the project's frames (DESIGN.md "Units, frames, signs").
+"""The cue: what the pilot feels, in the project's frames (docs/conventions.md#frames-units-signs).
 
 From JSBSim's FRD body axes over NED to `A` (FLU at the eye point) over `L` (north, west, up),
 with `S = diag(1, -1, -1)`:
@@ -28,7 +28,7 @@ _S = np.array([1.0, -1.0, -1.0])
 
 @dataclass(frozen=True)
 class CueSample:
-    """One cue, the fields of app.messages.Cue without the header (SI, frames of DESIGN.md)."""
+    """One cue, the fields of app.messages.Cue without the header (SI; docs/conventions.md)."""
 
     f_A: np.ndarray
     """Specific force at the eye point in A, m/s² (3,)."""

@@ -1,8 +1,8 @@
 """The JSBSim aircraft: load quietly, trim, step at ΔT, read the flight state in SI.
 
 JSBSim works in ft, lbf and body axes FRD (x forward, y right, z down) over local NED; this module
-reads its properties and converts to SI once. Frames (DESIGN.md): `A` is FLU at the pilot eye
-point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NWU` with
+reads its properties and converts to SI once. Frames (docs/conventions.md): `A` is FLU at the
+pilot eye point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NWU` with
 `S = diag(1, -1, -1)`, a half turn about x.
 """
 

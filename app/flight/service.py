@@ -1,4 +1,4 @@
-"""Flight service shell: paces the run and publishes the aircraft cue (DESIGN.md pipeline).
+"""Flight service shell: paces the run and publishes the aircraft cue (docs/runtime.md).
 
 Headless: tick k is published once the plant's state of tick k − W has arrived (credit window W).
 Real time: tick k is published at t0 + k·ΔT; lateness and deadline misses are counted.

@@ -1,4 +1,5 @@
-"""Quaternion helpers of the planner: `[w, x, y, z]` (DESIGN.md), errors as rotation vectors.
+"""Quaternion helpers of the planner: `[w, x, y, z]` (docs/conventions.md), errors as rotation
+vectors.
 
 Orientation errors are log maps (eq. 31 takes them as the angular part of `x_ref − x`), never
 Euler differences: `log3(R_ref R^T)` is the rotation vector (rad, W axes) that turns `R` into

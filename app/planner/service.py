@@ -1,9 +1,9 @@
 """Planner service shell: head reference in, joint command out (paper sections II–IV).
 
-Safety (DESIGN.md): no fresh valid reference within the watchdog (planner.watchdog_s in real time,
-HEADLESS_WATCHDOG_S in lockstep), a vanished flight or washout service, or an emergency stop:
-every joint brakes to standstill within its limits (`safe_stop`), paced by the wall clock, and
-holds. A restart is explicit (a new run).
+Safety (docs/conventions.md#safety-rules): no fresh valid reference within the watchdog
+(planner.watchdog_s in real time, HEADLESS_WATCHDOG_S in lockstep), a vanished flight or washout
+service, or an emergency stop: every joint brakes to standstill within its limits (`safe_stop`),
+paced by the wall clock, and holds. A restart is explicit (a new run).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ One `Plant.step` is one sample time ΔT = n·h of n MuJoCo substeps of h = `time
    eq. 11 defines it (q̇ the mean speed over the tick): the reference (`reference.py`) runs from
    its state to q − ΔT·q̇/2 with speed q̇ at the tick's end, the planner's motion delayed by half
    a tick, within the speed and acceleration limits. No command or a refused one holds (brake to
-   standstill within the acceleration limit, then hold the position, DESIGN.md safety rules);
+   standstill within the acceleration limit, then hold the position; docs/conventions.md);
 2. at each substep the joint controllers (`controller.py`) compute the motor torque from the
    measured state and the reference, the A2 counterbalance acts as a generalised force at the
    measured position, and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new

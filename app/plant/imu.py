@@ -1,7 +1,7 @@
 """Head IMU: MuJoCo's sensors at the head site H, read out in the project's conventions.
 
-- `head_accel` (accelerometer): specific force f_H = R_WHᵀ·(a − g), m/s², the DESIGN.md sign
-  (MuJoCo's accelerometer sign: (0, 0, +9.81) at rest upright).
+- `head_accel` (accelerometer): specific force f_H = R_WHᵀ·(a − g), m/s², the sign of
+  docs/conventions.md (MuJoCo's accelerometer sign: (0, 0, +9.81) at rest upright).
 - `head_gyro` (gyro): ω_H, angular velocity of H relative to W (inertial) in H axes, rad/s.
 - `head_pos` (framepos): p_WH, m.  `head_quat` (framequat): q_WH, [w, x, y, z].
 

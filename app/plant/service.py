@@ -2,8 +2,9 @@
 
 Without a fresh command (real time: for `plant.command_timeout_s`; lockstep: a vanished planner)
 the plant holds — brakes to standstill within its limits, then holds the position — stepping
-each base period of the wall clock and publishing those states on the following ticks (DESIGN.md
-safety rules). A state carries its command's tick, or the next free tick if held ticks overran it.
+each base period of the wall clock and publishing those states on the following ticks
+(docs/conventions.md#safety-rules). A state carries its command's tick, or the next free tick if
+held ticks overran it.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""`metrics.json` of a run (DESIGN.md keys), computed from the recording alone.
+"""`metrics.json` of a run (the keys of docs/conventions.md#metricsjson), from the recording alone.
 
 Limit violations count ticks: a planner command or a measured plant state with any joint outside
 its position range or beyond its speed, acceleration or torque limit. Tolerances: positions,
@@ -77,7 +77,7 @@ def compute_metrics(
     rate_threshold_rad_s: float = RATE_THRESHOLD_RAD_S,
     min_duration_s: float = FALSE_CUE_MIN_DURATION_S,
 ) -> dict:
-    """Every metric of a run (DESIGN.md keys plus `fidelity`); the keyword arguments are the
+    """Every metric of a run (docs/conventions.md#metricsjson); the keyword arguments are the
     false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted (s)."""
     dt = run.sample_time_s
     return {

@@ -7,7 +7,7 @@ decodes at `DRAW_RATE_HZ` what is newest, drops and counts what fails `decode` o
 tick, and draws. A closed tab or a slow browser only slows the draw thread.
 
 Controls publish `messages.Control` on `rms/<run>/control`: pause and resume always; start, stop
-and emergency stop only with `allow_controls=True` (DESIGN.md safety rules).
+and emergency stop only with `allow_controls=True` (docs/security.md).
 """
 
 from __future__ import annotations

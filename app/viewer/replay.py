@@ -1,7 +1,7 @@
 """Replay of a recording (`run.mcap`) in the same page as the live viewer: a time slider,
 play/pause and speed.
 
-The recording (written by the recorder, DESIGN.md "Command line and outputs"): one channel per
+The recording (written by the recorder, app/bus/recording.py): one channel per
 topic, channel topic = the topic string (`plant/state`), JSON messages (`messages.to_json`) with
 a JSON Schema, log time = `t_s` in ns. Every message is read once into per-topic lists sorted by
 time; the draw thread advances the replay clock by `speed ×` the wall time since the last frame,

@@ -10,7 +10,7 @@ body is a scene frame posed from `mj_kinematics`, each geom a mesh fixed in its 
 `geom_pos`, `geom_quat` (MuJoCo: capsules and cylinders along the geom's z axis,
 `size = (radius, half-length)`; boxes `size` = half extents). So the viewer follows the model file.
 
-Frames (DESIGN.md): world W z up; head H FLU; poses are `(p_WH [m], q_WH [w, x, y, z])`.
+Frames (docs/conventions.md): world W z up; head H FLU; poses are `(p_WH [m], q_WH [w, x, y, z])`.
 The aircraft display draws the local-level frame L (x north, y west, z up) with W's axes, so a
 level aircraft heading north points along +x of the hall.
 """

@@ -1,6 +1,6 @@
 """Null-space damping of axis 1 (eq. 32): `min |K2 Δq|²`, `K2 = k2·diag[1, 0, …, 0]`.
 
-Axis 1 is the linear axis `q[0]` (DESIGN.md); only its row is nonzero, so it is one row.
+Axis 1 is the linear axis `q[0]` (docs/conventions.md); only its row is nonzero, so it is one row.
 """
 
 from __future__ import annotations
