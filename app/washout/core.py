@@ -2,7 +2,7 @@
 
 One tick, no I/O:
 
-1. Sign (DESIGN.md): the paper's specific force is −f; we keep f = a − g and gravity
+1. Sign (docs/conventions.md): the paper's specific force is −f; we keep f = a − g and gravity
    g_A = R_LA^T (0, 0, −g0) in A, so the aircraft's acceleration is a_A = f_A + g_A (eq. 37).
 2. Tilt input: f_A and g_A are low-passed (first order, ω_HP); a_LP = f_LP + g_LP is
    compensated for negative G (eqs. 53–54) and f_tilt = a_LP − g_LP (eq. 39) gives Q_LP (43–48).
@@ -87,7 +87,7 @@ class Washout:
         euler_rad: Sequence[float],
         euler_rate_rad_s: Sequence[float],
     ) -> WashoutOutput:
-        """Head reference for one cue (DESIGN.md units and frames).
+        """Head reference for one cue (units and frames of docs/conventions.md).
 
         f_A: specific force in A, m/s² (level flight (0, 0, +9.81)); omega_A: body rates in A,
         rad/s (unused: the paper's rotational channel takes the Euler rates); q_LA: attitude

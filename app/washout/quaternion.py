@@ -1,8 +1,8 @@
 """Small quaternion maths on plain float sequences, for the washout's per-tick step.
 
-Quaternions are `[w, x, y, z]` (DESIGN.md), Hamilton product, unit norm; `q_XY` maps Y coordinates
-into X. Plain Python floats keep one tick in microseconds (a numpy call on a 4-vector costs more
-than the arithmetic); tests check every function against Pinocchio.
+Quaternions are `[w, x, y, z]` (docs/conventions.md), Hamilton product, unit norm; `q_XY` maps Y
+coordinates into X. Plain Python floats keep one tick in microseconds (a numpy call on a 4-vector
+costs more than the arithmetic); tests check every function against Pinocchio.
 """
 
 from __future__ import annotations
