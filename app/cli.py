@@ -7,17 +7,18 @@ what is wrong, no traceback).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
-from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
-from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
+from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
 from app.errors import EXIT_FAILED, EXIT_OK, RmsError, UsageError
 from app.scenario import REPO, load, summary
 
@@ -25,6 +26,42 @@ from app.scenario import REPO, load, summary
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse would print usage over several lines
         raise UsageError(f"{self.prog}: {message}")
+
+
+def port(text: str) -> int:
+    """`--port`: a TCP port number (0: any free one)."""
+    if not text.isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port (allowed: 0…65535)")
+    return int(text)
+
+
+def host(text: str) -> str:
+    """`--host`: an address of this machine the viewer can listen on."""
+    import socket
+
+    from app.bus.config import bind_check
+
+    try:
+        family, _, _, _, address = socket.getaddrinfo(text, 0, type=socket.SOCK_STREAM)[0]
+        bind_check(family, address, socket.SOCK_STREAM)
+    except OSError as err:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: {err.strerror} (allowed: an address of this machine, e.g. 127.0.0.1)"
+        ) from None
+    return text
+
+
+def out_dir(text: str) -> Path:
+    """`--out`: a directory, created if missing, that can be written to."""
+    path = Path(text)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as err:
+        raise argparse.ArgumentTypeError(
+            f"{text}: cannot be created or written to ({err.strerror})"
+        ) from None
+    return path
 
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
@@ -65,9 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--out",
-        type=Path,
+        type=out_dir,
         metavar="DIR",
-        help="write metrics.json, run.mcap and the report figures here",
+        help="write metrics.json, run.mcap and the report figures here (created if missing)",
     )
     run.add_argument(
         "--layout",
@@ -76,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="inline (default): one process, the pipeline services in one thread; processes: "
         "one process per service over TCP loopback; docs/runtime.md#layouts",
     )
-    run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    run.add_argument("--port", type=port, default=8080, help="viewer port (default 8080)")
     run.add_argument(
         "--allow-controls",
         action="store_true",
@@ -114,8 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     service.add_argument("--run", default=None, help="run name (topics rms/<run>/...)")
     service.add_argument("--realtime", action="store_true", help="real-time run")
-    service.add_argument("--port", type=int, default=8080, help="viewer: port (default 8080)")
-    service.add_argument("--host", default="127.0.0.1", help="viewer: address to bind")
+    service.add_argument("--port", type=port, default=8080, help="viewer: port (default 8080)")
+    service.add_argument("--host", type=host, default="127.0.0.1", help="viewer: address to bind")
     service.add_argument(
         "--allow-controls", action="store_true", help="viewer: allow start, stop and emergency stop"
     )
@@ -125,9 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "recording", type=Path, help="a run directory (with run.mcap) or a .mcap file"
     )
-    view.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    view.add_argument("--port", type=port, default=8080, help="viewer port (default 8080)")
     view.add_argument(
-        "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
+        "--host",
+        type=host,
+        default="127.0.0.1",
+        help="address to bind (default 127.0.0.1: this machine only)",
     )
 
     report = sub.add_parser("report", help="write the report figures of one or more runs")
@@ -140,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
         "also get a comparison figure (e.g. Fig. 7)",
     )
     report.add_argument(
-        "--out", type=Path, metavar="DIR", help="write here (default: into each run directory)"
+        "--out", type=out_dir, metavar="DIR", help="write here (default: into each run directory)"
     )
 
     omct = sub.add_parser(
@@ -150,8 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     omct.add_argument(
         "--out",
-        type=Path,
-        default=Path("omct"),
+        type=out_dir,
+        default="omct",
         metavar="DIR",
         help="where omct.csv, omct.json and omct_bode.png go (default omct/)",
     )
@@ -195,16 +235,10 @@ def cmd_service(args: argparse.Namespace) -> int:
         if args.name == "viewer"
         else service_names(args.name, "rms service", alone=("viewer",))
     )
-    scenario = load(args.scenario, args.overrides)
-    update: dict = {"connect": args.connect}
-    if args.listen:
-        update["listen"] = args.listen
-    if args.run:
-        update["run"] = args.run
-    try:
-        bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
-    except ValidationError as err:
-        raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
+    bus_options = {"connect": args.connect, "listen": args.listen, "run": args.run}
+    given = [f"bus.{key}={json.dumps(value)}" for key, value in bus_options.items() if value]
+    scenario = load(args.scenario, [*args.overrides, *given])  # checked like the file's values
+    bus = scenario.bus
     if names is None:
         from app.viewer.service import run_viewer_service
 

@@ -5,7 +5,8 @@ One root, `RmsError`; what `rms` does with each kind is its `exit_status`:
 - `BadInput` (status 2): the input cannot be used. A command-line argument (`UsageError`), a
   scenario file or override (`ScenarioError`), a value valid in type but unusable by the part it
   configures (`ConfigError`: a posture outside the joint range, an endpoint that does not
-  resolve), or a run that refused to start because a core could not be built (`StartupError`).
+  resolve), a recording that cannot be read (`RecordingError`), or a run that refused to start
+  because a core could not be built (`StartupError`).
   `str()` is the whole message, one line per problem, naming the file or option, the field, the
   bad value and what is allowed; `rms` prints it and exits, never with a traceback.
 - `RunFailed` (status 1): a run that started could not complete.
@@ -46,6 +47,10 @@ class ScenarioError(BadInput):
 
 class ConfigError(BadInput, ValueError):
     """A parameter that does not fit the part it configures (raised where the part is built)."""
+
+
+class RecordingError(BadInput):
+    """A recording that cannot be read (not MCAP, cut short, holding no messages)."""
 
 
 class StartupError(BadInput):

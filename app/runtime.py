@@ -426,6 +426,8 @@ class _ProcessWorker(_Worker):
             str(options.scenario_path),
             "--connect",
             f"tcp/127.0.0.1:{port}",
+            "--listen",
+            "tcp/127.0.0.1:0",  # not the scenario's own endpoints: those are the launcher's
             "--run",
             bus.run,
         ]

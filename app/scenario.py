@@ -9,16 +9,17 @@ file, the field, the bad value and what is allowed.
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Annotated, Any, Literal, get_args, get_origin
 
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, Field, ValidationError, model_validator
 
 from app.bus.config import BusConfig
 from app.config import Config
 from app.errors import ScenarioError
-from app.flight.config import AircraftConfig, Segment, SyntheticConfig
+from app.flight.config import AircraftConfig, Segment, SyntheticConfig, load_aircraft
 from app.planner.config import PlannerConfig
 from app.plant.config import PlantConfig
 from app.washout.config import WashoutConfig
@@ -27,9 +28,16 @@ REPO = Path(__file__).resolve().parent.parent
 AIRCRAFT_DIR = REPO / "aircraft"
 
 
+def _file_name_part(name: str) -> str:
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise ValueError("allowed: letters, digits, '_', '-' and '.', starting with a letter or "
+                         "digit (the name is part of file names)")  # fmt: skip
+    return name
+
+
 class Scenario(Config):
-    name: str = Field(min_length=1)
-    """Short name, used in file names and the terminal."""
+    name: Annotated[str, AfterValidator(_file_name_part)]
+    """Short name, used in file names and the terminal: letters, digits, `_`, `-`, `.`."""
     description: str = ""
     duration_s: float = Field(gt=0.0, le=3600.0)
     """Simulated time of the run, s."""
@@ -58,8 +66,27 @@ class Scenario(Config):
                     f"aircraft.model = {self.aircraft.model!r}: no aircraft/"
                     f"{self.aircraft.model}.toml (allowed: {', '.join(known) or 'none'})"
                 )
+            load_aircraft(self.aircraft.model, AIRCRAFT_DIR)
         elif self.synthetic is None:
             raise ValueError("cue_source 'synthetic' needs a [synthetic] table")
+        if self.steps < 1:
+            raise ValueError(
+                f"duration_s = {self.duration_s}: shorter than one sample_time_s = "
+                f"{self.sample_time_s} (a run has at least one tick)"
+            )
+        for key, timeout in (
+            ("planner.watchdog_s", self.planner.watchdog_s),
+            ("plant.command_timeout_s", self.plant.command_timeout_s),
+        ):
+            if timeout <= self.sample_time_s:
+                raise ValueError(
+                    f"{key} = {timeout}: must be longer than sample_time_s = {self.sample_time_s} "
+                    "(one input is due per tick; a shorter timeout trips between any two)"
+                )
+        from app.planner.core import posture  # the robot model: only once the types are valid
+        from app.robot import load_robot
+
+        posture(load_robot(), self.planner)
         ratio = self.sample_time_s / self.plant.timestep_s
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError(

@@ -27,6 +27,40 @@ OVERHEAD = "scenarios/overhead.toml"
             "--only 'flight,pilot': unknown service pilot",
         ),
         (["run", OVERHEAD, "--layout", "cloud"], "--layout"),
+        # valid in type, unusable: refused before anything starts
+        (
+            ["run", OVERHEAD, "--headless", "--out", "/proc/rms-out"],
+            "argument --out: /proc/rms-out: cannot be created or written to",
+        ),
+        (
+            ["run", OVERHEAD, "--headless", "--out", "README.md/out"],
+            "argument --out: README.md/out: cannot be created or written to (Not a directory)",
+        ),
+        (["run", OVERHEAD, "--port", "99999"], "argument --port: '99999' is not a port"),
+        (
+            [
+                "run",
+                OVERHEAD,
+                "--headless",
+                "--set",
+                "planner.q_posture=[9, 0, -1, 1.5, 0, -0.5, 0]",
+            ],
+            "planner.q_posture = [9.0, 0.0, -1.0, 1.5, 0.0, -0.5, 0.0]: linear_axis = 9 not in",
+        ),
+        (
+            ["run", OVERHEAD, "--headless", "--set", 'bus.zenoh_config="nosuch.json5"'],
+            "bus.zenoh_config = 'nosuch.json5': no such file",
+        ),
+        (
+            ["service", "planner", OVERHEAD, "--connect", "tcp/no-such-host.invalid:7447"],
+            "bus.connect.0 = 'tcp/no-such-host.invalid:7447': host 'no-such-host.invalid' does not "
+            "resolve",
+        ),
+        (
+            ["service", "viewer", OVERHEAD, "--host", "192.0.2.1"],
+            "argument --host: '192.0.2.1': Cannot assign requested address",
+        ),
+        (["omct", "--out", "/proc/rms-omct"], "argument --out: /proc/rms-omct: cannot be created"),
     ],
 )
 def test_misuse_exits_2_with_one_line(argv, names):
@@ -36,6 +70,20 @@ def test_misuse_exits_2_with_one_line(argv, names):
     assert done.returncode == 2, done.stderr
     assert len(lines) == 1 and names in lines[0], lines
     assert "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize(
+    "content", [b"", b"\x89MCAP0\r\n" + b"\xff" * 64], ids=["empty", "garbage"]
+)
+@pytest.mark.parametrize("command", ["view", "report"])
+def test_a_recording_that_cannot_be_read_exits_2_with_one_line(tmp_path, command, content):
+    (tmp_path / "run.mcap").write_bytes(content)
+    done = subprocess.run([sys.executable, "-m", "app", command, str(tmp_path), *(
+        ["--port", "0"] if command == "view" else [])], cwd=REPO, capture_output=True,
+        text=True, timeout=60)  # fmt: skip
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert len(lines) == 1 and "run.mcap: not a readable MCAP recording" in lines[0], lines
 
 
 def test_launcher_refuses_an_rms_python_it_cannot_run(tmp_path):

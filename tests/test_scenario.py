@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -154,6 +155,62 @@ def test_every_shipped_scenario_is_valid() -> None:
             [],
             "F: washout.tilt_method = 'quat': allowed: 'quaternion' or 'euler'",
         ),
+        # values valid in type but unusable, caught at load:
+        # 26. a posture outside the joint range (A6 at 9 rad; the range is ±6.1)
+        (
+            GOOD,
+            ["planner.q_posture=[0.0, 0.0, -1.0, 1.5, 0.0, -0.5, 9.0]"],
+            "F: planner.q_posture = [0.0, 0.0, -1.0, 1.5, 0.0, -0.5, 9.0]: a6 = 9 not in "
+            "-6.10765 … 6.10765 (each joint's range less planner.position_margin = 0.001",
+        ),
+        # 27. a host that does not resolve
+        (
+            GOOD,
+            ['bus.connect=["tcp/no-such-host.invalid:7447"]'],
+            "F: bus.connect.0 = 'tcp/no-such-host.invalid:7447': host 'no-such-host.invalid' does "
+            "not resolve",
+        ),
+        # 28. an address that is not this machine's
+        (
+            GOOD,
+            ['bus.listen=["tcp/192.0.2.1:7447"]'],
+            "F: bus.listen.0 = 'tcp/192.0.2.1:7447': cannot listen there: Cannot assign "
+            "requested address (allowed: an address of this machine",
+        ),
+        # 29. not an endpoint
+        (
+            GOOD,
+            ['bus.listen=["127.0.0.1:7447"]'],
+            "F: bus.listen.0 = '127.0.0.1:7447': not an endpoint (allowed: tcp/HOST:PORT,",
+        ),
+        # 30. a port out of range
+        (
+            GOOD,
+            ['bus.connect=["tcp/127.0.0.1:70000"]'],
+            "F: bus.connect.0 = 'tcp/127.0.0.1:70000': '127.0.0.1:70000' is not HOST:PORT with "
+            "a port 0…65535",
+        ),
+        # 31. a Zenoh configuration file that does not exist
+        (
+            GOOD,
+            ['bus.zenoh_config="no/such/zenoh.json5"'],
+            "F: bus.zenoh_config = 'no/such/zenoh.json5': no such file",
+        ),
+        # 32. a name that cannot be part of a file name
+        (GOOD.replace('name = "t"', 'name = "../t"'), [], "F: name = '../t': allowed: letters"),
+        # 33. timeouts shorter than a tick: they would trip between any two inputs
+        (
+            GOOD,
+            ["plant.command_timeout_s=0.002"],
+            "F: plant.command_timeout_s = 0.002: must be longer than sample_time_s = 0.004",
+        ),
+        (
+            GOOD,
+            ["planner.watchdog_s=0.004"],
+            "F: planner.watchdog_s = 0.004: must be longer than sample_time_s = 0.004",
+        ),
+        # 34. a run shorter than one tick
+        (GOOD, ["duration_s=0.001"], "F: duration_s = 0.001: shorter than one sample_time_s"),
     ],
 )
 def test_malformed_scenario_gets_its_error(
@@ -177,6 +234,31 @@ def test_override_is_typed_by_the_schema(tmp_path: Path) -> None:
     assert s.washout.negative_g_compensation is False
     assert s.washout.k_acc == 0.5
     assert s.segments[0].duration_s == 3.0
+
+
+def test_a_listen_port_in_use_is_refused_at_load(tmp_path: Path) -> None:
+    path = tmp_path / "ok.toml"
+    path.write_text(GOOD)
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(sc.ScenarioError, match=f"tcp/127.0.0.1:{port}': cannot listen there"):
+            sc.load(path, [f'bus.listen=["tcp/127.0.0.1:{port}"]'])
+    assert sc.load(path, [f'bus.listen=["tcp/127.0.0.1:{port}"]']).bus.listen  # free again
+
+
+def test_a_broken_aircraft_file_is_refused_at_load(tmp_path: Path) -> None:
+    from app.errors import ConfigError
+    from app.flight.config import load_aircraft
+
+    good = (REPO / "aircraft" / "t38.toml").read_text()
+    (tmp_path / "bad.toml").write_text(good.replace("load_factor_max = ", "load_factor_max = -"))
+    with pytest.raises(ConfigError, match=r"bad\.toml: load_factor_max = -\d.*greater than 1"):
+        load_aircraft("bad", tmp_path)
+    (tmp_path / "cut.toml").write_text(good[: len(good) // 2] + "\n[[")
+    with pytest.raises(ConfigError, match=r"cut\.toml: cannot be read"):
+        load_aircraft("cut", tmp_path)
 
 
 def test_missing_file_is_an_error() -> None:

@@ -13,10 +13,12 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO
 
+from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from app import messages as m
+from app.errors import RecordingError
 
 
 class RecordingWriter:
@@ -57,17 +59,28 @@ def read_recording(
     """Every valid message of a recording (a .mcap file or a run directory), in file order.
 
     A message that does not decode into its struct or fails its checks (`messages.decode_json`)
-    is skipped and reported to `on_invalid` with the reason."""
-    with open(find_recording(path), "rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            cls = m.BY_TOPIC.get(channel.topic)
-            if cls is None:
-                continue
-            try:
-                yield m.decode_json(cls, message.data)
-            except m.InvalidMessage as err:
-                if on_invalid is not None:
-                    on_invalid(f"{channel.topic}: {err}")
+    is skipped and reported to `on_invalid` with the reason; a file that is not MCAP or is cut
+    short raises RecordingError."""
+    recording = find_recording(path)
+    try:
+        with open(recording, "rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
+                cls = m.BY_TOPIC.get(channel.topic)
+                if cls is None:
+                    continue
+                try:
+                    yield m.decode_json(cls, message.data)
+                except m.InvalidMessage as err:
+                    if on_invalid is not None:
+                        on_invalid(f"{channel.topic}: {err}")
+    except (OSError, McapError) as err:
+        if isinstance(err, OSError):
+            why = err.strerror
+        elif isinstance(err, EndOfFile):
+            why = "empty or cut short"
+        else:
+            why = f"{type(err).__name__}: {err}"
+        raise RecordingError(f"{recording}: not a readable MCAP recording ({why})") from None
 
 
 def find_recording(path: str | Path) -> Path:

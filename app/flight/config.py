@@ -21,9 +21,10 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import Field, ValidationInfo, field_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator
 
 from app.config import Config
+from app.errors import ConfigError
 
 
 class InitialCondition(Config):
@@ -143,7 +144,17 @@ class AircraftFile(Config):
 
 
 def load_aircraft(model: str, directory: Path) -> AircraftFile:
-    """Read and validate `directory/<model>.toml`."""
-
+    """Read and validate `directory/<model>.toml`; ConfigError naming the file, each field and its
+    value otherwise (checked when a scenario is loaded)."""
     path = directory / f"{model}.toml"
-    return AircraftFile.model_validate(tomllib.loads(path.read_text(encoding="utf-8")))
+    where = f"{directory.name}/{path.name}"
+    try:
+        return AircraftFile.model_validate(tomllib.loads(path.read_text(encoding="utf-8")))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"{where}: cannot be read: {err}") from None
+    except ValidationError as err:
+        lines = [
+            f"{where}: {'.'.join(map(str, e['loc']))} = {e.get('input')!r}: {e['msg']}"
+            for e in err.errors(include_url=False)
+        ]
+        raise ConfigError("\n".join(lines)) from None

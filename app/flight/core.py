@@ -9,11 +9,9 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from pydantic import ValidationError
-
 from app.errors import ConfigError, ScenarioError
 from app.flight.autopilot import ManeuverAutopilot
-from app.flight.config import AircraftFile, load_aircraft
+from app.flight.config import load_aircraft
 from app.flight.cue import CueSample, cue_from_state
 from app.flight.model import FlightModel
 from app.flight.synthetic import SyntheticCueSource
@@ -34,7 +32,7 @@ class JSBSimCueSource:
     """
 
     def __init__(self, scenario: Scenario) -> None:
-        aircraft = _aircraft_file(scenario.aircraft.model)
+        aircraft = load_aircraft(scenario.aircraft.model, AIRCRAFT_DIR)
         ic = scenario.aircraft.initial
         try:
             self.model = FlightModel(
@@ -70,14 +68,3 @@ def make_cue_source(scenario: Scenario) -> CueSource:
         assert scenario.synthetic is not None  # the scenario schema requires it
         return SyntheticCueSource(scenario.synthetic, scenario.sample_time_s)
     return JSBSimCueSource(scenario)
-
-
-def _aircraft_file(model: str) -> AircraftFile:
-    try:
-        return load_aircraft(model, AIRCRAFT_DIR)
-    except ValidationError as err:
-        lines = [
-            f"aircraft/{model}.toml: {'.'.join(map(str, e['loc']))}: {e['msg']}"
-            for e in err.errors(include_url=False)
-        ]
-        raise ScenarioError("\n".join(lines)) from None

@@ -99,15 +99,12 @@ class Planner:
                 raise ConfigError(f"robot limit {name} = {value}: expected {n} positive values")
         if np.any(limits.q_min >= limits.q_max):
             raise ConfigError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
-        q_posture = (
-            robot.q_home if config.q_posture is None else np.asarray(config.q_posture, float)
-        )
+        q_posture = posture(robot, config)
         q0 = robot.q_home if q0 is None else np.asarray(q0, dtype=float)
-        for name, value in (("planner.q_posture", q_posture), ("q0", q0)):
-            if np.any(value < limits.q_min) or np.any(value > limits.q_max):
-                raise ConfigError(
-                    f"{name} = {value}: outside the joint range [{limits.q_min}, {limits.q_max}]"
-                )
+        if np.any(q0 < limits.q_min) or np.any(q0 > limits.q_max):
+            raise ConfigError(
+                f"q0 = {q0}: outside the joint range [{limits.q_min}, {limits.q_max}]"
+            )
         self.robot, self.config, self.dt, self.n = robot, config, float(dt), n
         self.limits = limits
         self.q0 = q0.copy()
@@ -291,6 +288,29 @@ class Planner:
             active_constraints=active,
             solve_time_us=(time.perf_counter() - t0) * 1e6,
         )
+
+
+def posture(robot: Robot, config: PlannerConfig) -> np.ndarray:
+    """The preferred posture of eq. 33 (`planner.q_posture`, else the robot's home pose), (7,);
+    ConfigError naming each joint outside the range the planner plans in (the joint range less
+    `position_margin`), checked when a scenario is loaded."""
+    if config.q_posture is None:
+        return robot.q_home.copy()
+    q = np.asarray(config.q_posture, dtype=float)
+    limits = _planning_limits(robot.limits, config)
+    outside = [
+        f"{name} = {value:g} not in {lo:g} … {hi:g}"
+        for name, value, lo, hi in zip(
+            robot.joint_names, q, limits.q_min, limits.q_max, strict=True
+        )
+        if not lo <= value <= hi
+    ]
+    if outside:
+        raise ConfigError(
+            f"planner.q_posture = {config.q_posture}: {'; '.join(outside)} (each joint's range "
+            f"less planner.position_margin = {config.position_margin:g}; m, then rad)"
+        )
+    return q
 
 
 def _planning_limits(limits: Limits, config: PlannerConfig) -> Limits:

@@ -14,6 +14,7 @@ import numpy as np
 
 from app import messages as m
 from app.bus.recording import read_recording
+from app.errors import RecordingError
 
 
 @dataclass
@@ -71,6 +72,8 @@ def load_run(path: str | Path) -> RunData:
             controls.append(msg)
         else:
             rows[type(msg)].append(msg)
+    if not any(rows.values()):
+        raise RecordingError(f"{path}: no cue, reference, command or plant state recorded")
     return RunData(
         cue=_series(rows[m.Cue], m.Cue),
         reference=_series(rows[m.Reference], m.Reference),

@@ -18,6 +18,7 @@ from pathlib import Path
 import viser
 
 from app.bus.recording import find_recording, read_recording
+from app.errors import RecordingError
 from app.messages import Control, Header, ServiceStats
 from app.viewer.core import DrawLoop, ViewerCore
 
@@ -41,7 +42,7 @@ class Recording:
             self.messages.setdefault(type(msg), []).append(msg)
         all_times = [t for times in self.times_ns.values() for t in (times[0], times[-1])]
         if not all_times:
-            raise ValueError(f"{path}: no messages of a known topic")
+            raise RecordingError(f"{self.path}: no messages of a known topic")
         self.start_s, self.end_s = min(all_times) * 1e-9, max(all_times) * 1e-9
 
     def _count_invalid(self, _reason: str) -> None:
