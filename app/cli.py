@@ -115,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--port", type=port, default=8080, help="viewer port (default 8080)")
     run.add_argument(
+        "--exit",
+        action="store_true",
+        help="leave when the run ends (scripts, CI); without it the viewer stays and replays the "
+        "run until Ctrl-C",
+    )
+    run.add_argument(
         "--allow-controls",
         action="store_true",
         help="let the viewer start, stop and emergency-stop the run",
@@ -156,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     service.add_argument(
         "--allow-controls", action="store_true", help="viewer: allow start, stop and emergency stop"
     )
-    service.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
+    service.add_argument("--launcher-pipe", action="store_true", help=argparse.SUPPRESS)
 
     view = sub.add_parser("view", help="replay a recording in the browser viewer")
     view.add_argument(
@@ -242,7 +248,7 @@ def cmd_service(args: argparse.Namespace) -> int:
     if names is None:
         from app.viewer.service import run_viewer_service
 
-        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.parent_pid)
+        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.launcher_pipe)
         return EXIT_OK
     run_service(names, scenario, bus, args.realtime)
     return EXIT_OK

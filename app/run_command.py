@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import queue
+import signal
 import subprocess
 import sys
 import threading
@@ -34,82 +35,125 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
     console = Console(stderr=True)
-    viewer = None
-    if not args.headless:
-        viewer, url, endpoint = _start_viewer(args)
-        scenario = scenario.model_copy(
-            update={
-                "bus": scenario.bus.model_copy(
-                    update={"connect": [*scenario.bus.connect, endpoint]}
-                )
-            }
-        )
-        console.print(f"viewer: [bold]{url}[/bold]")
-    realtime = args.realtime or not args.headless
-    options = RunOptions(
-        realtime=realtime,
-        layout=args.layout,
-        out_dir=args.out,
-        overrides=tuple(args.overrides),
-        scenario_path=Path(args.scenario),
-        local=local,
-    )
+    viewer = None if args.headless else ViewerProcess(args)
     try:
-        with ProgressMonitor(console, scenario) as monitor:
-            result = run_scenario(scenario, options, monitor)
-    except StartupError as err:
-        print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except BaseException:
-        _stop(viewer)
-        raise
-    metrics = run_metrics(result, scenario.name, args.overrides)
-    if args.out is not None:
-        (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        _write_figures(args.out)
-    _print_summary(console, scenario, result, metrics)
-    if viewer is not None and sys.stdin.isatty():
-        console.print(f"the viewer stays at [bold]{url}[/bold]; Ctrl-C to quit")
+        if viewer is not None:
+            bus = scenario.bus.model_copy(
+                update={"connect": [*scenario.bus.connect, viewer.endpoint]}
+            )
+            scenario = scenario.model_copy(update={"bus": bus})
+            console.print(f"viewer: [bold]{viewer.url}[/bold]")
+        options = RunOptions(
+            realtime=args.realtime or viewer is not None,
+            layout=args.layout,
+            out_dir=args.out,
+            overrides=tuple(args.overrides),
+            scenario_path=Path(args.scenario),
+            local=local,
+        )
         try:
-            viewer.wait()
-        except KeyboardInterrupt:
-            pass
-    _stop(viewer)
-    if result.failures or not result.completed:
+            with ProgressMonitor(console, scenario) as monitor:
+                result = run_scenario(scenario, options, monitor)
+        except StartupError as err:
+            print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        metrics = run_metrics(result, scenario.name, args.overrides)
+        if args.out is not None:
+            (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+            _write_figures(args.out)
+        _print_summary(console, scenario, result, metrics)
+        failed = bool(result.failures) or not result.completed
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+        if viewer is not None and not args.exit:
+            refused = viewer.replay(result.recording)
+            end = "failed" if failed else "finished"
+            if refused is None:
+                console.print(f"{end} — replay at [bold]{viewer.url}[/bold], Ctrl-C to quit")
+                viewer.serve_until_interrupted()
+            else:
+                print(f"rms: {end}; the viewer cannot replay the run: {refused}", file=sys.stderr)
+        return EXIT_FAILED if failed else EXIT_OK
+    finally:
+        if viewer is not None:
+            viewer.stop()
 
 
-def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]:
-    """The live viewer as a process of its own (`rms service viewer`): (process, URL, the Zenoh
-    endpoint it listens on for the run to connect to)."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
-           endpoint, "--port", str(args.port), "--parent-pid", str(os.getpid()),
-           *(a for o in args.overrides for a in ("--set", o))]  # fmt: skip
-    if args.allow_controls:
-        cmd.append("--allow-controls")
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
-    said = []
-    for line in proc.stdout:
-        said.append(line.rstrip())
-        if line.startswith("viewer: "):
-            threading.Thread(target=proc.stdout.read, daemon=True).start()  # keep the pipe open
-            return proc, line.removeprefix("viewer: ").strip(), endpoint
-    proc.wait()
-    raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
+class ViewerProcess:
+    """The live viewer in a process of its own (`rms service viewer`, so that drawing never
+    competes with the run for an interpreter): it listens on `endpoint` for the run to connect,
+    serves `url`, and its stdin is this process's pipe to it (app/viewer/service.py)."""
 
+    START_TIMEOUT_S = 60.0
 
-def _stop(viewer: subprocess.Popen | None) -> None:
-    if viewer is not None and viewer.poll() is None:
-        viewer.terminate()
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
+               self.endpoint, "--port", str(args.port), "--launcher-pipe",
+               *(a for o in args.overrides for a in ("--set", o))]  # fmt: skip
+        if args.allow_controls:
+            cmd.append("--allow-controls")
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        self._lines: queue.Queue[str | None] = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+        said = self._said("viewer: ", self.START_TIMEOUT_S)
+        if not said[-1].startswith("viewer: "):
+            self.stop()
+            raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
+        self.url = said[-1].removeprefix("viewer: ").strip()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:  # read all it says, so that its pipe never fills
+            self._lines.put(line.rstrip())
+        self._lines.put(None)
+
+    def _said(self, prefix: str, timeout_s: float, containing: str = "") -> list[str]:
+        """What the viewer said up to its first line starting with `prefix` (and holding
+        `containing`), or up to its end or the timeout."""
+        said: list[str] = []
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                line = self._lines.get(timeout=left)
+            except queue.Empty:
+                break
+            if line is None:
+                break
+            said.append(line)
+            if line.startswith(prefix) and containing in line:
+                break
+        return said or ["(nothing)"]
+
+    def replay(self, recording: Path) -> str | None:
+        """Turn the page into the replay of `recording` (the run is over) and wait until it has;
+        None if it did, else what the viewer said instead."""
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(f"replay {recording}\n")
+        self.proc.stdin.flush()
+        said = self._said("viewer: ", 30.0)
+        return None if "(replay of" in said[-1] else " / ".join(said[-3:])
+
+    def serve_until_interrupted(self) -> None:
+        """Serve until Ctrl-C or SIGTERM (or the viewer ends)."""
+        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
         try:
-            viewer.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            viewer.kill()
+            while self.proc.poll() is None:
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
 
 
 def _local_services(only: str | None) -> tuple[str, ...]:

@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
+import sys
 import threading
 import time
 import uuid
@@ -17,15 +19,18 @@ import numpy as np
 import pytest
 from matplotlib.colors import rgb_to_hsv
 from viewer_helpers import free_port, messages_at, write_recording
+from viser._viser import InitialCameraConfig
 
 from app.bus.config import BusConfig
 from app.bus.session import open_session
 from app.messages import encode, key
 from app.robot import load_robot
+from app.viewer.core import overview_camera
 from app.viewer.live import LiveViewer
 from app.viewer.replay import ReplayViewer
 
 pytestmark = pytest.mark.browser
+REPO = Path(__file__).resolve().parents[1]
 
 CHROMIUM = Path("/usr/lib/chromium/chromium")
 CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox",
@@ -249,3 +254,76 @@ def test_replay_page_shows_the_recording(browser, robot, tmp_path):
         if page is not None:
             page.page.close()
         viewer.close()
+
+
+class RmsRun:
+    """`rms run SCENARIO` with the viewer, as a user starts it, its terminal read line by line."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "app", "run", *args], cwd=REPO,
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE, text=True)  # fmt: skip
+        self.lines: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self.lines.append(line.rstrip())
+
+    def wait_for_line(self, start: str, timeout_s: float) -> str:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            hit = next((line for line in self.lines if line.startswith(start)), None)
+            if hit is not None:
+                return hit
+            assert self.proc.poll() is None, "\n".join(self.lines[-20:])
+            time.sleep(0.1)
+        raise AssertionError(f"no line {start!r} within {timeout_s} s: {self.lines[-20:]}")
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def replay_shown(page: Page) -> bool:
+    """The page shows the replay's controls (time slider) and no longer the run's (Pause)."""
+    return (page.page.get_by_text("time (s)").count() > 0
+            and page.page.get_by_role("button", name="Pause", exact=True).count() == 0)  # fmt: skip
+
+
+def test_the_page_outlives_the_run_and_replays_it(browser, robot, tmp_path):
+    """`rms run` with the viewer: a tab opened during the run turns into the replay of the run
+    when it ends, a tab opened after the end shows the replay too, the terminal says where, and
+    Ctrl-C ends it with the run's exit status."""
+    port = free_port()
+    run = RmsRun("scenarios/lateral_step.toml", "--set", "duration_s=4", "--port", str(port),
+                 "--out", str(tmp_path))  # fmt: skip
+    pages: list[Page] = []
+    try:
+        url = run.wait_for_line("viewer: ", 120.0).removeprefix("viewer: ").strip()
+        assert url == f"http://127.0.0.1:{port}"
+        pages.append(Page(browser, url))
+        during = pages[0].page.get_by_role("button", name="Pause", exact=True)
+        assert during.count() == 1, "the live page has the run's Pause button"
+        line = run.wait_for_line("finished — replay at ", 120.0)
+        assert line == f"finished — replay at {url}, Ctrl-C to quit"
+        assert run.proc.poll() is None, "rms run left although --exit was not given"
+        pages.append(Page(browser, url))  # opened late: the run is over
+        rail_mid = float(robot.limits.q_min[0] + robot.limits.q_max[0]) / 2
+        fov = InitialCameraConfig(lambda _message: None).fov  # viser's default, as the page's
+        box = robot_box(robot, robot.q_home, overview_camera(rail_mid), fov)
+        for page in pages:
+            deadline = time.monotonic() + 20.0
+            while not replay_shown(page) and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert replay_shown(page), "the page did not turn into the replay"
+            check_robot_in_box(orange_mask(wait_for_shot(page, box)), box)
+            assert page.errors == [], page.errors
+        run.proc.send_signal(signal.SIGINT)
+        assert run.proc.wait(timeout=30) == 0, run.lines[-20:]
+        assert (tmp_path / "metrics.json").is_file()
+    finally:
+        for page in pages:
+            page.page.close()
+        run.close()

@@ -8,7 +8,7 @@ import uuid
 
 import numpy as np
 import pytest
-from viewer_helpers import free_port, messages_at
+from viewer_helpers import free_port, messages_at, write_recording
 
 from app.bus.config import BusConfig
 from app.bus.session import open_session
@@ -82,3 +82,21 @@ def test_controls_publish_on_the_control_topic(bus, allow_controls):
     finally:
         viewer.close()
         sub.undeclare()
+
+
+def test_replay_takes_over_the_live_page_when_the_run_is_over(bus, tmp_path):
+    session, viewer_bus = bus
+    robot = load_robot()
+    q = np.asarray(robot.q_home, float) + [0.5, 0, 0, 0, 0, 0, 0]
+    recording = write_recording(tmp_path / "run.mcap", messages_at(robot, q, tick=3))
+    viewer = LiveViewer(viewer_bus, port=0, robot=robot)
+    try:
+        url = viewer.url
+        replay = viewer.replay(recording)
+        assert viewer.replaying is replay and replay.server is viewer.server
+        assert replay.url == url  # the same page: open tabs stay on it
+        assert viewer.session.is_closed()  # no live feed any more
+        assert wait_for(lambda: viewer.core.links.frames[1].position[0] == pytest.approx(0.5))
+        assert "replay of" in viewer.core.panels.status.content
+    finally:
+        viewer.close()

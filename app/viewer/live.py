@@ -8,11 +8,15 @@ tick, and draws. A closed tab or a slow browser only slows the draw thread.
 
 Controls publish `messages.Control` on `rms/<run>/control`: pause and resume always; start, stop
 and emergency stop only with `allow_controls=True` (docs/security.md).
+
+When the run is over, `replay(recording)` turns the same page (same server, same open browser
+tabs) into the replay of the run just flown: the feed and the controls go, a time slider comes.
 """
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import viser
 
@@ -32,6 +36,7 @@ from app.messages import (
     key,
 )
 from app.viewer.core import DrawLoop, ViewerCore
+from app.viewer.replay import ReplayViewer
 
 LIVE_TYPES = (Cue, Reference, Command, PlantState)
 
@@ -45,7 +50,7 @@ class LiveViewer:
             from app.robot import load_robot
 
             robot = load_robot()
-        self.run = bus.run
+        self.run, self.host = bus.run, host
         self.server = viser.ViserServer(host=host, port=port, label=f"rms · {bus.run}",
                                         verbose=False)  # fmt: skip
         self.url = f"http://{host}:{self.server.get_port()}"
@@ -63,6 +68,8 @@ class LiveViewer:
         self._control = self.session.declare_publisher(key(bus.run, Control.topic))
         self._add_controls(allow_controls)
         self.loop = DrawLoop(self._step)
+        self.replaying: ReplayViewer | None = None
+        """The replay this page turned into (`replay`), if it did."""
         print(f"viewer: {self.url}", flush=True)
 
     def _keeper(self, cls: type):
@@ -88,7 +95,8 @@ class LiveViewer:
             actions = [ControlAction.START, *actions, ControlAction.STOP,
                        ControlAction.EMERGENCY_STOP]  # fmt: skip
         self.buttons = []
-        with self.server.gui.add_folder("Run", order=-1):
+        self._run_folder = self.server.gui.add_folder("Run", order=-1)
+        with self._run_folder:
             for action in actions:
                 button = self.server.gui.add_button(
                     action.value.replace("_", " ").capitalize(),
@@ -111,12 +119,28 @@ class LiveViewer:
         self.controls_sent.append(action)
         return msg
 
-    def close(self) -> None:
+    def replay(self, recording: str | Path) -> ReplayViewer:
+        """The run is over: stop the live feed and its controls, replay `recording` (a run.mcap
+        or its directory) on this page."""
+        self._end_feed()
+        self._run_folder.remove()
+        self.core.reset()
+        self.replaying = ReplayViewer(recording, host=self.host, core=self.core)
+        return self.replaying
+
+    def _end_feed(self) -> None:
         self.loop.close()
         for sub in self._subscribers:
             sub.undeclare()
-        self._control.undeclare()
-        self.session.close()
+        self._subscribers = []
+        if not self.session.is_closed():
+            self._control.undeclare()
+            self.session.close()
+
+    def close(self) -> None:
+        if self.replaying is not None:
+            self.replaying.close()
+        self._end_feed()
         self.server.stop()
 
 

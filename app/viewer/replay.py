@@ -60,19 +60,27 @@ class Recording:
 
 
 class ReplayViewer:
-    """A viser server at `url` replaying `path` (a run.mcap or the run directory holding it)."""
+    """A viser server at `url` replaying `path` (a run.mcap or the run directory holding it).
 
-    def __init__(self, path: str | Path, host: str = "127.0.0.1", port: int = 8080, robot=None):
-        if robot is None:
-            from app.robot import load_robot
+    With `core` (a `ViewerCore` and its server) it takes over a page that is already served: the
+    live viewer's when its run has ended (`LiveViewer.replay`); the browsers on it stay."""
 
-            robot = load_robot()
+    def __init__(self, path: str | Path, host: str = "127.0.0.1", port: int = 8080, robot=None,
+                 core: ViewerCore | None = None):  # fmt: skip
         self.recording = Recording(path)
         rec = self.recording
-        self.server = viser.ViserServer(host=host, port=port, label=f"rms · {rec.path.name}",
-                                        verbose=False)  # fmt: skip
+        self._owns_server = core is None
+        if core is None:
+            if robot is None:
+                from app.robot import load_robot
+
+                robot = load_robot()
+            server = viser.ViserServer(host=host, port=port, label=f"rms · {rec.path.name}",
+                                       verbose=False)  # fmt: skip
+            core = ViewerCore(server, robot)
+        self.server, self.core = core.server, core
         self.url = f"http://{host}:{self.server.get_port()}"
-        self.core = ViewerCore(self.server, robot)
+        core.extra_status = lambda: f"replay of {rec.path}"
         self.t_s, self.playing, self.speed = rec.start_s, True, 1.0
         gui = self.server.gui
         with gui.add_folder("Replay", order=-1):
@@ -127,7 +135,8 @@ class ReplayViewer:
 
     def close(self) -> None:
         self.loop.close()
-        self.server.stop()
+        if self._owns_server:
+            self.server.stop()
 
 
 def serve_replay(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> ReplayViewer:
