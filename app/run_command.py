@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import queue
+import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
@@ -17,136 +17,147 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
-from app.cli import UsageError
-from app.report.metrics import compute_metrics
-from app.report.run_data import RunData, load_run
-from app.robot import load_robot
-from app.runtime import SERVICES, RunOptions, RunResult, StartupError, free_port, run_scenario
+from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
+from app.report.metrics import run_metrics
+from app.runtime import (
+    SERVICES,
+    RunMonitor,
+    RunOptions,
+    RunResult,
+    free_port,
+    run_scenario,
+    service_names,
+)
 from app.scenario import Scenario, load
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
 def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
     console = Console(stderr=True)
-    viewer = None
-    if not args.headless:
-        viewer, url, endpoint = _start_viewer(args)
-        scenario = scenario.model_copy(
-            update={
-                "bus": scenario.bus.model_copy(
-                    update={"connect": [*scenario.bus.connect, endpoint]}
-                )
-            }
-        )
-        console.print(f"viewer: [bold]{url}[/bold]")
-    realtime = args.realtime or not args.headless
-    options = RunOptions(
-        realtime=realtime,
-        layout=args.layout,
-        out_dir=args.out,
-        overrides=tuple(args.overrides),
-        scenario_path=Path(args.scenario),
-        local=local,
-    )
+    viewer = None if args.headless else ViewerProcess(args)
     try:
-        result = _run_with_progress(scenario, options, console)
-    except StartupError as err:
-        print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    except BaseException:
-        _stop(viewer)
-        raise
-    metrics = run_metrics(result, scenario.name, args.overrides)
-    if args.out is not None:
-        (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        _write_figures(args.out)
-    _print_summary(console, scenario, result, metrics)
-    if viewer is not None and sys.stdin.isatty():
-        console.print(f"the viewer stays at [bold]{url}[/bold]; Ctrl-C to quit")
+        if viewer is not None:
+            bus = scenario.bus.model_copy(
+                update={"connect": [*scenario.bus.connect, viewer.endpoint]}
+            )
+            scenario = scenario.model_copy(update={"bus": bus})
+            console.print(f"viewer: [bold]{viewer.url}[/bold]")
+        options = RunOptions(
+            realtime=args.realtime or viewer is not None,
+            layout=args.layout,
+            out_dir=args.out,
+            overrides=tuple(args.overrides),
+            scenario_path=Path(args.scenario),
+            local=local,
+        )
         try:
-            viewer.wait()
-        except KeyboardInterrupt:
-            pass
-    _stop(viewer)
-    if result.failures or not result.completed:
+            with ProgressMonitor(console, scenario) as monitor:
+                result = run_scenario(scenario, options, monitor)
+        except StartupError as err:
+            print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        metrics = run_metrics(result, scenario.name, args.overrides)
+        if args.out is not None:
+            (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+            _write_figures(args.out)
+        _print_summary(console, scenario, result, metrics)
+        failed = bool(result.failures) or not result.completed
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+        if viewer is not None and not args.exit:
+            refused = viewer.replay(result.recording)
+            end = "failed" if failed else "finished"
+            if refused is None:
+                console.print(f"{end} — replay at [bold]{viewer.url}[/bold], Ctrl-C to quit")
+                viewer.serve_until_interrupted()
+            else:
+                print(f"rms: {end}; the viewer cannot replay the run: {refused}", file=sys.stderr)
+        return EXIT_FAILED if failed else EXIT_OK
+    finally:
+        if viewer is not None:
+            viewer.stop()
 
 
-def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]:
-    """The live viewer as a process of its own (`rms service viewer`): (process, URL, the Zenoh
-    endpoint it listens on for the run to connect to)."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
-           endpoint, "--port", str(args.port), "--parent-pid", str(os.getpid()),
-           *(a for o in args.overrides for a in ("--set", o))]  # fmt: skip
-    if args.allow_controls:
-        cmd.append("--allow-controls")
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
-    said = []
-    for line in proc.stdout:
-        said.append(line.rstrip())
-        if line.startswith("viewer: "):
-            threading.Thread(target=proc.stdout.read, daemon=True).start()  # keep the pipe open
-            return proc, line.removeprefix("viewer: ").strip(), endpoint
-    proc.wait()
-    raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
+class ViewerProcess:
+    """The live viewer in a process of its own (`rms service viewer`, so that drawing never
+    competes with the run for an interpreter): it listens on `endpoint` for the run to connect,
+    serves `url`, and its stdin is this process's pipe to it (app/viewer/service.py)."""
 
+    START_TIMEOUT_S = 60.0
 
-def _stop(viewer: subprocess.Popen | None) -> None:
-    if viewer is not None and viewer.poll() is None:
-        viewer.terminate()
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
+               self.endpoint, "--port", str(args.port), "--launcher-pipe",
+               *(a for o in args.overrides for a in ("--set", o))]  # fmt: skip
+        if args.allow_controls:
+            cmd.append("--allow-controls")
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        self._lines: queue.Queue[str | None] = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+        said = self._said("viewer: ", self.START_TIMEOUT_S)
+        if not said[-1].startswith("viewer: "):
+            self.stop()
+            raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
+        self.url = said[-1].removeprefix("viewer: ").strip()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:  # read all it says, so that its pipe never fills
+            self._lines.put(line.rstrip())
+        self._lines.put(None)
+
+    def _said(self, prefix: str, timeout_s: float, containing: str = "") -> list[str]:
+        """What the viewer said up to its first line starting with `prefix` (and holding
+        `containing`), or up to its end or the timeout."""
+        said: list[str] = []
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                line = self._lines.get(timeout=left)
+            except queue.Empty:
+                break
+            if line is None:
+                break
+            said.append(line)
+            if line.startswith(prefix) and containing in line:
+                break
+        return said or ["(nothing)"]
+
+    def replay(self, recording: Path) -> str | None:
+        """Turn the page into the replay of `recording` (the run is over) and wait until it has;
+        None if it did, else what the viewer said instead."""
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(f"replay {recording}\n")
+        self.proc.stdin.flush()
+        said = self._said("viewer: ", 30.0)
+        return None if "(replay of" in said[-1] else " / ".join(said[-3:])
+
+    def serve_until_interrupted(self) -> None:
+        """Serve until Ctrl-C or SIGTERM (or the viewer ends)."""
+        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
         try:
-            viewer.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            viewer.kill()
+            while self.proc.poll() is None:
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
 
 
 def _local_services(only: str | None) -> tuple[str, ...]:
     return SERVICES if only is None else service_names(only, "rms run --only")
-
-
-def service_names(text: str, where: str, alone: tuple[str, ...] = ()) -> tuple[str, ...]:
-    """The services a comma-separated list names, each once, or a UsageError naming `where`
-    (`alone`: other names `where` takes on their own, for the error's list)."""
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    unknown = [n for n in names if n not in SERVICES]
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if unknown or twice or not names:
-        wrong = (
-            f"named twice: {', '.join(twice)}"
-            if twice and not unknown
-            else f"unknown service {', '.join(unknown) or '(none given)'}"
-        )
-        allowed = ", ".join(SERVICES) + "".join(f"; or {n} alone" for n in alone)
-        raise UsageError(f"{where} {text!r}: {wrong} (allowed: {allowed})")
-    return names
-
-
-def run_metrics(
-    result: RunResult, scenario: str, overrides: Sequence[str] = (), run: RunData | None = None
-) -> dict:
-    """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
-    already loaded it), plus how it was made and how it ended."""
-    run = load_run(result.recording) if run is None else run
-    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
-    metrics.update(run_labels(scenario, overrides))
-    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
-    return metrics
-
-
-def run_labels(scenario: str, overrides: Sequence[str]) -> dict:
-    """What metrics.json says about how the run was made: its overrides, and a legend label."""
-    return {
-        "overrides": list(overrides),
-        "label": f"{scenario} ({', '.join(overrides)})" if overrides else scenario,
-    }
 
 
 def _write_figures(out: Path) -> None:
@@ -155,44 +166,49 @@ def _write_figures(out: Path) -> None:
     write_run_figures(out)
 
 
-def _run_with_progress(scenario: Scenario, options: RunOptions, console: Console) -> RunResult:
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
-        TextColumn("×{task.fields[speed]:5.1f}"),
-        TextColumn("{task.fields[phase]}"),
-        TextColumn("[yellow]{task.fields[status]}"),
-        TimeElapsedColumn(),
-    )
-    with Progress(
-        *columns,
-        console=console,
-        transient=False,
-        disable=not console.is_terminal and "pytest" in sys.modules,
-    ) as progress:
-        task = progress.add_task(
+class ProgressMonitor(RunMonitor):
+    """The run in the terminal: a progress bar with simulated time, speed factor, maneuver phase
+    and planner status (hidden when the output is no terminal, as under pytest)."""
+
+    def __init__(self, console: Console, scenario: Scenario) -> None:
+        columns = (
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.fields[sim]:>7.2f} s / {task.total:.0f} s"),
+            TextColumn("×{task.fields[speed]:5.1f}"),
+            TextColumn("{task.fields[phase]}"),
+            TextColumn("[yellow]{task.fields[status]}"),
+            TimeElapsedColumn(),
+        )
+        hidden = not console.is_terminal and "pytest" in sys.modules
+        self.progress = Progress(*columns, console=console, transient=False, disable=hidden)
+        self.task = self.progress.add_task(
             scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0, phase="", status=""
         )
-        t0 = time.perf_counter()
-        last = [0.0]
+        self.duration_s = scenario.duration_s
+        self._t0 = time.perf_counter()
+        self._last = 0.0
 
-        def on_progress(msg: m.Header) -> None:
-            now = time.perf_counter()
-            if isinstance(msg, m.Cue):
-                progress.update(task, phase=msg.phase)
-            elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
-                progress.update(task, status=str(msg.status))
-            elif isinstance(msg, m.PlantState) and now - last[0] > 0.1:
-                last[0] = now
-                progress.update(
-                    task, completed=msg.t_s, sim=msg.t_s, speed=msg.t_s / max(now - t0, 1e-9)
-                )
+    def __enter__(self) -> ProgressMonitor:
+        self.progress.start()
+        return self
 
-        options.on_progress = on_progress
-        result = run_scenario(scenario, options)
-        progress.update(task, completed=scenario.duration_s if result.completed else None)
-    return result
+    def __exit__(self, *_exc: object) -> None:
+        self.progress.stop()
+
+    def seen(self, msg: m.Header) -> None:
+        now = time.perf_counter()
+        if isinstance(msg, m.Cue):
+            self.progress.update(self.task, phase=msg.phase)
+        elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
+            self.progress.update(self.task, status=str(msg.status))
+        elif isinstance(msg, m.PlantState) and now - self._last > 0.1:
+            self._last = now
+            speed = msg.t_s / max(now - self._t0, 1e-9)
+            self.progress.update(self.task, completed=msg.t_s, sim=msg.t_s, speed=speed)
+
+    def finished(self, result: RunResult) -> None:
+        self.progress.update(self.task, completed=self.duration_s if result.completed else None)
 
 
 def _print_summary(console: Console, scenario: Scenario, result: RunResult, metrics: dict) -> None:

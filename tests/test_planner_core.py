@@ -5,8 +5,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner, PlannerError
+from app.planner.core import Planner
 from app.robot import load_robot
 
 DT = 0.004
@@ -65,8 +66,8 @@ def test_limits_hold_for_any_reference(start, jumps, quat):
     for k in range(ticks):
         direction, speed, distance, omega, w = jumps[k * len(jumps) // ticks]
         p_ref = p0 + distance * direction
-        q_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
-        outputs.append(planner.step(p_ref, q_ref, speed * direction, 3.0 * omega))
+        quat_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
+        outputs.append(planner.step(p_ref, quat_ref, speed * direction, 3.0 * omega))
     counts = violations(outputs, ROBOT.new_pin_data(), q0)
     assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
 
@@ -158,7 +159,7 @@ def test_nan_free_garbage_reference_holds_pose():
 
 
 def test_bad_start_is_rejected():
-    with pytest.raises(PlannerError, match="q0"):
+    with pytest.raises(ConfigError, match="q0"):
         Planner(ROBOT, PlannerConfig(), DT, q0=LIM.q_max + 1.0)
-    with pytest.raises(PlannerError, match="dt"):
+    with pytest.raises(ConfigError, match="dt"):
         Planner(ROBOT, PlannerConfig(), 0.0)

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from pydantic import ValidationError
-
+from app.errors import ConfigError, ScenarioError
 from app.flight.autopilot import ManeuverAutopilot
-from app.flight.config import AircraftFile, load_aircraft
+from app.flight.config import load_aircraft
 from app.flight.cue import CueSample, cue_from_state
-from app.flight.model import FlightModel, TrimError
+from app.flight.model import FlightModel
 from app.flight.synthetic import SyntheticCueSource
-from app.scenario import AIRCRAFT_DIR, Scenario, ScenarioError
+from app.scenario import AIRCRAFT_DIR, Scenario
 
 
 class CueSource(Protocol):
@@ -33,7 +32,7 @@ class JSBSimCueSource:
     """
 
     def __init__(self, scenario: Scenario) -> None:
-        aircraft = _aircraft_file(scenario.aircraft.model)
+        aircraft = load_aircraft(scenario.aircraft.model, AIRCRAFT_DIR)
         ic = scenario.aircraft.initial
         try:
             self.model = FlightModel(
@@ -43,7 +42,7 @@ class JSBSimCueSource:
                 ic.heading_deg,
                 scenario.sample_time_s,
             )
-        except TrimError as err:
+        except ConfigError as err:
             raise ScenarioError(
                 f"{scenario.name}: aircraft {scenario.aircraft.model!r} ({aircraft.jsbsim_model})"
                 f" does not trim at {ic.altitude_ft:g} ft, {ic.airspeed_kt:g} kt, heading "
@@ -69,14 +68,3 @@ def make_cue_source(scenario: Scenario) -> CueSource:
         assert scenario.synthetic is not None  # the scenario schema requires it
         return SyntheticCueSource(scenario.synthetic, scenario.sample_time_s)
     return JSBSimCueSource(scenario)
-
-
-def _aircraft_file(model: str) -> AircraftFile:
-    try:
-        return load_aircraft(model, AIRCRAFT_DIR)
-    except ValidationError as err:
-        lines = [
-            f"aircraft/{model}.toml: {'.'.join(map(str, e['loc']))}: {e['msg']}"
-            for e in err.errors(include_url=False)
-        ]
-        raise ScenarioError("\n".join(lines)) from None

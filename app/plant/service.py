@@ -2,8 +2,9 @@
 
 Without a fresh command (real time: for `plant.command_timeout_s`; lockstep: a vanished planner)
 the plant holds — brakes to standstill within its limits, then holds the position — stepping
-each base period of the wall clock and publishing those states on the following ticks (DESIGN.md
-safety rules). A state carries its command's tick, or the next free tick if held ticks overran it.
+each base period of the wall clock and publishing those states on the following ticks
+(docs/conventions.md#safety-rules). A state carries its command's tick, or the next free tick if
+held ticks overran it.
 """
 
 from __future__ import annotations
@@ -13,13 +14,13 @@ import time
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
+from app.chain import make_plant, plant_step
 from app.plant.core import Plant, PlantOutput
-from app.robot import load_robot
 from app.scenario import Scenario
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Plant:
-    return Plant(load_robot(), scenario.plant, clock.dt)
+    return make_plant(scenario.plant, clock.dt)
 
 
 def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> Inputs:
@@ -51,7 +52,7 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
         if isinstance(msg, m.Command):
             started, last_command = True, time.monotonic()
             tick = max(msg.tick, tick + 1)  # after held ticks that overran it, the next free one
-            out = plant.step(msg.q, msg.qd, msg.qdd)
+            out = plant_step(plant, msg)
         elif hold:
             tick += 1
             out = plant.step()

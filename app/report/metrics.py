@@ -1,4 +1,4 @@
-"""`metrics.json` of a run (DESIGN.md keys), computed from the recording alone.
+"""`metrics.json` of a run (the keys of docs/conventions.md#metricsjson), from the recording alone.
 
 Limit violations count ticks: a planner command or a measured plant state with any joint outside
 its position range or beyond its speed, acceleration or torque limit. Tolerances: positions,
@@ -22,12 +22,18 @@ both the cue and the plant state have, with a the aircraft cue and d the deliver
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from app.report.run_data import RunData, Series
-from app.robot import Limits
+from app import messages as m
+from app.report.run_data import RunData, Series, load_run
+from app.robot import Limits, load_robot
+
+if TYPE_CHECKING:
+    from app.runtime import RunResult
 
 EXACT_TOLERANCE = 1e-9
 PLANNER_TORQUE_TOLERANCE = 0.01
@@ -41,6 +47,26 @@ FALSE_CUE_MIN_DURATION_S = 0.1
 CHANNELS = ("f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z")
 
 
+def run_metrics(
+    result: RunResult, scenario: str, overrides: Sequence[str] = (), run: RunData | None = None
+) -> dict:
+    """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
+    already loaded it), plus how it was made and how it ended."""
+    run = load_run(result.recording) if run is None else run
+    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
+    metrics.update(run_labels(scenario, overrides))
+    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    return metrics
+
+
+def run_labels(scenario: str, overrides: Sequence[str]) -> dict:
+    """What metrics.json says about how the run was made: its overrides, and a legend label."""
+    return {
+        "overrides": list(overrides),
+        "label": f"{scenario} ({', '.join(overrides)})" if overrides else scenario,
+    }
+
+
 def compute_metrics(
     run: RunData,
     limits: Limits,
@@ -51,7 +77,7 @@ def compute_metrics(
     rate_threshold_rad_s: float = RATE_THRESHOLD_RAD_S,
     min_duration_s: float = FALSE_CUE_MIN_DURATION_S,
 ) -> dict:
-    """Every metric of a run (DESIGN.md keys plus `fidelity`); the keyword arguments are the
+    """Every metric of a run (docs/conventions.md#metricsjson); the keyword arguments are the
     false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted (s)."""
     dt = run.sample_time_s
     return {
@@ -285,4 +311,4 @@ def _aircraft(cue: Series, dt: float) -> dict:
 
 def _status_counts(command: Series) -> dict:
     statuses = command.text.get("status", [])
-    return {name: statuses.count(name) for name in ("tracking", "braking", "safe_stop")}
+    return {status.value: statuses.count(status.value) for status in m.PlannerStatus}

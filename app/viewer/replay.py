@@ -1,7 +1,7 @@
 """Replay of a recording (`run.mcap`) in the same page as the live viewer: a time slider,
 play/pause and speed.
 
-The recording (written by the recorder, DESIGN.md "Command line and outputs"): one channel per
+The recording (written by the recorder, app/bus/recording.py): one channel per
 topic, channel topic = the topic string (`plant/state`), JSON messages (`messages.to_json`) with
 a JSON Schema, log time = `t_s` in ns. Every message is read once into per-topic lists sorted by
 time; the draw thread advances the replay clock by `speed ×` the wall time since the last frame,
@@ -18,6 +18,7 @@ from pathlib import Path
 import viser
 
 from app.bus.recording import find_recording, read_recording
+from app.errors import RecordingError
 from app.messages import Control, Header, ServiceStats
 from app.viewer.core import DrawLoop, ViewerCore
 
@@ -41,7 +42,7 @@ class Recording:
             self.messages.setdefault(type(msg), []).append(msg)
         all_times = [t for times in self.times_ns.values() for t in (times[0], times[-1])]
         if not all_times:
-            raise ValueError(f"{path}: no messages of a known topic")
+            raise RecordingError(f"{self.path}: no messages of a known topic")
         self.start_s, self.end_s = min(all_times) * 1e-9, max(all_times) * 1e-9
 
     def _count_invalid(self, _reason: str) -> None:
@@ -59,19 +60,27 @@ class Recording:
 
 
 class ReplayViewer:
-    """A viser server at `url` replaying `path` (a run.mcap or the run directory holding it)."""
+    """A viser server at `url` replaying `path` (a run.mcap or the run directory holding it).
 
-    def __init__(self, path: str | Path, host: str = "127.0.0.1", port: int = 8080, robot=None):
-        if robot is None:
-            from app.robot import load_robot
+    With `core` (a `ViewerCore` and its server) it takes over a page that is already served: the
+    live viewer's when its run has ended (`LiveViewer.replay`); the browsers on it stay."""
 
-            robot = load_robot()
+    def __init__(self, path: str | Path, host: str = "127.0.0.1", port: int = 8080, robot=None,
+                 core: ViewerCore | None = None):  # fmt: skip
         self.recording = Recording(path)
         rec = self.recording
-        self.server = viser.ViserServer(host=host, port=port, label=f"rms · {rec.path.name}",
-                                        verbose=False)  # fmt: skip
+        self._owns_server = core is None
+        if core is None:
+            if robot is None:
+                from app.robot import load_robot
+
+                robot = load_robot()
+            server = viser.ViserServer(host=host, port=port, label=f"rms · {rec.path.name}",
+                                       verbose=False)  # fmt: skip
+            core = ViewerCore(server, robot)
+        self.server, self.core = core.server, core
         self.url = f"http://{host}:{self.server.get_port()}"
-        self.core = ViewerCore(self.server, robot)
+        core.extra_status = lambda: f"replay of {rec.path}"
         self.t_s, self.playing, self.speed = rec.start_s, True, 1.0
         gui = self.server.gui
         with gui.add_folder("Replay", order=-1):
@@ -126,7 +135,8 @@ class ReplayViewer:
 
     def close(self) -> None:
         self.loop.close()
-        self.server.stop()
+        if self._owns_server:
+            self.server.stop()
 
 
 def serve_replay(path: str | Path, host: str = "127.0.0.1", port: int = 8080) -> ReplayViewer:
