@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 import tomllib
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Any, Literal, TypeVar, get_args, get_origin
 
 from pydantic import BaseModel, Field, ValidationError, model_validator
 
@@ -23,6 +23,7 @@ from app.plant.config import PlantConfig
 from app.washout.config import WashoutConfig
 
 REPO = Path(__file__).resolve().parent.parent
+M = TypeVar("M", bound=BaseModel)
 AIRCRAFT_DIR = REPO / "aircraft"
 
 
@@ -74,34 +75,46 @@ class Scenario(Config):
 
 
 class ScenarioError(Exception):
-    """Bad scenario or override: `str()` is the full message, one line per problem."""
+    """Bad scenario, sweep file or override: `str()` is the full message, one line per problem."""
 
 
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
     """Read, override and validate a scenario file; raise ScenarioError naming every problem."""
-    path = Path(path)
-    where = _display(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{where}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{where}: is a directory, not a scenario file") from None
-    except UnicodeDecodeError as err:
-        raise ScenarioError(f"{where}: not UTF-8 text ({err.reason})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{where}: not valid TOML: {err}") from None
+    where = display(Path(path))
+    data = read_toml(path)
     for item in overrides:
         apply_override(data, item, where)
     return validate(data, where)
 
 
+def read_toml(path: str | Path, kind: str = "scenario") -> dict[str, Any]:
+    """The parsed TOML file of a `kind` ('scenario', 'sweep'); ScenarioError when it cannot be
+    read or parsed."""
+    path = Path(path)
+    where = display(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{where}: no such {kind} file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{where}: is a directory, not a {kind} file") from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{where}: not UTF-8 text ({err.reason})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{where}: not valid TOML: {err}") from None
+
+
 def validate(data: dict[str, Any], where: str = "<scenario>") -> Scenario:
     """Validate a parsed scenario; raise ScenarioError with one line per problem."""
+    return validate_model(Scenario, data, where)
+
+
+def validate_model(model: type[M], data: dict[str, Any], where: str) -> M:
+    """Validate a parsed file against `model`; raise ScenarioError with one line per problem."""
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as err:
-        lines = [_explain(where, e, data) for e in err.errors(include_url=False)]
+        lines = [explain(where, e, model) for e in err.errors(include_url=False)]
         raise ScenarioError("\n".join(lines)) from None
 
 
@@ -116,7 +129,7 @@ def apply_override(data: dict[str, Any], item: str, where: str) -> None:
         raise ScenarioError(f"--set {item!r}: expected KEY=VALUE, e.g. washout.k_acc=0.5")
     dotted, raw = (s.strip() for s in item.split("=", 1))
     parts = dotted.split(".")
-    _check_key(parts, dotted)
+    check_key(dotted)
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -154,34 +167,38 @@ def field_names(model: type[BaseModel] = Scenario, prefix: str = "") -> list[str
     return names
 
 
-def _check_key(parts: list[str], dotted: str) -> None:
+def check_key(dotted: str, label: str | None = None) -> None:
+    """Raise ScenarioError unless `dotted` names a field of the schema (list entries by index);
+    the message starts with `label` (default `--set KEY`) and suggests the nearest valid key."""
+    label = label or f"--set {dotted}"
+    parts = dotted.split(".")
     model: type[BaseModel] | None = Scenario
     i = 0
     while i < len(parts):
         assert model is not None
         info = model.model_fields.get(parts[i])
         if info is None:
-            raise ScenarioError(_unknown_key(dotted))
+            raise ScenarioError(_unknown_key(dotted, label))
         sub = _submodel(info.annotation)
         i += 1
         if _is_list(info.annotation) and sub is not None and i < len(parts):
             if not parts[i].isdigit():
                 raise ScenarioError(
-                    f"--set {dotted}: {'.'.join(parts[:i])} is a list; index it with a number, "
+                    f"{label}: {'.'.join(parts[:i])} is a list; index it with a number, "
                     f"e.g. {'.'.join(parts[:i])}.0.{parts[i]}"
                 )
             i += 1
         if i < len(parts) and sub is None:
-            raise ScenarioError(_unknown_key(dotted))
+            raise ScenarioError(_unknown_key(dotted, label))
         model = sub
 
 
-def _unknown_key(dotted: str) -> str:
+def _unknown_key(dotted: str, label: str) -> str:
     valid = field_names()
     generic = ".".join("N" if p.isdigit() else p for p in dotted.split("."))
     near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
     hint = f"; did you mean {near[0]!r}?" if near else ""
-    return f"--set {dotted}: unknown key{hint}"
+    return f"{label}: unknown key{hint}"
 
 
 def _submodel(annotation: Any) -> type[BaseModel] | None:
@@ -200,12 +217,14 @@ def _is_list(annotation: Any) -> bool:
     )
 
 
-def _explain(where: str, error: dict[str, Any], data: dict[str, Any]) -> str:
-    loc = ".".join(str(p) for p in error["loc"])
+def explain(where: str, error: dict[str, Any], model: type[BaseModel] = Scenario) -> str:
+    """One line for one pydantic error of a file validated against `model`: the file, the
+    field, the bad value and what is allowed (or the nearest valid name of an unknown key)."""
+    loc = _dotted(error["loc"])
     kind = error["type"]
     if kind == "extra_forbidden":
-        parent = ".".join(str(p) for p in error["loc"][:-1])
-        valid = [n for n in field_names() if n.count(".") == loc.count(".")]
+        parent = _dotted(error["loc"][:-1])
+        valid = [n for n in field_names(model) if n.count(".") == len(error["loc"]) - 1]
         generic = ".".join("N" if str(p).isdigit() else str(p) for p in error["loc"])
         near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
         hint = f"; did you mean {near[0]!r}?" if near else ""
@@ -237,7 +256,14 @@ def _allowed(error: dict[str, Any]) -> str:
     return error["msg"][0].lower() + error["msg"][1:]
 
 
-def _display(path: Path) -> str:
+def _dotted(loc: tuple[Any, ...]) -> str:
+    """A field's location as a dotted key; a part holding a dot itself (a key of a table of
+    keys) is quoted."""
+    return ".".join(repr(p) if "." in str(p) else str(p) for p in loc)
+
+
+def display(path: Path) -> str:
+    """`path` as the user should read it: relative to the working directory when inside it."""
     try:
         return str(path.resolve().relative_to(Path.cwd()))
     except ValueError:

@@ -164,7 +164,7 @@ def test_malformed_scenario_gets_its_error(
     with pytest.raises(sc.ScenarioError) as err:
         sc.load(path, overrides)
     message = str(err.value)
-    assert expected.replace("F:", f"{sc._display(path)}:") in message, message
+    assert expected.replace("F:", f"{sc.display(path)}:") in message, message
 
 
 def test_override_is_typed_by_the_schema(tmp_path: Path) -> None:
