@@ -48,6 +48,29 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_executor_options(p: argparse.ArgumentParser, jobs: str) -> None:
+    """`--workers N` or `--scheduler ADDRESS`: where the independent `jobs` run
+    (app/sweep/executor.py)."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help=f"{jobs} at a time on this machine (default: its cores)",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help=f"run the {jobs} on this Dask cluster instead (its workers need rms installed)",
+    )
+
+
+def _positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, not {text!r}")
+    return int(text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="rms", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -164,6 +187,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="3 frequencies of p and f_y only (seconds instead of minutes)",
     )
+    add_executor_options(omct, "runs")
+
+    sweep = sub.add_parser(
+        "sweep", help="run a scenario over a grid, random draws or Optuna's proposals of values"
+    )
+    sweep.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep file")
+    sweep.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="where results.csv, best.toml, sweep.png and the trials' runs go",
+    )
+    add_executor_options(sweep, "trials")
 
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
@@ -256,9 +293,15 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_omct(args: argparse.Namespace) -> int:
     from app.report.omct import omct_command
 
-    for path in omct_command(args.out, quick=args.quick):
+    for path in omct_command(args.out, args.quick, args.workers, args.scheduler):
         print(path)
     return EXIT_OK
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from app.sweep.command import sweep_command
+
+    return sweep_command(args.sweep_file, args.out, args.workers, args.scheduler)
 
 
 COMMANDS = {
@@ -268,6 +311,7 @@ COMMANDS = {
     "view": cmd_view,
     "report": cmd_report,
     "omct": cmd_omct,
+    "sweep": cmd_sweep,
     "test": cmd_test,
 }
 

@@ -27,7 +27,8 @@ a window of whole periods (at least `min_window_s`): input u and output y by lea
 |H| and phase arg H (deg, negative: the output lags).
 
 The 12 frequencies are 0.1 · 10^(0.2 k) rad/s, k = 0 … 11 (0.1 … 15.85 rad/s). Runs are
-independent and spread over a process pool (`workers`, default the machine's cores).
+independent and spread over the executor of `rms sweep` (app/sweep/executor.py): a local process
+pool (`workers`, default the machine's cores) or a Dask cluster (`scheduler`).
 """
 
 from __future__ import annotations
@@ -36,9 +37,6 @@ import csv
 import functools
 import json
 import math
-import multiprocessing
-import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -52,6 +50,7 @@ from app.plant.config import PlantConfig
 from app.plant.core import Plant
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.robot import Robot, load_robot
+from app.sweep.executor import executor
 from app.washout.config import WashoutConfig
 from app.washout.core import Washout
 
@@ -222,8 +221,10 @@ def run_omct(
     planner: PlannerConfig | None = None,
     plant: PlantConfig | None = None,
     workers: int | None = None,
+    scheduler: str | None = None,
 ) -> list[OmctResult]:
-    """Every test of `channels` at every frequency, sorted by test and frequency."""
+    """Every test of `channels` at every frequency, sorted by test and frequency; the runs on
+    `workers` local processes (default: the cores) or the Dask cluster at `scheduler`."""
     configs = (washout or WashoutConfig(), planner or PlannerConfig(), plant or PlantConfig())
     jobs = [
         (c, w, dt, *windows(w, settle_periods, min_window_s), configs)
@@ -231,14 +232,8 @@ def run_omct(
         for w in frequencies_rad_s
     ]
     jobs.sort(key=lambda job: -(job[3] + job[4]))  # longest first: the pool finishes together
-    workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        batches = [_run_one(job) for job in jobs]
-    else:
-        # forkserver: a fork of this (multi-threaded) process could deadlock in the child
-        context = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
-            batches = list(pool.map(_run_one, jobs))
+    with executor(workers, scheduler) as pool:
+        batches = list(pool.map(_run_one, jobs))
     order = list(TESTS)
     results = [r for batch in batches for r in batch]
     return sorted(results, key=lambda r: (order.index(r.test), r.frequency_rad_s))
@@ -286,11 +281,14 @@ def bode_plot(results: list[OmctResult], path: Path) -> Path:
     return path
 
 
-def omct_command(out: Path, quick: bool = False) -> list[Path]:
-    """`rms omct [--out DIR] [--quick]`: the full test (or 3 frequencies of p and f_y) into
-    `out`; returns the files written."""
+def omct_command(
+    out: Path, quick: bool = False, workers: int | None = None, scheduler: str | None = None
+) -> list[Path]:
+    """`rms omct [--out DIR] [--quick] [--workers N | --scheduler ADDRESS]`: the full test (or 3
+    frequencies of p and f_y) into `out`; returns the files written."""
+    where = {"workers": workers, "scheduler": scheduler}
     if quick:
-        results = run_omct(QUICK_CHANNELS, QUICK_FREQUENCIES_RAD_S, min_window_s=2.0)
+        results = run_omct(QUICK_CHANNELS, QUICK_FREQUENCIES_RAD_S, min_window_s=2.0, **where)
     else:
-        results = run_omct()
+        results = run_omct(**where)
     return write_omct(results, Path(out))
