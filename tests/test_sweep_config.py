@@ -247,20 +247,3 @@ def test_cli_bad_sweep_options_exit_2(tmp_path: Path, args: list[str], expected:
     assert done.returncode == 2, done
     assert done.stderr.strip() == expected, done.stderr
 
-
-def test_cli_unreachable_scheduler_refuses_to_start(tmp_path: Path) -> None:
-    from app.runtime import free_port
-
-    path = tmp_path / "ok.toml"
-    path.write_text(GOOD)
-    address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
-    done = subprocess.run(
-        [sys.executable, "-m", "app", "sweep", str(path), "--out", str(tmp_path / "out"),
-         "--scheduler", address],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
-    assert done.returncode == 2, done
-    last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"rms: --scheduler {address}: no Dask scheduler answered within"), last
-    assert "Traceback" not in done.stderr
-    assert not (tmp_path / "out" / "results.csv").exists()

@@ -23,7 +23,7 @@ from contextlib import contextmanager
 
 from app.cli import UsageError
 
-CONNECT_TIMEOUT_S = 10.0
+CONNECT_TIMEOUT_S = 5.0
 """How long to wait for the scheduler to answer."""
 WORKER_TIMEOUT_S = 60.0
 """How long to wait for the cluster's first worker."""
