@@ -246,4 +246,3 @@ def test_cli_bad_sweep_options_exit_2(tmp_path: Path, args: list[str], expected:
     )
     assert done.returncode == 2, done
     assert done.stderr.strip() == expected, done.stderr
-

@@ -93,9 +93,10 @@ def test_a_sweep_on_a_dask_cluster_gives_the_local_table(tmp_path: Path, cluster
     assert all(Path(r["run_dir"], "run.mcap").is_file() for r in remote)
     what = [{k: v for k, v in r.items() if k not in RUN_COLUMNS} for r in remote]
     assert what == [{k: v for k, v in r.items() if k not in RUN_COLUMNS} for r in local]
-    assert remote[0]["cue.specific_force_rms_error_mps2"] != remote[1][
-        "cue.specific_force_rms_error_mps2"
-    ]
+    assert (
+        remote[0]["cue.specific_force_rms_error_mps2"]
+        != remote[1]["cue.specific_force_rms_error_mps2"]
+    )
 
 
 def test_omct_on_a_dask_cluster_gives_the_local_result(cluster: str) -> None:
