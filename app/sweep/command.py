@@ -16,13 +16,12 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from app.cli import EXIT_FAILED, EXIT_OK
 from app.sweep.config import Sweep, load_sweep
 from app.sweep.core import RESULTS_FILE, SweepResult, run_sweep
 from app.sweep.executor import executor
 from app.sweep.plot import sweep_plot
 from app.sweep.results import TrialRow, best, scores, write_best
-
-EXIT_OK, EXIT_FAILED = 0, 1
 
 
 def sweep_command(path: Path, out: Path, workers: int | None, scheduler: str | None) -> int:

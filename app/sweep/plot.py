@@ -22,6 +22,8 @@ COLUMNS = 3
 
 
 def sweep_plot(sweep: Sweep, rows: list[TrialRow], path: Path) -> Path:
+    from matplotlib.ticker import FormatStrFormatter
+
     from app.report.figures import plt  # the Agg backend, set once there
 
     keys = sweep.config.objective
@@ -58,6 +60,8 @@ def sweep_plot(sweep: Sweep, rows: list[TrialRow], path: Path) -> Path:
             ax.set_xticks(range(len(labels)), [str(v) for v in labels])
         if parameter.log:
             ax.set_xscale("log")
+            for axis in (ax.xaxis.set_major_formatter, ax.xaxis.set_minor_formatter):
+                axis(FormatStrFormatter("%g"))
         ax.set_xlabel(key)
         ax.set_ylabel(keys[0])
         ax.set_title(_title(key, rows))
@@ -99,6 +103,7 @@ def _scatter(ax, rows, top, x, y) -> None:  # noqa: ANN001 - matplotlib axes, ro
         ax.plot([x(top)], [y(top)], "*", color="C2", ms=14, ls="none",
                 label=f"best (trial {top.index})")  # fmt: skip
     ax.grid(True, alpha=0.3)
+    ax.ticklabel_format(useOffset=False)  # the values themselves, not an offset from them
 
 
 def _title(text: str, rows: list[TrialRow]) -> str:
