@@ -80,6 +80,16 @@ def test_an_objective_that_is_not_a_metric_stops_the_sweep_with_the_nearest_key(
         trial_row(sweep, Trial(0, {}), outcome, "d")
 
 
+def test_a_run_cut_short_without_the_key_has_no_value_and_does_not_stop_the_sweep(
+    tmp_path: Path,
+) -> None:
+    sweep = _sweep(tmp_path, ["lateral_step"], objective='"cell.max_tilt_deg"')
+    cut = _metrics(1.0) | {"cell": {}}  # no plant state recorded: an empty block
+    outcome = TrialOutcome(0, (RunOutcome("s", "d", cut, "plant: exit status 1"),), 1.0, "h")
+    row = trial_row(sweep, Trial(0, {}), outcome, "d")
+    assert math.isnan(row.objectives[0]) and not row.completed
+
+
 def test_best_is_the_lowest_feasible_and_the_front_is_not_dominated() -> None:
     rows = [
         _row(0, (1.0, 5.0)),

@@ -20,7 +20,7 @@ from typing import Any
 from app.cli import UsageError
 from app.sweep.config import Scalar, Sweep, override_value
 from app.sweep.search import Trial
-from app.sweep.trial import TrialOutcome
+from app.sweep.trial import RunOutcome, TrialOutcome
 
 
 @dataclass(frozen=True)
@@ -49,12 +49,12 @@ class TrialRow:
 
 
 def trial_row(sweep: Sweep, trial: Trial, outcome: TrialOutcome, run_dir: str) -> TrialRow:
-    """The row of `trial` from what its worker reported; a UsageError when a run's metrics.json
-    has no number under an objective key (the key is wrong, not the run)."""
+    """The row of `trial` from what its worker reported; a UsageError when a completed run's
+    metrics.json has no number under an objective key (the key is wrong, not the run)."""
     keys = sweep.config.objective
     runs = outcome.runs
     objectives = tuple(
-        math.fsum(_objective(sweep, r.metrics, key) for r in runs) / len(runs)
+        math.fsum(_objective(sweep, r, key) for r in runs) / len(runs)
         if runs and all(r.metrics is not None for r in runs)
         else math.nan
         for key in keys
@@ -83,13 +83,17 @@ def trial_row(sweep: Sweep, trial: Trial, outcome: TrialOutcome, run_dir: str) -
     )
 
 
-def _objective(sweep: Sweep, metrics: dict[str, Any] | None, key: str) -> float:
-    node: Any = metrics
+def _objective(sweep: Sweep, run: RunOutcome, key: str) -> float:
+    """The number under `key` in the run's metrics; NaN when a run that did not complete lacks
+    it (a run cut short may have empty blocks), a UsageError when a completed one does."""
+    node: Any = run.metrics
     for part in key.split("."):
         node = node.get(part) if isinstance(node, dict) else None
     if isinstance(node, int | float) and not isinstance(node, bool):
         return float(node)
-    near = difflib.get_close_matches(key, number_keys(metrics or {}), n=1, cutoff=0.4)
+    if run.error:
+        return math.nan
+    near = difflib.get_close_matches(key, number_keys(run.metrics or {}), n=1, cutoff=0.4)
     hint = f"; did you mean {near[0]!r}?" if near else ""
     raise UsageError(f"{sweep.path}: objective = {key!r}: not a number in metrics.json{hint}")
 
