@@ -39,7 +39,7 @@ def _metrics(run_dir: str) -> dict:
     return json.loads((Path(run_dir) / "metrics.json").read_text())
 
 
-def test_grid_of_four_on_two_workers_runs_in_parallel(tmp_path: Path) -> None:
+def test_grid_of_four_on_two_workers_runs_in_parallel(tmp_path: Path, headless_run) -> None:
     sweep = load_sweep(
         _sweep_file(
             tmp_path, '"washout.k_acc" = [0.5, 1.0]\n"washout.omega_hp_rad_s" = [1.0, 2.0]\n'
@@ -65,6 +65,10 @@ def test_grid_of_four_on_two_workers_runs_in_parallel(tmp_path: Path) -> None:
         assert metrics["cue"][OBJECTIVE.split(".")[1]] == r.objectives[0]
         assert metrics["steps"] == 500 and metrics["completed"]
     assert len({r.objectives for r in rows}) == 4  # the values matter
+    # a trial is the run `rms run --headless --set ...` makes (lockstep: to the last bit)
+    plain = json.loads((headless_run("lateral_step", *_metrics(rows[0].run_dir)["overrides"])
+                        / "metrics.json").read_text())  # fmt: skip
+    assert plain["cue"] == _metrics(rows[0].run_dir)["cue"]
     paths = write_outputs(sweep, result, out)
     assert [p.name for p in paths] == ["results.csv", "sweep.png", "best.toml"]
     with (out / "results.csv").open() as f:

@@ -37,9 +37,10 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-@pytest.fixture
-def cluster(tmp_path: Path) -> Iterator[str]:
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """A scheduler and one worker process of two threads, both on loopback; the address."""
+    tmp_path = tmp_path_factory.mktemp("cluster")
     info = tmp_path / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
     logs = {name: (tmp_path / f"{name}.log").open("w") for name in ("scheduler", "worker")}
