@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from concurrent.futures import Executor
 from pathlib import Path
 
 from rich.console import Console
@@ -50,7 +51,7 @@ def write_outputs(sweep: Sweep, result: SweepResult, out: Path) -> list[Path]:
     return paths + (write_best(sweep, top, out) if top is not None else [])
 
 
-def _run_with_progress(sweep: Sweep, out: Path, pool, console: Console) -> SweepResult:  # noqa: ANN001
+def _run_with_progress(sweep: Sweep, out: Path, pool: Executor, console: Console) -> SweepResult:
     key = sweep.config.objective[0]
     columns = (
         TextColumn("[bold]sweep"),

@@ -20,8 +20,12 @@ import os
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
 from app.cli import UsageError
+
+if TYPE_CHECKING:  # distributed is imported only for a cluster
+    from distributed import Client
 
 CONNECT_TIMEOUT_S = 5.0
 """How long to wait for the scheduler to answer."""
@@ -50,7 +54,7 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Iterat
         client.close()
 
 
-def _connect(scheduler: str):  # noqa: ANN202 - a distributed.Client
+def _connect(scheduler: str) -> Client:
     from distributed import Client
 
     try:

@@ -12,9 +12,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.sweep.config import Sweep
 from app.sweep.results import TrialRow, best, pareto_front
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 PANEL_IN = (4.6, 3.6)
 """Width and height of one panel, inches."""
@@ -88,7 +92,14 @@ def _placed(r: TrialRow) -> bool:
     return all(math.isfinite(v) for v in r.objectives)
 
 
-def _scatter(ax, rows, top, x, y) -> None:  # noqa: ANN001 - matplotlib axes, row → value
+def _scatter(
+    ax: Axes,
+    rows: list[TrialRow],
+    top: TrialRow | None,
+    x: Callable[[TrialRow], float],
+    y: Callable[[TrialRow], float],
+) -> None:
+    """Each group of trials at (x(row), y(row)), the best as a star."""
     groups = (
         ("feasible", "o", "C0", lambda r: r.feasible),
         ("limit violations", "x", "C1", lambda r: r.completed and r.limit_violations > 0),

@@ -22,9 +22,12 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from app.sweep.config import Parameter, Scalar, SweepConfig
+
+if TYPE_CHECKING:  # optuna is imported only by the searches that use it
+    from optuna.distributions import BaseDistribution
 
 
 @dataclass(frozen=True)
@@ -112,7 +115,7 @@ class OptunaSearch:
         self._study.tell(trial, worst if failed else list(objectives or ()))
 
 
-def _distribution(parameter: Parameter):  # noqa: ANN202 - an optuna distribution
+def _distribution(parameter: Parameter) -> BaseDistribution:
     from optuna.distributions import CategoricalDistribution, FloatDistribution
 
     if parameter.values is not None:
