@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from app.flight.autopilot import wrap
 from app.flight.config import Segment
 from app.flight.core import JSBSimCueSource
+from app.flight.horizon import wrap
 from app.scenario import REPO, load
 
 

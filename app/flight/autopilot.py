@@ -1,45 +1,43 @@
 """The maneuver autopilot: scenario segments → elevator, aileron, rudder, throttle.
 
-Three loops, each a few lines (gains in aircraft/<model>.toml, all angles in rad):
+Each segment is flown by an element that turns the flight state into a load-factor target n_t
+(g) and a roll-rate command p_c (rad/s): the horizon kinds (level, bank, inverted, load_factor,
+pitch; app/flight/horizon.py) or the figure kinds (pull, line, roll, barrel_roll;
+app/flight/figures.py). No law reads an Euler angle: the attitude is JSBSim's direction-cosine
+matrix. Under the elements, the same inner loops for every kind (gains in aircraft/<model>.toml,
+all angles in rad):
 
-- Pitch: a load-factor command n_c (from the segment, the altitude hold or the pitch hold),
-  onset-rate limited and clipped to the aircraft's limits, tracked by a PI on the measured n_z
-  with pitch-rate damping:  δ_e = -(k_p e_n + k_i ∫e_n) + k_q q,  e_n = n_c - n_z.
-- Altitude hold (works upright and inverted): a vertical acceleration command
-  a_c = k_h (h_ref - h) - k_ḣ ḣ, bounded, becomes the load factor that supplies it at bank φ,
-  n_c = (1 + a_c/g) cos φ / max(cos² φ, 1/4)  (exact for |φ| ≤ 60° and near 180°; through the
-  knife-edge part of a roll it blends smoothly through 0 g).
-- Roll: the bank reference φ_r slews to the segment's target at the roll rate; bank → roll rate
-  → aileron:  p_c = φ̇_r + k_φ (φ_r - φ),  δ_a = k_p (p_c - p) + k_i ∫(p_c - p).  The bank is
-  unwrapped so that a 360° roll is a target like any other.
+- Pitch: n_t clipped to the aircraft's load-factor limits and, once the angle of attack where
+  it is heading, α' = α + τ_α α̇, passes half the limit α_max, to n α_max/α' (the lift is about
+  proportional to α: a slow pull eases off before the stall), then onset-rate limited to n_c and
+  tracked by a PI on the measured n_z with pitch-rate damping, nose down beyond the limit:
+  δ_e = -(k_p e_n + k_i ∫e_n) + k_q q + k_α max(α' - α_max, 0),  e_n = n_c - n_z
+  (the integral holds while the elevator is at its stop).
+- Roll: δ_a = k_p (p_c - p) + k_i ∫(p_c - p).
 - Yaw: δ_r = -k_β β (sideslip to rudder; JSBSim rudder > 0 yaws left).
-- Throttle: trim + k_V (V_trim - V), in [0, 1].
+- Throttle: the segment's `throttle`, else trim + k_V (V_c,ref - V_c) on the segment's calibrated
+  `airspeed_kt`, else trim + k_V (V_trim - V) on the trim true airspeed; in [0, 1].
 
 Segments run in order, each for its `duration_s` or until its condition holds; after the last,
-its target stays held.
+its target stays held. A figure element starts on the track its predecessor ended on (the exact
+exit line of a pull, the lift a roll reached) when that was a figure element too; otherwise on
+the line the aircraft flies.
 """
 
 from __future__ import annotations
 
 import math
 
-from app.constants import G0
-from app.flight.config import AircraftFile, Segment
-from app.flight.model import Controls, FlightState
+from app.flight.config import FIGURE_KINDS, AircraftFile, Segment
+from app.flight.figures import BarrelRoll, Pull, RollOnLine, Track, clip
+from app.flight.geometry import nose_elevation
+from app.flight.horizon import BankTracker, HorizonHold
+from app.flight.model import KT, Airframe, Controls, FlightState
+from app.flight.roll import RollAim, RollModel
 
-BANK_REACHED_RAD = math.radians(2.0)
-"""|bank - target| under which `until = 'bank_reached'` holds."""
-_MIN_COS2 = 0.25
-_ALTITUDE_HOLD = ("level", "bank", "inverted", "roll")
+ALPHA_LIMIT_ONSET = 0.5
 
-
-def wrap(angle: float) -> float:
-    """Angle in [-π, π), rad."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _clip(x: float, lo: float, hi: float) -> float:
-    return lo if x < lo else hi if x > hi else x
+"""The angle-of-attack limit acts above this fraction of α_max."""
 
 
 class ManeuverAutopilot:
@@ -51,6 +49,7 @@ class ManeuverAutopilot:
         trim_throttle: throttle of the trimmed aircraft, 0..1.
         trim_airspeed_mps: true airspeed held by the throttle, m/s.
         dt_s: time step, s.
+        airframe: roll inertia, wing area and span of the JSBSim model (the figure roll law).
     """
 
     def __init__(
@@ -60,6 +59,7 @@ class ManeuverAutopilot:
         trim_throttle: float,
         trim_airspeed_mps: float,
         dt_s: float,
+        airframe: Airframe,
     ) -> None:
         if not segments:
             raise ValueError("the maneuver autopilot needs at least one segment")
@@ -69,15 +69,12 @@ class ManeuverAutopilot:
         self.trim_throttle = trim_throttle
         self.trim_airspeed_mps = trim_airspeed_mps
         self.dt_s = dt_s
-        self.roll_rate_max = math.radians(aircraft.roll_rate_max_deg_s)
+        self.roll_model = RollModel(aircraft, airframe)
+        self.alpha_max = math.radians(aircraft.alpha_max_deg)
         self.index = -1
         self.segment_t_s = 0.0
-        self.bank = 0.0
-        """Unwrapped measured bank, rad."""
-        self.bank_prev = 0.0
-        self.bank_ref = 0.0
-        self.bank_target = 0.0
-        self.altitude_ref_m = 0.0
+        self.bank = BankTracker()
+        self.element: HorizonHold | RollOnLine | Pull | BarrelRoll | None = None
         self.n_command = 1.0
         self.n_integral = 0.0
         self.p_integral = 0.0
@@ -89,31 +86,30 @@ class ManeuverAutopilot:
 
     @property
     def phase(self) -> str:
-        """Name of the segment being flown."""
-        return self.segment.name
+        """Name of the segment being flown, after its figure's name if it has one."""
+        seg = self.segment
+        return f"{seg.figure}: {seg.name}" if seg.figure else seg.name
 
     def update(self, state: FlightState) -> Controls:
         """Controls for the next step, from the state just measured."""
-        phi = state.euler_rad[0]
         if not self.started:
-            self.bank = self.bank_prev = phi
             self.n_command = state.load_factor
             self.started = True
-        self.bank += wrap(phi - self.bank_prev)
-        self.bank_prev = phi
-        if self.index < 0 or self._segment_done(state):
+        self.bank.update(state)
+        if self.element is None or self._segment_done(state):
             self._start_next(state)
         self.segment_t_s += self.dt_s
+        assert self.element is not None
+        n_target, roll = self.element.command(state)
         return Controls(
-            elevator=self._elevator(state),
-            aileron=self._aileron(state),
-            rudder=-self.gains.sideslip_k * state.sideslip_rad,
-            throttle=_clip(
-                self.trim_throttle
-                + self.gains.airspeed_kp * (self.trim_airspeed_mps - state.airspeed_mps),
-                0.0,
-                1.0,
+            elevator=self._elevator(n_target, state),
+            aileron=(
+                self.roll_model.aileron(roll, state)
+                if isinstance(roll, RollAim)
+                else self._aileron(roll, state)
             ),
+            rudder=self._rudder(state),
+            throttle=self._throttle(state),
         )
 
     def _segment_done(self, state: FlightState) -> bool:
@@ -122,81 +118,87 @@ class ManeuverAutopilot:
             return False  # the last target stays held
         if self.segment_t_s >= seg.duration_s - 1e-9:
             return True
-        pitch = math.degrees(state.euler_rad[1])
         if seg.until == "bank_reached":
-            return (
-                self.bank_ref == self.bank_target
-                and abs(self.bank - self.bank_target) < BANK_REACHED_RAD
-            )
-        if seg.until == "pitch_above":
-            return pitch > seg.pitch_deg
-        if seg.until == "pitch_below":
-            return pitch < seg.pitch_deg
+            assert isinstance(self.element, HorizonHold)
+            return self.element.bank_reached
+        if seg.until == "done":
+            return self.element.complete  # type: ignore[union-attr]
+        if seg.until in ("pitch_above", "pitch_below"):
+            above = math.degrees(nose_elevation(state.tl2b)) > seg.pitch_deg
+            return above if seg.until == "pitch_above" else not above
+        if seg.until in ("airspeed_above", "airspeed_below"):
+            assert seg.airspeed_kt is not None
+            above = state.calibrated_airspeed_mps > seg.airspeed_kt * KT
+            return above if seg.until == "airspeed_above" else not above
         return False
 
     def _start_next(self, state: FlightState) -> None:
+        previous = self.element
         self.index += 1
         self.segment_t_s = 0.0
         seg = self.segment
-        phi = wrap(self.bank)
-        if seg.kind == "roll":
-            delta = math.radians(seg.roll_deg)
-        elif seg.kind == "inverted":
-            side = -1.0 if seg.bank_deg < 0.0 else 1.0
-            delta = wrap(side * math.pi - phi)
-            if abs(abs(delta) - math.pi) < math.radians(10.0):
-                delta = side * abs(delta)  # from near wings level: roll the way asked
-        elif seg.kind in ("bank", "load_factor"):
-            delta = wrap(math.radians(seg.bank_deg) - phi)
+        if seg.kind not in FIGURE_KINDS:
+            self.element = HorizonHold(seg, self.aircraft, self.bank, state, self.dt_s)
+            return
+        if seg.climb_deg is not None:
+            track = Track.climbing(state, math.radians(seg.climb_deg))
+        elif isinstance(previous, RollOnLine | Pull | BarrelRoll):
+            track = previous.exit_track(state)
         else:
-            delta = wrap(-phi)
-        self.bank_ref = self.bank
-        self.bank_target = self.bank + delta
-        self.altitude_ref_m = state.altitude_m
+            track = Track.of(state)
+        if seg.kind == "pull":
+            self.element = Pull(seg, track, self.gains, state)
+        elif seg.kind == "barrel_roll":
+            self.element = BarrelRoll(seg, track, self.gains, state, self.dt_s)
+        else:
+            self.element = RollOnLine(seg, track, self.gains, self.roll_model, self.dt_s)
 
-    def _aileron(self, state: FlightState) -> float:
+    def _rudder(self, state: FlightState) -> float:
+        """Sideslip to rudder, and top rudder where a line is held still (not while rolling):
+        the weight's part across the wings (w_u · -y, in g) that the lift cannot carry, held up
+        by yawing the nose towards it."""
+        rudder = -self.gains.sideslip_k * state.sideslip_rad
+        if isinstance(self.element, RollOnLine):
+            rudder += self.gains.top_rudder * self.element.weight_across(state)
+        return clip(rudder, -1.0, 1.0)
+
+    def _aileron(self, p_command: float, state: FlightState) -> float:
         g = self.gains
-        rate = math.radians(self.segment.roll_rate_deg_s) * self.dt_s
-        step = _clip(self.bank_target - self.bank_ref, -rate, rate)
-        self.bank_ref += step
-        p_command = _clip(
-            step / self.dt_s + g.bank_kp * (self.bank_ref - self.bank),
-            -self.roll_rate_max,
-            self.roll_rate_max,
-        )
         error = p_command - state.pqr_frd[0]
         if g.roll_rate_ki > 0.0:
-            self.p_integral = _clip(
+            self.p_integral = clip(
                 self.p_integral + error * self.dt_s, -1.0 / g.roll_rate_ki, 1.0 / g.roll_rate_ki
             )
-        return _clip(g.roll_rate_kp * error + g.roll_rate_ki * self.p_integral, -1.0, 1.0)
+        return clip(g.roll_rate_kp * error + g.roll_rate_ki * self.p_integral, -1.0, 1.0)
 
-    def _load_factor_target(self, state: FlightState) -> float:
-        seg, g = self.segment, self.gains
-        phi, theta = state.euler_rad[0], state.euler_rad[1]
-        if seg.kind in _ALTITUDE_HOLD:
-            a_c = _clip(
-                g.altitude_kp * (self.altitude_ref_m - state.altitude_m)
-                - g.altitude_kd * state.climb_rate_mps,
-                -g.vertical_accel_max_mps2,
-                g.vertical_accel_max_mps2,
-            )
-            c = math.cos(phi)
-            return (1.0 + a_c / G0) * c / max(c * c, _MIN_COS2)
-        if seg.kind == "pitch":
-            q_c = g.pitch_kp * (math.radians(seg.pitch_deg) - theta)
-            return math.cos(theta) * math.cos(phi) + q_c * state.airspeed_mps / G0
-        return seg.load_factor
-
-    def _elevator(self, state: FlightState) -> float:
+    def _elevator(self, n_target: float, state: FlightState) -> float:
         g, a = self.gains, self.aircraft
-        target = _clip(self._load_factor_target(state), a.load_factor_min, a.load_factor_max)
+        target = clip(n_target, a.load_factor_min, a.load_factor_max)
+        alpha = state.alpha_rad + g.alpha_lead_s * state.alpha_dot_rad_s  # where α is heading
+        if alpha > ALPHA_LIMIT_ONSET * self.alpha_max:
+            target = min(target, state.load_factor * self.alpha_max / alpha)
         onset = g.load_factor_rate_g_s * self.dt_s
-        self.n_command += _clip(target - self.n_command, -onset, onset)
+        self.n_command += clip(target - self.n_command, -onset, onset)
         error = self.n_command - state.load_factor
+        elevator = g.pitch_rate_kd * state.pqr_frd[1] - g.load_factor_kp * error
+        if alpha > self.alpha_max:  # past the limit: push the nose down at once
+            elevator += g.alpha_limit_k * (alpha - self.alpha_max)
         if g.load_factor_ki > 0.0:
-            self.n_integral = _clip(
+            integral = clip(
                 self.n_integral + error * self.dt_s, -1.0 / g.load_factor_ki, 1.0 / g.load_factor_ki
             )
-        elevator = -(g.load_factor_kp * error + g.load_factor_ki * self.n_integral)
-        return _clip(elevator + g.pitch_rate_kd * state.pqr_frd[1], -1.0, 1.0)
+            if abs(elevator - g.load_factor_ki * integral) <= 1.0 or abs(integral) < abs(
+                self.n_integral
+            ):  # no wind-up while the elevator is at its stop
+                self.n_integral = integral
+        return clip(elevator - g.load_factor_ki * self.n_integral, -1.0, 1.0)
+
+    def _throttle(self, state: FlightState) -> float:
+        seg, k = self.segment, self.gains.airspeed_kp
+        if seg.throttle is not None:
+            return seg.throttle
+        if seg.airspeed_kt is not None:
+            error = seg.airspeed_kt * KT - state.calibrated_airspeed_mps
+        else:
+            error = self.trim_airspeed_mps - state.airspeed_mps
+        return clip(self.trim_throttle + k * error, 0.0, 1.0)

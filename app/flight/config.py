@@ -4,24 +4,44 @@ file `aircraft/<model>.toml` (JSBSim model name, limits and autopilot gains).
 
 A segment is one target the maneuver autopilot (app/flight/autopilot.py) holds, for
 `duration_s` or until its `until` condition is met (then `duration_s` is the longest it may
-last). Kinds:
+last). Kinds referenced to the horizon (for flight within 80° of it; their bank is the wings'
+angle against the horizon):
 
 - `level`: wings level (rolls there at `roll_rate_deg_s`), altitude hold.
 - `bank`: roll to `bank_deg` at `roll_rate_deg_s`, hold it, altitude hold (a level turn).
 - `inverted`: roll to ±180° (direction: sign of `bank_deg`, right if 0) and hold inverted flight
   with the altitude hold (load factor near −1 g).
-- `roll`: roll through `roll_deg` (360 = one full aileron roll) at `roll_rate_deg_s`, then hold
-  wings level; altitude hold throughout.
 - `load_factor`: pull or push to `load_factor` g (negative: push) with the bank held at
-  `bank_deg`; no altitude hold.
+  `bank_deg`; beyond 60° from the horizon the wings stay in the plane of the pull (so it flies
+  through the vertical without rolling); no altitude hold.
 - `pitch`: fly to and hold the pitch attitude `pitch_deg` (wings level, for climbs and dives).
+
+Figure kinds, referenced to the line the aircraft flies (app/flight/figures.py; at any attitude):
+
+- `pull`: turn the flight path through `angle_deg` in the plane of the wings' lift (360 a loop,
+  225 five eighths of one, 180 a half loop, 90 to the vertical) at up to `load_factor` g, then
+  hold the new line.
+- `line`: hold the line (straight flight path) and the roll attitude about it, e.g. a vertical
+  up-line until the airspeed has fallen to `airspeed_kt`, or a new line at `climb_deg` (a dive
+  for speed).
+- `roll`: roll through `roll_deg` about the flight path at `roll_rate_deg_s` holding the line,
+  in `points` equal parts with a hesitation of `hold_s` between them (4: a four-point roll); then
+  hold the attitude reached.
+- `barrel_roll`: roll through `roll_deg` (whole turns) around the entry line while pulling: the
+  lift turns with the roll at `roll_rate_deg_s`, `load_factor` g at the start, positive
+  throughout; the nose circles the entry direction and comes back to it.
+
+Every kind sets the throttle: `throttle` if given, else the airspeed hold on `airspeed_kt` if
+given, else the trim airspeed (energy management: figures are entered at a speed they need).
 """
+
+from __future__ import annotations
 
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import Field, ValidationInfo, field_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from app.config import Config
 
@@ -41,26 +61,60 @@ class AircraftConfig(Config):
     initial: InitialCondition = InitialCondition()
 
 
+Kind = Literal[
+    "level", "bank", "inverted", "load_factor", "pitch", "pull", "line", "roll", "barrel_roll"
+]
+FIGURE_KINDS = ("pull", "line", "roll", "barrel_roll")
+"""Kinds referenced to the flight path, not the horizon (app/flight/figures.py)."""
+
+
 class Segment(Config):
     name: str = Field(min_length=1)
     """Maneuver phase name, shown in the terminal and the viewer (the cue's `phase`)."""
-    kind: Literal["level", "bank", "inverted", "roll", "load_factor", "pitch"]
+    figure: str = ""
+    """Name of the figure this segment belongs to (e.g. "loop"); shown before the phase name."""
+    kind: Kind
     """What the maneuver autopilot holds (see the module docstring)."""
     duration_s: float = Field(gt=0.0, le=3600.0)
     """Segment length, s; with an `until` condition, the longest it may last."""
-    until: Literal["duration", "bank_reached", "pitch_above", "pitch_below"] = "duration"
-    """End condition: the time is up, |bank - bank_deg| < 2°, pitch > or < `pitch_deg`."""
+    until: Literal[
+        "duration",
+        "bank_reached",
+        "pitch_above",
+        "pitch_below",
+        "airspeed_above",
+        "airspeed_below",
+        "done",
+    ] = "duration"
+    """End condition: the time is up, |bank - bank_deg| < 2°, pitch > or < `pitch_deg`,
+    calibrated airspeed > or < `airspeed_kt`, the figure element is complete (kinds 'pull',
+    'roll', 'barrel_roll')."""
     bank_deg: float = Field(0.0, ge=-180.0, le=180.0)
     """Target bank angle (kinds 'bank', 'load_factor'; its sign picks the roll direction of
     'inverted'), deg, positive right wing down."""
     roll_deg: float = Field(360.0, ge=-1080.0, le=1080.0)
-    """Angle to roll through (kind 'roll'), deg, positive to the right."""
+    """Angle to roll through (kinds 'roll', 'barrel_roll'), deg, positive to the right."""
     roll_rate_deg_s: float = Field(90.0, gt=0.0, le=360.0)
-    """Roll rate used to reach the target bank, deg/s."""
+    """Roll rate used to reach the target bank or roll angle, deg/s."""
+    points: int = Field(1, ge=1, le=16)
+    """Parts the roll is split into (kind 'roll'): 1 a continuous roll, 4 a four-point roll."""
+    hold_s: float = Field(0.6, ge=0.0, le=10.0)
+    """Hesitation between the points of a roll, s."""
     load_factor: float = Field(1.0, ge=-3.0, le=7.0)
-    """Target load factor n_z (kind 'load_factor'), g; negative pushes."""
+    """Target load factor n_z (kind 'load_factor'), the largest of a pull (kind 'pull'), the
+    start of a barrel roll (kind 'barrel_roll', >= 2.5: it stays positive), g; negative pushes."""
     pitch_deg: float = Field(0.0, ge=-89.0, le=89.0)
     """Target pitch (kind 'pitch') or threshold of `until = 'pitch_above'/'pitch_below'`, deg."""
+    angle_deg: float = Field(180.0, gt=0.0, le=720.0)
+    """Angle the flight path turns through in a pull (kind 'pull'), deg."""
+    climb_deg: float | None = Field(None, ge=-90.0, le=90.0)
+    """Flight-path angle of the line (kind 'line'), deg, along the current heading (e.g. -10 to
+    dive for speed); unset: the line the aircraft flies."""
+    throttle: float | None = Field(None, ge=0.0, le=1.0)
+    """Fixed throttle (0 idle, 0.5 military, 1 full reheat); unset: the airspeed hold."""
+    airspeed_kt: float | None = Field(None, ge=100.0, le=700.0)
+    """Calibrated airspeed the throttle holds (unless `throttle` is set) and the threshold of
+    `until = 'airspeed_above'/'airspeed_below'`, kt; unset: the trim airspeed."""
 
     @field_validator("until")
     @classmethod
@@ -68,7 +122,34 @@ class Segment(Config):
         kind = info.data.get("kind")
         if until == "bank_reached" and kind not in ("bank", "inverted", "level"):
             raise ValueError(f"needs kind 'bank', 'inverted' or 'level', not {kind!r}")
+        if until == "done" and kind not in ("pull", "roll", "barrel_roll"):
+            raise ValueError(f"needs kind 'pull', 'roll' or 'barrel_roll', not {kind!r}")
         return until
+
+    @model_validator(mode="after")
+    def _figure_fields_fit(self) -> Segment:
+        if self.until.startswith("airspeed") and self.airspeed_kt is None:
+            raise ValueError(f"segment {self.name!r}: until = {self.until!r} needs airspeed_kt")
+        if self.kind == "pull" and self.load_factor <= 1.0:
+            raise ValueError(
+                f"segment {self.name!r}: load_factor = {self.load_factor:g}: a pull needs > 1 g"
+            )
+        if self.kind == "barrel_roll":
+            if self.load_factor < BARREL_ROLL_MIN_G:
+                raise ValueError(
+                    f"segment {self.name!r}: load_factor = {self.load_factor:g}: a barrel roll "
+                    f"needs >= {BARREL_ROLL_MIN_G:g} g to stay positive over the top"
+                )
+            if self.roll_deg == 0.0 or self.roll_deg % 360.0:
+                raise ValueError(
+                    f"segment {self.name!r}: roll_deg = {self.roll_deg:g}: a barrel roll turns "
+                    "through whole turns (±360, ±720, ±1080)"
+                )
+        return self
+
+
+BARREL_ROLL_MIN_G = 2.5
+"""Smallest entry load factor of a barrel roll, g: over the top it pulls load_factor − 2 g."""
 
 
 class SyntheticSignal(Config):
@@ -105,10 +186,20 @@ class AutopilotGains(Config):
     """Elevator per g·s of integrated load-factor error, 1/(g·s)."""
     pitch_rate_kd: float = Field(ge=0.0)
     """Pitch damping: elevator per rad/s of pitch rate, s/rad."""
+    alpha_lead_s: float = Field(ge=0.0)
+    """Angle-of-attack limit: look-ahead on the rate of α, s."""
+    alpha_limit_k: float = Field(ge=0.0)
+    """Nose-down elevator per rad of angle of attack beyond `alpha_max_deg`, 1/rad."""
     load_factor_rate_g_s: float = Field(gt=0.0)
     """Onset-rate limit of the load-factor command, g/s."""
     bank_kp: float = Field(gt=0.0)
     """Roll rate commanded per rad of bank error, 1/s."""
+    roll_attitude_kp: float = Field(gt=0.0)
+    """Figure kinds: roll acceleration commanded per rad of roll error, 1/s²."""
+    roll_attitude_kd: float = Field(ge=0.0)
+    """Figure kinds: roll acceleration commanded per rad/s of roll-rate error, 1/s."""
+    top_rudder: float = Field(ge=0.0)
+    """Rudder per g of weight across the wings on a line (kinds 'line', 'roll'), 1/g."""
     roll_rate_kp: float = Field(ge=0.0)
     """Aileron per rad/s of roll-rate error, s/rad."""
     roll_rate_ki: float = Field(ge=0.0)
@@ -116,15 +207,21 @@ class AutopilotGains(Config):
     sideslip_k: float = Field(ge=0.0)
     """Rudder per rad of sideslip, 1/rad."""
     altitude_kp: float = Field(ge=0.0)
-    """Vertical acceleration commanded per m of altitude error, 1/s²."""
+    """Vertical acceleration commanded per m of altitude error, 1/s²; the same per m of offset
+    from the line (figure kinds) or from the plane of a pull."""
     altitude_kd: float = Field(ge=0.0)
-    """Vertical acceleration commanded per m/s of climb rate, 1/s."""
+    """Vertical acceleration commanded per m/s of climb rate, 1/s; the same per m/s of drift
+    off the line or out of the plane of a pull."""
     vertical_accel_max_mps2: float = Field(gt=0.0)
-    """Bound of the altitude hold's vertical acceleration command, m/s²."""
+    """Bound of the altitude and line holds' acceleration command, m/s²."""
     pitch_kp: float = Field(ge=0.0)
     """Pitch rate commanded per rad of pitch error (kind 'pitch'), 1/s."""
     airspeed_kp: float = Field(ge=0.0)
     """Throttle per m/s of airspeed error (added to the trim throttle), s/m."""
+    pull_angle_kp: float = Field(gt=0.0)
+    """Turn rate of the flight path commanded per rad of a pull's remaining angle, 1/s."""
+    barrel_velocity_kp: float = Field(ge=0.0)
+    """Lift acceleration per m/s of velocity off a barrel roll's reference, 1/s."""
 
 
 class AircraftFile(Config):
@@ -139,6 +236,17 @@ class AircraftFile(Config):
     """Largest load factor the autopilot commands, g."""
     roll_rate_max_deg_s: float = Field(gt=0.0)
     """Largest roll rate the autopilot commands, deg/s."""
+    roll_damping_clp: float = Field(lt=0.0)
+    """Roll damping derivative C_lp of the JSBSim model, per unit p·b/(2V)."""
+    roll_control_clda: float = Field(gt=0.0)
+    """Roll moment coefficient per unit aileron command of the JSBSim model (both ailerons)."""
+    roll_authority: float = Field(gt=0.0, le=1.0)
+    """Share of the aileron's roll acceleration and rate a figure roll may ask for."""
+    alpha_max_deg: float = Field(gt=0.0, le=30.0)
+    """Largest angle of attack the autopilot pulls to, deg (below the stall)."""
+    stall_speed_keas: float = Field(gt=0.0)
+    """1-g stall speed at the model's weight, equivalent airspeed, kt (figures keep above 1.2 ×
+    this)."""
     autopilot: AutopilotGains
 
 

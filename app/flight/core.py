@@ -55,6 +55,7 @@ class JSBSimCueSource:
             self.model.trim_throttle,
             self.model.trim_airspeed_mps,
             scenario.sample_time_s,
+            self.model.airframe,
         )
 
     def step(self) -> CueSample:

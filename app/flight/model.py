@@ -8,6 +8,7 @@ point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NW
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import tempfile
@@ -25,6 +26,14 @@ FT = 0.3048
 """m per ft."""
 KT = 1852.0 / 3600.0
 """m/s per kt."""
+PSF = 47.880259
+"""Pa per lbf/ft²."""
+SLUG_FT2 = 1.3558179
+"""kg·m² per slug·ft²."""
+WGS84_A_M = 6378137.0
+"""WGS84 semi-major axis, m (JSBSim's default planet)."""
+WGS84_E2 = 6.69437999014e-3
+"""WGS84 first eccentricity squared."""
 
 
 class TrimError(RuntimeError):
@@ -52,6 +61,22 @@ class FlightState:
     load_factor: float = 1.0
     """n_z at the centre of gravity, g, positive into the seat (JSBSim accelerations/Nz)."""
     sideslip_rad: float = 0.0
+    alpha_rad: float = 0.0
+    """Angle of attack, rad."""
+    alpha_dot_rad_s: float = 0.0
+    """Its rate, rad/s."""
+    qbar_pa: float = 0.0
+    """Dynamic pressure, Pa."""
+    calibrated_airspeed_mps: float = 0.0
+    """Calibrated airspeed, m/s (what the pilot's airspeed indicator shows)."""
+    tl2b: np.ndarray = field(default_factory=lambda: np.eye(3))
+    """JSBSim's attitude matrix, local NED into body FRD (3, 3): its rows are the body axes x, y,
+    z in NED. The control laws take the attitude from here, never from the Euler angles."""
+    v_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Velocity of the centre of gravity over the ground, NED, m/s."""
+    position_ned_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Position of the centre of gravity relative to where it started, NED, m (from geodetic
+    latitude, longitude and altitude with the WGS84 radii of curvature at the start)."""
 
 
 _READ = (
@@ -64,6 +89,7 @@ _READ = (
         ),
         FT,
     ),
+    ("v_ned_mps", ("velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps"), FT),
     ("pqr_frd", ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec"), 1.0),
     (
         "pqr_dot_frd",
@@ -81,6 +107,16 @@ _READ = (
         1.0,
     ),
 )
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """What the roll law needs of the JSBSim model's airframe, SI."""
+
+    roll_inertia_kg_m2: float
+    """Moment of inertia about the body x axis (JSBSim inertia/ixx)."""
+    wing_area_m2: float
+    wing_span_m: float
 
 
 @dataclass(frozen=True)
@@ -139,6 +175,18 @@ class FlightModel:
         self.fdm = fdm
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_airspeed_mps = fdm["velocities/vt-fps"] * FT
+        self.airframe = Airframe(
+            fdm["inertia/ixx-slugs_ft2"] * SLUG_FT2,
+            fdm["metrics/Sw-sqft"] * FT * FT,
+            fdm["metrics/bw-ft"] * FT,
+        )
+        self._propagate = fdm.get_propagate()
+        lat0 = fdm["position/lat-geod-rad"]
+        w = math.sqrt(1.0 - WGS84_E2 * math.sin(lat0) ** 2)
+        self._start = (lat0, fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT)
+        self._radii_m = (WGS84_A_M * (1.0 - WGS84_E2) / w**3, WGS84_A_M / w)
+        """Meridian and normal radii of curvature at the start, m."""
+        self._cos_lat0 = math.cos(lat0)
         self.state = FlightState()
         self._read()
 
@@ -158,7 +206,7 @@ class FlightModel:
         """JSBSim's own attitude matrix: local NED into body FRD (3, 3)."""
         with warnings.catch_warnings():  # the binding builds a numpy.matrix
             warnings.simplefilter("ignore", PendingDeprecationWarning)
-            return np.array(self.fdm.get_propagate().get_Tl2b(), dtype=float)
+            return np.array(self._propagate.get_Tl2b(), dtype=float)
 
     def _read(self) -> None:
         fdm, s = self.fdm, self.state
@@ -172,6 +220,18 @@ class FlightModel:
         s.airspeed_mps = fdm["velocities/vt-fps"] * FT
         s.load_factor = fdm["accelerations/Nz"]
         s.sideslip_rad = fdm["aero/beta-rad"]
+        s.alpha_rad = fdm["aero/alpha-rad"]
+        s.alpha_dot_rad_s = fdm["aero/alphadot-rad_sec"]
+        s.qbar_pa = fdm["aero/qbar-psf"] * PSF
+        s.calibrated_airspeed_mps = fdm["velocities/vc-kts"] * KT
+        s.tl2b[:] = self.tl2b()
+        lat0, lon0, h0 = self._start
+        h = s.altitude_m
+        s.position_ned_m[0] = (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h)
+        s.position_ned_m[1] = (
+            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0
+        )
+        s.position_ned_m[2] = h0 - h
 
 
 @contextmanager
