@@ -72,7 +72,10 @@ class Cue(Header, frozen=True, kw_only=True):
     load_factor: Num
     """n_z in g, positive pulling the pilot into the seat."""
     phase: str
-    """Name of the maneuver segment being flown."""
+    """Name of the maneuver segment being flown ("<figure>: <segment>" within a figure)."""
+    position_L: Vec3 = (0.0, 0.0, 0.0)
+    """Aircraft position (centre of gravity) in L relative to where it was at t = 0, m (north,
+    west, up); recordings made before it was added read as zeros."""
 
 
 class Reference(Header, frozen=True, kw_only=True):

@@ -124,7 +124,7 @@ class ManeuverAutopilot:
         if seg.until == "done":
             return self.element.complete  # type: ignore[union-attr]
         if seg.until in ("pitch_above", "pitch_below"):
-            above = math.degrees(nose_elevation(state.tl2b)) > seg.pitch_deg
+            above = math.degrees(nose_elevation(state.axes_ned)) > seg.pitch_deg
             return above if seg.until == "pitch_above" else not above
         if seg.until in ("airspeed_above", "airspeed_below"):
             assert seg.airspeed_kt is not None

@@ -236,18 +236,33 @@ class AircraftFile(Config):
     """Largest load factor the autopilot commands, g."""
     roll_rate_max_deg_s: float = Field(gt=0.0)
     """Largest roll rate the autopilot commands, deg/s."""
+    aileron_moments: list[str] = []
+    """The JSBSim model's properties of the ailerons' rolling moments, lbf·ft (the roll law
+    adds its aileron to the rest of the rolling moment)."""
     roll_damping_clp: float = Field(lt=0.0)
     """Roll damping derivative C_lp of the JSBSim model, per unit p·b/(2V)."""
     roll_control_clda: float = Field(gt=0.0)
     """Roll moment coefficient per unit aileron command of the JSBSim model (both ailerons)."""
-    roll_authority: float = Field(gt=0.0, le=1.0)
-    """Share of the aileron's roll acceleration and rate a figure roll may ask for."""
+    roll_rate_share: float = Field(gt=0.0, lt=1.0)
+    """Share of full aileron a figure roll's reference rate may use (its steady roll rate)."""
+    roll_accel_share: float = Field(gt=0.0, lt=1.0)
+    """Share of full aileron a figure roll's reference acceleration may use on top."""
+
     alpha_max_deg: float = Field(gt=0.0, le=30.0)
     """Largest angle of attack the autopilot pulls to, deg (below the stall)."""
     stall_speed_keas: float = Field(gt=0.0)
     """1-g stall speed at the model's weight, equivalent airspeed, kt (figures keep above 1.2 ×
     this)."""
     autopilot: AutopilotGains
+
+    @model_validator(mode="after")
+    def _roll_shares_fit(self) -> AircraftFile:
+        total = self.roll_rate_share + self.roll_accel_share
+        if total >= 1.0:
+            raise ValueError(
+                f"roll_rate_share + roll_accel_share = {total:g}: must stay below 1 (full aileron)"
+            )
+        return self
 
 
 def load_aircraft(model: str, directory: Path) -> AircraftFile:

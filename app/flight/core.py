@@ -42,6 +42,7 @@ class JSBSimCueSource:
                 ic.airspeed_kt,
                 ic.heading_deg,
                 scenario.sample_time_s,
+                tuple(aircraft.aileron_moments),
             )
         except TrimError as err:
             raise ScenarioError(

@@ -6,6 +6,7 @@ with `S = diag(1, -1, -1)`:
     f_A = S · a_pilot_FRD             (accelerometer sign: level flight f_A = (0, 0, +g))
     ω_A = S · (p, q, r) = (p, -q, -r)  ω̇_A = S · (ṗ, q̇, ṙ)
     R_LA = S · T_l2bᵀ · S              (T_l2b: JSBSim's NED → FRD matrix)
+    p_L = S · p_NED                    (position relative to the start)
 
 S is a half turn about x, so in quaternions `q_LA = (w, x, -y, -z)` of `q_NED,FRD`, the usual
 aircraft quaternion `q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ)`. The Euler angles and rates of the cue are the
@@ -49,7 +50,9 @@ class CueSample:
     load_factor: float
     """n_z at the centre of gravity, g, positive into the seat."""
     phase: str
-    """Name of the maneuver segment being flown."""
+    """Name of the maneuver segment being flown ("<figure>: <segment>" within a figure)."""
+    position_L: np.ndarray
+    """Position of the centre of gravity in L relative to where it started, m (3,)."""
 
 
 def quaternion_la(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -83,4 +86,5 @@ def cue_from_state(state: FlightState, phase: str) -> CueSample:
         airspeed_mps=state.airspeed_mps,
         load_factor=state.load_factor,
         phase=phase,
+        position_L=np.array(state.position_ned_m) * _S,
     )

@@ -45,18 +45,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from app.constants import G0
 from app.flight.config import AutopilotGains, Segment
 from app.flight.geometry import (
     UP,
+    Vec,
     angle_about,
+    combine,
     cross,
+    dot,
     lift_axis,
     line_of_flight,
+    norm,
     perpendicular,
     rotated,
+    scaled,
     snapped_lift,
     unit,
 )
@@ -86,11 +89,11 @@ def blended_load_factor(magnitude_g: float, c: float) -> float:
 class Track:
     """Where a figure element starts: the line it flies along and its roll reference (NED)."""
 
-    point: np.ndarray
+    point: Vec
     """A point of the line, m (position relative to the start of the run)."""
-    direction: np.ndarray
+    direction: Vec
     """Unit direction u of the line."""
-    lift: np.ndarray
+    lift: Vec
     """Unit lift direction ℓ_0 ⊥ u that roll angles count from."""
 
     @staticmethod
@@ -98,18 +101,17 @@ class Track:
         """The track of a figure started from the state: the line of flight (made level near
         the horizon) and the lift axis (turned onto a quarter position when near one)."""
         u = line_of_flight(state.v_ned_mps)
-        return Track(state.position_ned_m.copy(), u, snapped_lift(u, lift_axis(state.tl2b)))
+        return Track(state.position_ned_m, u, snapped_lift(u, lift_axis(state.axes_ned)))
 
     @staticmethod
     def climbing(state: FlightState, climb_rad: float) -> Track:
         """A new line from the state's position along its heading at flight-path angle
         `climb_rad` (the heading of the nose when the flight path is vertical)."""
         heading = perpendicular(state.v_ned_mps, UP)
-        if float(heading @ heading) < 1e-6 * float(state.v_ned_mps @ state.v_ned_mps):
-            heading = perpendicular(state.tl2b[0], UP)
-        heading = unit(heading)
-        u = math.cos(climb_rad) * heading + math.sin(climb_rad) * UP
-        return Track(state.position_ned_m.copy(), u, snapped_lift(u, lift_axis(state.tl2b)))
+        if norm(heading) < 1e-3 * norm(state.v_ned_mps):
+            heading = perpendicular(state.axes_ned[0], UP)
+        u = combine(math.cos(climb_rad), unit(heading), math.sin(climb_rad), UP)
+        return Track(state.position_ned_m, u, snapped_lift(u, lift_axis(state.axes_ned)))
 
 
 class LineHold:
@@ -119,28 +121,29 @@ class LineHold:
         self.point, self.u = track.point, track.direction
         self.gains = gains
         up = perpendicular(UP, self.u)
-        self.weight = math.sqrt(float(up @ up))
+        self.weight = norm(up)
         """Part of the weight the lift carries on this line, g (1 level, 0 vertical)."""
-        self.up = up / self.weight if self.weight > 1e-9 else up
+        self.up = scaled(1.0 / self.weight, up) if self.weight > 1e-9 else up
 
     def load_factor(self, state: FlightState) -> float:
         g = self.gains
-        offset = perpendicular(state.position_ned_m - self.point, self.u)
+        offset = perpendicular(combine(1.0, state.position_ned_m, -1.0, self.point), self.u)
         drift = perpendicular(state.v_ned_mps, self.u)
-        a = -g.altitude_kp * offset - g.altitude_kd * drift
-        size = math.sqrt(float(a @ a))
+        a = combine(-g.altitude_kp, offset, -g.altitude_kd, drift)
+        size = norm(a)
         if size > g.vertical_accel_max_mps2:
-            a *= g.vertical_accel_max_mps2 / size
-        axis = lift_axis(state.tl2b)
-        correction = float(a @ axis) / G0
+            a = scaled(g.vertical_accel_max_mps2 / size, a)
+        axis = lift_axis(state.axes_ned)
+        correction = dot(a, axis) / G0
         if self.weight < 1e-9:
             return correction
-        return blended_load_factor(self.weight, float(self.up @ axis)) + correction
+        return blended_load_factor(self.weight, dot(self.up, axis)) + correction
 
 
-def aim_at(state: FlightState, target: np.ndarray, rate: float = 0.0, accel: float = 0.0):
+def aim_at(state: FlightState, target: Vec, rate: float = 0.0, accel: float = 0.0) -> RollAim:
     """The roll aim that turns the lift axis onto `target` (NED) about the nose."""
-    return RollAim(angle_about(state.tl2b[0], lift_axis(state.tl2b), target), rate, accel)
+    axes = state.axes_ned
+    return RollAim(angle_about(axes[0], lift_axis(axes), target), rate, accel)
 
 
 class Slew:
@@ -201,7 +204,7 @@ class RollOnLine:
         """The weight's part across the wings (along the left wing, g) that the lift cannot
         carry, while the roll is still: what top rudder holds up (none while rolling fast)."""
         still = max(0.0, 1.0 - abs(self.roll.rate_now) / self.rate)
-        return still * self.hold.weight * float(-state.tl2b[1] @ self.hold.up)
+        return -still * self.hold.weight * dot(state.axes_ned[1], self.hold.up)
 
     @property
     def complete(self) -> bool:
@@ -217,22 +220,22 @@ class PlaneHold:
     elevator pulls or pushes: aims the lift at the in-plane perpendicular of the velocity,
     tilted by the acceleration that holds the plane (module docstring)."""
 
-    def __init__(self, point: np.ndarray, normal: np.ndarray, gains: AutopilotGains):
+    def __init__(self, point: Vec, normal: Vec, gains: AutopilotGains):
         self.point, self.normal, self.gains = point, normal, gains
 
-    def in_plane_lift(self, state: FlightState) -> np.ndarray:
+    def in_plane_lift(self, state: FlightState) -> Vec:
         """d = unit(m × v): the lift direction in the plane, perpendicular to the velocity."""
         return unit(cross(self.normal, state.v_ned_mps))
 
-    def roll_aim(self, state: FlightState, d: np.ndarray, n: float) -> RollAim:
+    def roll_aim(self, state: FlightState, d: Vec, n: float) -> RollAim:
         """The roll aim that holds the lift axis on d, tilted out of the plane so that the load
         factor n (pull or push) also supplies the acceleration back into it."""
         g, m = self.gains, self.normal
-        offset = float((state.position_ned_m - self.point) @ m)
-        across = -g.altitude_kp * offset - g.altitude_kd * float(state.v_ned_mps @ m)
-        across += G0 * float(UP @ m)
+        offset = dot(state.position_ned_m, m) - dot(self.point, m)
+        across = -g.altitude_kp * offset - g.altitude_kd * dot(state.v_ned_mps, m)
+        across += G0 * dot(UP, m)
         tilt = clip(across / (n * G0), -PLANE_TILT_MAX, PLANE_TILT_MAX) if abs(n) > 0.5 else 0.0
-        return aim_at(state, unit(d + tilt * m))
+        return aim_at(state, unit(combine(1.0, d, tilt, m)))
 
 
 class Pull:
@@ -240,7 +243,7 @@ class Pull:
 
     def __init__(self, segment: Segment, track: Track, gains: AutopilotGains, state: FlightState):
         self.u, self.lift0 = track.direction, track.lift
-        self.plane = PlaneHold(state.position_ned_m.copy(), cross(self.u, self.lift0), gains)
+        self.plane = PlaneHold(state.position_ned_m, cross(self.u, self.lift0), gains)
         self.angle = math.radians(segment.angle_deg)
         self.n_pull = segment.load_factor
         self.gains = gains
@@ -250,12 +253,11 @@ class Pull:
 
     def command(self, state: FlightState) -> tuple[float, RollAim]:
         v = state.v_ned_mps
-        raw = math.atan2(float(v @ self.lift0), float(v @ self.u))
+        raw = math.atan2(dot(v, self.lift0), dot(v, self.u))
         self.turned += (raw - self._raw + math.pi) % (2.0 * math.pi) - math.pi
         self._raw = raw
         d = self.plane.in_plane_lift(state)
-        speed = math.sqrt(float(v @ v))
-        closing = float(UP @ d) + speed * self.gains.pull_angle_kp * (self.angle - self.turned) / G0
+        closing = dot(UP, d) + norm(v) * self.gains.pull_angle_kp * (self.angle - self.turned) / G0
         n = min(self.n_pull, closing)
         return n, self.plane.roll_aim(state, d, n)
 
@@ -265,8 +267,8 @@ class Pull:
 
     def exit_track(self, state: FlightState) -> Track:
         c, s = math.cos(self.angle), math.sin(self.angle)
-        return Track(state.position_ned_m.copy(), c * self.u + s * self.lift0,
-                     c * self.lift0 - s * self.u)  # fmt: skip
+        return Track(state.position_ned_m, combine(c, self.u, s, self.lift0),
+                     combine(c, self.lift0, -s, self.u))  # fmt: skip
 
 
 class BarrelRoll:
@@ -276,32 +278,33 @@ class BarrelRoll:
                  dt_s: float):  # fmt: skip
         self.track, self.gains, self.dt_s = track, gains, dt_s
         u = track.direction
-        self.side = math.copysign(1.0, segment.roll_deg) * cross(u, track.lift)
-        omega = math.radians(segment.roll_rate_deg_s)
-        self.accel = (segment.load_factor - 1.0) * G0
-        self.radius_mps = self.accel / omega
-        """Radius of the circle the perpendicular velocity runs round, m/s."""
-        self.omega = omega
+        self.side = scaled(math.copysign(1.0, segment.roll_deg), cross(u, track.lift))
+        self.omega = math.radians(segment.roll_rate_deg_s)
+        self.radius_mps = (segment.load_factor - 1.0) * G0 / self.omega
+        """Radius A/ω of the circle the perpendicular velocity runs round, m/s."""
         self.onset = gains.load_factor_rate_g_s * G0 / self.radius_mps
         """Angular acceleration of ϑ at which the g builds at its onset rate, rad/s²."""
         self.turn = Slew(dt_s)
         self.total = abs(math.radians(segment.roll_deg))
         self.v0 = perpendicular(state.v_ned_mps, u)
         self.done = False
-        self.aim: np.ndarray | None = None
+        self.aim: Vec | None = None
 
     def command(self, state: FlightState) -> tuple[float, RollAim]:
         t, turn = self.track, self.turn
         self.done = self.done or turn.toward(self.total, self.omega, self.onset)
         c, s = math.cos(turn.angle), math.sin(turn.angle)
-        accel = self.radius_mps * turn.rate_now * (c * t.lift + s * self.side)
-        v_ref = self.v0 + self.radius_mps * (s * t.lift + (1.0 - c) * self.side)
+        r = self.radius_mps
+        accel = scaled(r * turn.rate_now, combine(c, t.lift, s, self.side))
+        v_ref = combine(1.0, self.v0, r, combine(s, t.lift, 1.0 - c, self.side))
         v = state.v_ned_mps
-        drift = v_ref - perpendicular(v, t.direction)
-        lift = perpendicular(accel + self.gains.barrel_velocity_kp * drift + G0 * UP, unit(v))
-        size = math.sqrt(float(lift @ lift))
-        aim = lift / size
-        rate = 0.0 if self.aim is None else angle_about(unit(v), self.aim, aim) / self.dt_s
+        drift = combine(1.0, v_ref, -1.0, perpendicular(v, t.direction))
+        wanted = combine(1.0, accel, self.gains.barrel_velocity_kp, drift)
+        along = unit(v)
+        lift = perpendicular(combine(1.0, wanted, G0, UP), along)
+        size = norm(lift)
+        aim = scaled(1.0 / size, lift)
+        rate = 0.0 if self.aim is None else angle_about(along, self.aim, aim) / self.dt_s
         self.aim = aim
         return size / G0, aim_at(state, aim, rate)
 
@@ -310,4 +313,4 @@ class BarrelRoll:
         return self.done
 
     def exit_track(self, state: FlightState) -> Track:
-        return Track(state.position_ned_m.copy(), self.track.direction, self.track.lift)
+        return Track(state.position_ned_m, self.track.direction, self.track.lift)

@@ -56,7 +56,7 @@ class BankTracker:
         self._last: float | None = None
 
     def update(self, state: FlightState) -> float:
-        phi = horizon_bank(state.tl2b)
+        phi = horizon_bank(state.axes_ned)
         if self._last is None:
             self.bank = phi
         else:
@@ -99,14 +99,14 @@ class HorizonHold:
         """Load-factor target (g) and roll-rate command (rad/s), or the roll aim of the plane
         hold."""
         if self.segment.kind == "load_factor" and (
-            self.plane is not None or abs(nose_elevation(state.tl2b)) > PLANE_HOLD_RAD
+            self.plane is not None or abs(nose_elevation(state.axes_ned)) > PLANE_HOLD_RAD
         ):
             return self._pull_in_plane(state)
         return self._load_factor_target(state), self._roll_rate(state)
 
     def _roll_rate(self, state: FlightState) -> float:
         g = self.gains
-        if abs(nose_elevation(state.tl2b)) > NEAR_VERTICAL_RAD:
+        if abs(nose_elevation(state.axes_ned)) > NEAR_VERTICAL_RAD:
             self.bank_ref = self.tracker.bank
             return 0.0
         rate = math.radians(self.segment.roll_rate_deg_s) * self.dt_s
@@ -120,7 +120,7 @@ class HorizonHold:
 
     def _load_factor_target(self, state: FlightState) -> float:
         seg, g = self.segment, self.gains
-        phi = horizon_bank(state.tl2b)
+        phi = horizon_bank(state.axes_ned)
         if seg.kind in ALTITUDE_HOLD:
             a_c = clip(
                 g.altitude_kp * (self.altitude_ref_m - state.altitude_m)
@@ -130,7 +130,7 @@ class HorizonHold:
             )
             return blended_load_factor(1.0 + a_c / G0, math.cos(phi))
         if seg.kind == "pitch":
-            theta = nose_elevation(state.tl2b)
+            theta = nose_elevation(state.axes_ned)
             q_c = g.pitch_kp * (math.radians(seg.pitch_deg) - theta)
             return math.cos(theta) * math.cos(phi) + q_c * state.airspeed_mps / G0
         return seg.load_factor
@@ -138,7 +138,7 @@ class HorizonHold:
     def _pull_in_plane(self, state: FlightState) -> tuple[float, float]:
         if self.plane is None:
             v = unit(state.v_ned_mps)
-            normal = unit(cross(v, unit(perpendicular(lift_axis(state.tl2b), v))))
-            self.plane = PlaneHold(state.position_ned_m.copy(), normal, self.gains)
+            normal = unit(cross(v, unit(perpendicular(lift_axis(state.axes_ned), v))))
+            self.plane = PlaneHold(state.position_ned_m, normal, self.gains)
         n = self.segment.load_factor
         return n, self.plane.roll_aim(state, self.plane.in_plane_lift(state), n)

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.flight.geometry import Vec
+
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
 
@@ -30,6 +32,8 @@ PSF = 47.880259
 """Pa per lbf/ft²."""
 SLUG_FT2 = 1.3558179
 """kg·m² per slug·ft²."""
+LBF_FT = 1.3558179
+"""N·m per lbf·ft."""
 WGS84_A_M = 6378137.0
 """WGS84 semi-major axis, m (JSBSim's default planet)."""
 WGS84_E2 = 6.69437999014e-3
@@ -67,14 +71,17 @@ class FlightState:
     """Its rate, rad/s."""
     qbar_pa: float = 0.0
     """Dynamic pressure, Pa."""
+    roll_moment_unaided_nm: float = 0.0
+    """Aerodynamic rolling moment about body x less the ailerons' part, N·m (roll damping,
+    dihedral, rudder: what the roll law must add its aileron to)."""
     calibrated_airspeed_mps: float = 0.0
     """Calibrated airspeed, m/s (what the pilot's airspeed indicator shows)."""
-    tl2b: np.ndarray = field(default_factory=lambda: np.eye(3))
-    """JSBSim's attitude matrix, local NED into body FRD (3, 3): its rows are the body axes x, y,
-    z in NED. The control laws take the attitude from here, never from the Euler angles."""
-    v_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    axes_ned: tuple[Vec, Vec, Vec] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    """The body axes x, y, z (FRD) in NED: the rows of JSBSim's attitude matrix T_l2b. The
+    control laws take the attitude from here, never from the Euler angles."""
+    v_ned_mps: Vec = (0.0, 0.0, 0.0)
     """Velocity of the centre of gravity over the ground, NED, m/s."""
-    position_ned_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    position_ned_m: Vec = (0.0, 0.0, 0.0)
     """Position of the centre of gravity relative to where it started, NED, m (from geodetic
     latitude, longitude and altitude with the WGS84 radii of curvature at the start)."""
 
@@ -89,7 +96,6 @@ _READ = (
         ),
         FT,
     ),
-    ("v_ned_mps", ("velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps"), FT),
     ("pqr_frd", ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec"), 1.0),
     (
         "pqr_dot_frd",
@@ -138,6 +144,7 @@ class FlightModel:
         altitude_ft, airspeed_kt, heading_deg: trim condition (sea-level altitude, calibrated
             airspeed, true heading).
         dt_s: integration step, s.
+        aileron_moments: the model's properties of the ailerons' rolling moments (lbf·ft).
     Raises:
         TrimError: the trim did not converge.
     """
@@ -149,7 +156,9 @@ class FlightModel:
         airspeed_kt: float,
         heading_deg: float,
         dt_s: float,
+        aileron_moments: tuple[str, ...] = (),
     ) -> None:
+        self.aileron_moments = aileron_moments
         with _console_captured() as console:
             fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
             fdm.set_debug_level(0)
@@ -223,15 +232,23 @@ class FlightModel:
         s.alpha_rad = fdm["aero/alpha-rad"]
         s.alpha_dot_rad_s = fdm["aero/alphadot-rad_sec"]
         s.qbar_pa = fdm["aero/qbar-psf"] * PSF
+        aileron = sum(fdm[name] for name in self.aileron_moments)
+        s.roll_moment_unaided_nm = (fdm["moments/l-aero-lbsft"] - aileron) * LBF_FT
         s.calibrated_airspeed_mps = fdm["velocities/vc-kts"] * KT
-        s.tl2b[:] = self.tl2b()
+        x, y, z = self.tl2b().tolist()
+        s.axes_ned = (tuple(x), tuple(y), tuple(z))  # type: ignore[assignment]
+        s.v_ned_mps = (
+            fdm["velocities/v-north-fps"] * FT,
+            fdm["velocities/v-east-fps"] * FT,
+            fdm["velocities/v-down-fps"] * FT,
+        )
         lat0, lon0, h0 = self._start
         h = s.altitude_m
-        s.position_ned_m[0] = (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h)
-        s.position_ned_m[1] = (
-            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0
+        s.position_ned_m = (
+            (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h),
+            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0,
+            h0 - h,
         )
-        s.position_ned_m[2] = h0 - h
 
 
 @contextmanager

@@ -4,7 +4,8 @@ For step responses (the paper's Fig. 6) and frequency tests. The specific force 
 `f_A = (0, 0, g) + (f_x, f_y, f_z)` (it is not derived from the attitude); the attitude follows
 the rate channels, `q̇_LA = ½ q_LA ⊗ (0, ω_A)` with `ω_A = (p, -q, -r)`, integrated exactly over
 each step for the rate held at the new tick, so that `q_LA`, the Euler angles and their rates stay
-consistent with ω_A. Euler angles are the aircraft ones (see app/flight/cue.py).
+consistent with ω_A. Euler angles are the aircraft ones (see app/flight/cue.py). The position
+is that of the steady flight underneath: north at the configured airspeed, level.
 """
 
 from __future__ import annotations
@@ -94,6 +95,7 @@ class SyntheticCueSource:
             airspeed_mps=self.config.airspeed_mps,
             load_factor=f_A[2] / G0,
             phase="synthetic",
+            position_L=np.array([self.config.airspeed_mps * t_s, 0.0, 0.0]),
         )
 
     def _integrate(self, omega_A: np.ndarray) -> None:
