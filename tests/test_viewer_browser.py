@@ -104,6 +104,22 @@ def orange_mask(image: np.ndarray) -> np.ndarray:
     return (h > ORANGE_HUE[0]) & (h < ORANGE_HUE[1]) & (s > 0.6) & (v > 0.35)
 
 
+def trail_mask(image: np.ndarray) -> np.ndarray:
+    """Pixels of the flight-path trail's saturated blue (its newer part)."""
+    hsv = rgb_to_hsv(image / 255.0)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    return (h > 0.55) & (h < 0.66) & (s > 0.6) & (v > 0.5)
+
+
+def check_trail_drawn(mask: np.ndarray, segments: np.ndarray, camera, fov_rad: float) -> None:
+    """The newer half of the trail's points, projected, have trail-blue pixels near them."""
+    newer = segments[len(segments) // 2 :, 1].astype(float)
+    near = 0
+    for u, v in project(newer, camera, fov_rad).astype(int):
+        near += bool(mask[max(v - 4, 0) : v + 5, max(u - 4, 0) : u + 5].any())
+    assert near >= 0.8 * len(newer), f"trail seen at {near} of {len(newer)} points"
+
+
 def project(points_W: np.ndarray, camera: tuple[np.ndarray, np.ndarray], fov_rad: float):
     """Pixel coordinates (u right, v down) of world points seen by a pinhole camera at
     `camera = (position, look_at)` with z up and vertical field of view `fov_rad`."""
@@ -241,9 +257,11 @@ def test_replay_page_shows_the_recording(browser, robot, tmp_path):
         check_robot_in_box(mask_a, box_a)
         viewer.seek(1.5)
         time.sleep(1.0)
-        mask_b = orange_mask(page.shot((SHOTS or tmp_path) / "viewer_replay.png"))
+        shot = page.shot((SHOTS or tmp_path) / "viewer_replay.png")
+        mask_b = orange_mask(shot)
         check_robot_in_box(mask_b, robot_box(robot, q0 + MOVE, camera, fov))
         assert (mask_a ^ mask_b).sum() > 0.3 * (mask_a | mask_b).sum()
+        check_trail_drawn(trail_mask(shot), viewer.core.trail.segments(), camera, fov)
         assert page.errors == [], page.errors
     finally:
         if page is not None:

@@ -58,3 +58,10 @@ def test_status_names_phase_and_planner_status():
     for expected in ("tick 7", "`roll`", "safe_stop", "dropped messages: 3"):
         assert expected in text, f"{expected!r} missing from {text!r}"
     assert status_text(None, None, None) == "waiting for the run…"
+
+
+def test_status_names_the_figure_and_its_phase():
+    robot = load_robot()
+    cue, _, command, state = messages_at(robot, robot.q_home, tick=7)
+    text = status_text(replace(cue, phase="loop: pull"), command, state)
+    assert "**loop** · phase `pull`" in text, text

@@ -12,6 +12,10 @@ import viser
 
 from app.robot import load_robot
 from app.viewer.scene import (
+    TRAIL_SAMPLES,
+    TRAIL_SCALE,
+    TRAIL_SECONDS,
+    FlightPathTrail,
     Ghost,
     RobotLinks,
     box_mesh,
@@ -104,3 +108,33 @@ def test_ghost_at_the_head_pose_covers_the_cell(robot, server):
     for geom, handle in ghost.parts.items():
         np.testing.assert_allclose(p_WH + R_WH @ handle.position, links.data.geom_xpos[geom],
                                    atol=1e-6)  # fmt: skip
+
+
+def test_trail_ends_at_the_model_and_shows_the_path_scaled(server):
+    anchor = (-2.5, -1.5, 3.2)
+    trail = FlightPathTrail(server.scene, position=anchor)
+    period = TRAIL_SECONDS / TRAIL_SAMPLES
+    for k in range(30):  # 30 samples of a climb to the north-west, one per period (and between)
+        t = k * period
+        trail.update(t, (100.0 * k, 50.0 * k, 20.0 * k))
+        trail.update(t + 0.4 * period, (1e6, 1e6, 1e6))  # between samples: not kept
+    segments = trail.segments()
+    assert segments.shape == (TRAIL_SAMPLES - 1, 2, 3)
+    np.testing.assert_allclose(segments[-1, 1], anchor, atol=1e-5)
+    oldest = np.asarray(anchor) + TRAIL_SCALE * np.array([-2900.0, -1450.0, -580.0])
+    np.testing.assert_allclose(segments[0, 0], oldest, atol=1e-4)
+    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    assert np.count_nonzero(lengths > 1e-6) == 29, "29 segments between 30 points"
+    np.testing.assert_allclose(trail.handle.points, segments)
+    trail.clear()
+    trail.update(100.0, (5.0, 5.0, 5.0))
+    assert np.abs(trail.segments() - np.asarray(anchor)).max() < 1e-5, "cleared"
+
+
+def test_trail_keeps_only_the_last_seconds(server):
+    trail = FlightPathTrail(server.scene)
+    period = TRAIL_SECONDS / TRAIL_SAMPLES
+    for k in range(3 * TRAIL_SAMPLES):
+        trail.update(k * period, (float(k), 0.0, 0.0))
+    span = trail.segments()[-1, 1, 0] - trail.segments()[0, 0, 0]
+    assert span == pytest.approx((TRAIL_SAMPLES - 1) * TRAIL_SCALE, rel=1e-4)

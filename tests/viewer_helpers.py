@@ -31,6 +31,16 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+LOOP_RADIUS_M = 1000.0
+LOOP_RATE_RAD_S = 2.0
+
+
+def loop_position(t_s: float) -> tuple[float, float, float]:
+    """A point of a loop flown north (radius LOOP_RADIUS_M, LOOP_RATE_RAD_S round it), m in L."""
+    a = LOOP_RATE_RAD_S * t_s
+    return (LOOP_RADIUS_M * math.sin(a), 0.0, LOOP_RADIUS_M * (1.0 - math.cos(a)))
+
+
 def messages_at(robot, q, tick: int, dt_s: float = 0.004, bank_rad: float = 0.0,
                 status: PlannerStatus = PlannerStatus.TRACKING) -> list[Header]:  # fmt: skip
     """Cue, reference, command and plant state of one tick with the robot at `q`."""
@@ -53,6 +63,7 @@ def messages_at(robot, q, tick: int, dt_s: float = 0.004, bank_rad: float = 0.0,
             airspeed_mps=120.0,
             load_factor=1.0,
             phase="roll",
+            position_L=loop_position(tick * dt_s),
         ),  # fmt: skip
         Reference(
             **head,

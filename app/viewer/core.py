@@ -18,7 +18,14 @@ import viser
 
 from app.messages import Command, Cue, Header, PlantState, Reference
 from app.viewer.panels import Panels, status_text
-from app.viewer.scene import AircraftAttitude, Floor, Ghost, RobotLinks, rotation
+from app.viewer.scene import (
+    AircraftAttitude,
+    FlightPathTrail,
+    Floor,
+    Ghost,
+    RobotLinks,
+    rotation,
+)
 
 DRAW_RATE_HZ = 30.0
 PLOT_EVERY = 3
@@ -49,6 +56,7 @@ class ViewerCore:
         self.floor = Floor(scene, float(limits.q_min[0]), float(limits.q_max[0]))
         self.links = RobotLinks(scene, robot.mj_model, list(robot.joint_names))
         self.aircraft = AircraftAttitude(scene)
+        self.trail = FlightPathTrail(scene)
         self.links.update(np.asarray(robot.q_home, float))
         self.ghost = Ghost(scene, self.links, int(robot.head_site_id))
 
@@ -80,6 +88,7 @@ class ViewerCore:
             self.latest[cls] = None
             self._drawn[cls] = None
         self.panels.clear()
+        self.trail.clear()
 
     def _fresh(self, cls: type) -> Header | None:
         msg = self.latest[cls]
@@ -101,6 +110,7 @@ class ViewerCore:
                 self.ghost.update(ref.p_WH, ref.q_WH)
             if cue is not None:
                 self.aircraft.update(cue.q_LA)
+                self.trail.update(cue.t_s, cue.position_L)
             self.panels.show_status(
                 status_text(
                     self.latest[Cue],

@@ -7,8 +7,9 @@ Plots (a rolling window of `History.capacity` samples, one sample per drawn fram
 - each joint's position, speed and torque as a share of its limit, %: position
   `200 (q − q_mid) / (q_max − q_min)` (±100 % at the stops), speed `100 q̇ / q̇_max`, torque
   `100 τ / τ_max`.
-Status: time and tick, maneuver phase, planner status (`tracking` / `braking` / `safe_stop`),
-load factor, attitude (roll, pitch, yaw in degrees), dropped messages.
+Status: time and tick, the figure being flown and its phase (the cue's "<figure>: <segment>"),
+planner status (`tracking` / `braking` / `safe_stop`), load factor, attitude (roll, pitch, yaw in
+degrees), dropped messages.
 """
 
 from __future__ import annotations
@@ -155,7 +156,9 @@ def status_text(cue: Cue | None, command: Command | None, state: PlantState | No
         lines.append(f"**t** {state.t_s:8.3f} s · tick {state.tick}")
     if cue is not None:
         roll, pitch, yaw = (math.degrees(a) for a in cue.euler_rad)
-        lines.append(f"**phase** `{cue.phase}` · n = {cue.load_factor:+.2f} g")
+        figure, _, phase = cue.phase.rpartition(": ")
+        shown = f"**{figure}** · phase `{phase}`" if figure else f"**phase** `{phase}`"
+        lines.append(f"{shown} · n = {cue.load_factor:+.2f} g")
         lines.append(f"roll {roll:+6.1f}° · pitch {pitch:+6.1f}° · yaw {yaw:+6.1f}°")
         lines.append(f"alt {cue.altitude_m:7.0f} m · {cue.airspeed_mps:5.1f} m/s")
     if command is not None:

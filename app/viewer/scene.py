@@ -1,5 +1,5 @@
 """The 3D scene of the viewer: floor and rail, the robot's links, the cell and pilot, the ghost of
-the reference head pose, and the aircraft's attitude.
+the reference head pose, and the aircraft's attitude and flight-path trail.
 
 Every piece is a small class that adds its nodes to a `viser.SceneApi` once and then only moves
 them (`update`), so a frame sends a handful of poses, never geometry.
@@ -28,6 +28,14 @@ SPHERE_RINGS = 8
 """Latitude rings of a sphere or capsule cap."""
 AIRCRAFT_POSITION_M = (-2.5, -1.5, 3.2)
 """Where in the hall the aircraft attitude model floats (beside the rail), m."""
+TRAIL_SCALE = 1e-3
+"""Flight-path trail: m in the hall per m flown (a 2 km loop is 2 m tall)."""
+TRAIL_SECONDS = 40.0
+"""Flight-path trail: how far back it reaches, s of flight (a loop takes about 38 s)."""
+TRAIL_SAMPLES = 200
+"""Flight-path trail: points kept (one every TRAIL_SECONDS / TRAIL_SAMPLES of flight)."""
+TRAIL_COLOR_NEW = (30, 110, 230)
+TRAIL_COLOR_OLD = (200, 220, 245)
 GHOST_COLOR = (60, 220, 120)
 GHOST_OPACITY = 0.35
 
@@ -272,6 +280,55 @@ class AircraftAttitude:
 
     def update(self, q_LA) -> None:
         self.frame.wxyz = q_LA
+
+
+class FlightPathTrail:
+    """The aircraft's flight path over the last `TRAIL_SECONDS`, scaled by `TRAIL_SCALE` and drawn
+    behind the attitude model (L drawn with W's axes, like the model), so the figure being flown
+    can be seen: a line from the oldest point (pale) to the aircraft (blue).
+
+    `update(t_s, position_L)` takes the cue's time (s) and position (m, L); it keeps one point
+    every TRAIL_SECONDS / TRAIL_SAMPLES of flight and moves the line so that its newest point is
+    at the model. Unfilled points sit at the newest one (zero-length segments)."""
+
+    def __init__(self, scene: viser.SceneApi, position=AIRCRAFT_POSITION_M,
+                 scale: float = TRAIL_SCALE):  # fmt: skip
+        self.anchor, self.scale = np.asarray(position, float), scale
+        self.period_s = TRAIL_SECONDS / TRAIL_SAMPLES
+        self.points_L = np.zeros((TRAIL_SAMPLES, 3))
+        """Ring buffer of positions in L, m."""
+        self.count = 0
+        self.last_slot = -1
+        """Index of the newest point kept, round(t / period)."""
+        age = np.linspace(1.0, 0.0, TRAIL_SAMPLES - 1)[:, None, None]  # oldest segment first
+        colors = age * np.array(TRAIL_COLOR_OLD) + (1 - age) * np.array(TRAIL_COLOR_NEW)
+        self.handle = scene.add_line_segments(
+            "/aircraft_trail", np.zeros((TRAIL_SAMPLES - 1, 2, 3), np.float32),
+            np.repeat(colors, 2, axis=1).astype(np.uint8), thickness=0.02,
+        )  # fmt: skip
+
+    def clear(self) -> None:
+        self.count, self.last_slot = 0, -1
+
+    def update(self, t_s: float, position_L) -> None:
+        slot = round(t_s / self.period_s)
+        if slot <= self.last_slot:
+            return
+        self.last_slot = slot
+        self.points_L[self.count % TRAIL_SAMPLES] = position_L
+        self.count += 1
+        self.handle.points = self.segments()
+
+    def segments(self) -> np.ndarray:
+        """The trail's segments in W, oldest first (TRAIL_SAMPLES - 1, 2, 3), float32."""
+        n = min(self.count, TRAIL_SAMPLES)
+        order = np.arange(self.count - n, self.count) % TRAIL_SAMPLES
+        kept = self.points_L[order]
+        path = np.empty((TRAIL_SAMPLES, 3))
+        path[: TRAIL_SAMPLES - n] = kept[0]
+        path[TRAIL_SAMPLES - n :] = kept
+        path = self.anchor + self.scale * (path - kept[-1])
+        return np.stack([path[:-1], path[1:]], axis=1).astype(np.float32)
 
 
 def rotation(q_wxyz) -> np.ndarray:
