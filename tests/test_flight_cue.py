@@ -59,3 +59,20 @@ def test_right_bank_tips_a_y_axis_up():
 def test_euler_round_trip(roll, pitch, yaw):
     back = euler_from_quaternion_la(quaternion_la(roll, pitch, yaw))
     assert np.allclose(back, [roll, pitch, yaw], atol=1e-9)
+
+
+def test_position_follows_the_velocity_in_local_level():
+    """position_L (from latitude, longitude, altitude) against the integrated velocity, over
+    20 s heading north-east: within 1 cm of 4 km, x north, y west, z up."""
+    source = JSBSimCueSource(
+        load(REPO / "scenarios/roll.toml", ["duration_s=20", "aircraft.initial.heading_deg=45"])
+    )
+    integrated, v_prev = np.zeros(3), np.array(source.model.state.v_ned_mps)
+    for _ in range(5000):
+        cue = source.step()
+        v = np.array(source.model.state.v_ned_mps)
+        integrated += 0.5 * (v_prev + v) * 0.004
+        v_prev = v
+    expected_L = integrated * [1.0, -1.0, -1.0]
+    assert np.abs(cue.position_L - expected_L).max() < 0.01, (cue.position_L, expected_L)
+    assert cue.position_L[0] > 2000.0 and cue.position_L[1] < -2000.0, "north-east: +x, -y"
