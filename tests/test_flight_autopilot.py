@@ -1,15 +1,16 @@
 """Maneuver autopilot: segment sequencing and end conditions, on the real JSBSim."""
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from app.flight.config import Segment
+from app.flight.config import AircraftFile, Segment
 from app.flight.core import JSBSimCueSource
 from app.flight.horizon import wrap
-from app.scenario import REPO, load
+from app.scenario import AIRCRAFT_DIR, REPO, load
 
 
 def test_wrap():
@@ -52,3 +53,26 @@ def test_last_segment_is_held_past_its_duration():
 def test_bank_reached_needs_a_banking_kind():
     with pytest.raises(ValidationError, match="bank_reached"):
         Segment(name="x", kind="load_factor", duration_s=1.0, until="bank_reached")
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"kind": "line", "until": "done"}, "needs kind 'pull', 'roll' or 'barrel_roll'"),
+        ({"kind": "pull", "load_factor": 1.0}, "a pull needs more than 1 g"),
+        ({"kind": "barrel_roll", "load_factor": 2.0}, "needs >= 2.5 g"),
+        ({"kind": "barrel_roll", "load_factor": 4.0, "roll_deg": 270.0}, "whole turns"),
+        ({"kind": "level", "until": "airspeed_above"}, "needs airspeed_kt"),
+        ({"kind": "roll", "points": 0}, "greater than or equal to 1"),
+    ],
+)
+def test_figure_segments_refuse_what_cannot_be_flown(fields: dict, message: str):
+    with pytest.raises(ValidationError, match=message):
+        Segment(name="x", duration_s=1.0, **fields)
+
+
+def test_roll_shares_must_leave_aileron_to_spare():
+    data = tomllib.loads((AIRCRAFT_DIR / "t38.toml").read_text())
+    data["roll_rate_share"], data["roll_accel_share"] = 0.8, 0.3
+    with pytest.raises(ValidationError, match="must stay below 1"):
+        AircraftFile.model_validate(data)

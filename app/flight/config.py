@@ -126,26 +126,32 @@ class Segment(Config):
             raise ValueError(f"needs kind 'pull', 'roll' or 'barrel_roll', not {kind!r}")
         return until
 
-    @model_validator(mode="after")
-    def _figure_fields_fit(self) -> Segment:
-        if self.until.startswith("airspeed") and self.airspeed_kt is None:
-            raise ValueError(f"segment {self.name!r}: until = {self.until!r} needs airspeed_kt")
-        if self.kind == "pull" and self.load_factor <= 1.0:
+    @field_validator("load_factor")
+    @classmethod
+    def _load_factor_fits_kind(cls, load_factor: float, info: ValidationInfo) -> float:
+        kind = info.data.get("kind")
+        if kind == "pull" and load_factor <= 1.0:
+            raise ValueError("a pull needs more than 1 g")
+        if kind == "barrel_roll" and load_factor < BARREL_ROLL_MIN_G:
             raise ValueError(
-                f"segment {self.name!r}: load_factor = {self.load_factor:g}: a pull needs > 1 g"
+                f"a barrel roll needs >= {BARREL_ROLL_MIN_G:g} g to stay positive over the top"
             )
-        if self.kind == "barrel_roll":
-            if self.load_factor < BARREL_ROLL_MIN_G:
-                raise ValueError(
-                    f"segment {self.name!r}: load_factor = {self.load_factor:g}: a barrel roll "
-                    f"needs >= {BARREL_ROLL_MIN_G:g} g to stay positive over the top"
-                )
-            if self.roll_deg == 0.0 or self.roll_deg % 360.0:
-                raise ValueError(
-                    f"segment {self.name!r}: roll_deg = {self.roll_deg:g}: a barrel roll turns "
-                    "through whole turns (±360, ±720, ±1080)"
-                )
-        return self
+        return load_factor
+
+    @field_validator("roll_deg")
+    @classmethod
+    def _roll_fits_kind(cls, roll_deg: float, info: ValidationInfo) -> float:
+        if info.data.get("kind") == "barrel_roll" and (roll_deg == 0.0 or roll_deg % 360.0):
+            raise ValueError("a barrel roll turns through whole turns (±360, ±720, ±1080)")
+        return roll_deg
+
+    @field_validator("airspeed_kt")
+    @classmethod
+    def _airspeed_for_condition(cls, airspeed_kt: float | None, info: ValidationInfo):
+        until = info.data.get("until", "")
+        if airspeed_kt is None and until.startswith("airspeed"):
+            raise ValueError(f"until = {until!r} needs airspeed_kt")
+        return airspeed_kt
 
 
 BARREL_ROLL_MIN_G = 2.5
@@ -241,8 +247,9 @@ class AircraftFile(Config):
     adds its aileron to the rest of the rolling moment)."""
     roll_damping_clp: float = Field(lt=0.0)
     """Roll damping derivative C_lp of the JSBSim model, per unit p·b/(2V)."""
-    roll_control_clda: float = Field(gt=0.0)
-    """Roll moment coefficient per unit aileron command of the JSBSim model (both ailerons)."""
+    roll_control_clda: tuple[Annotated[float, Field(gt=0.0)], Annotated[float, Field(gt=0.0)]]
+    """Roll moment coefficient per unit aileron command of the JSBSim model (both ailerons),
+    rolling right (command > 0) and left (< 0)."""
     roll_rate_share: float = Field(gt=0.0, lt=1.0)
     """Share of full aileron a figure roll's reference rate may use (its steady roll rate)."""
     roll_accel_share: float = Field(gt=0.0, lt=1.0)

@@ -2,8 +2,10 @@
 reference may ask for.
 
 The model's rolling moment, the ailerons' part C_lδa δ_a q̄ S b (T38.xml: C_lδa per aileron
-command; inertia, wing area and span from JSBSim) and the rest L_0 as JSBSim computed it last
-step (roll damping, dihedral with sideslip, rudder; the cross-inertia terms left out),
+command, one value rolling right and one left; inertia, wing area and span from JSBSim) and the
+rest L_0 as JSBSim computed it last step (roll damping, dihedral with sideslip, rudder; the
+cross-inertia terms left out; T38.xml's aileron gain, 1 up to Mach 0.6 and 0.9 at Mach 0.8, is
+not modelled),
 
     I_xx ṗ = q̄ S b C_lδa δ_a + L_0,
 
@@ -43,7 +45,10 @@ class RollModel:
     """The roll law and roll limits of `aircraft` (coefficients, gains) on `airframe`."""
 
     def __init__(self, aircraft: AircraftFile, airframe: Airframe):
-        self.clp, self.clda = aircraft.roll_damping_clp, aircraft.roll_control_clda
+        self.clp = aircraft.roll_damping_clp
+        self.clda_right, self.clda_left = aircraft.roll_control_clda
+        self.clda = min(aircraft.roll_control_clda)
+        """The weaker direction's C_lδa, for the limits of a reference."""
         self.rate_share, self.accel_share = aircraft.roll_rate_share, aircraft.roll_accel_share
         self.kp, self.kd = aircraft.autopilot.roll_attitude_kp, aircraft.autopilot.roll_attitude_kd
         self.ixx = airframe.roll_inertia_kg_m2
@@ -56,7 +61,8 @@ class RollModel:
         p = state.pqr_frd[0]
         accel = aim.accel_rad_s2 + self.kd * (aim.rate_rad_s - p) + self.kp * aim.error_rad
         moment = self.ixx * accel - state.roll_moment_unaided_nm
-        aileron = moment / (max(state.qbar_pa, _QBAR_MIN_PA) * self.sb * self.clda)
+        clda = self.clda_right if moment > 0.0 else self.clda_left
+        aileron = moment / (max(state.qbar_pa, _QBAR_MIN_PA) * self.sb * clda)
         return max(-1.0, min(1.0, aileron))
 
     def accel_max(self, state: FlightState) -> float:
