@@ -21,7 +21,7 @@ from conftest import read_metrics
 from app.flight.config import load_aircraft
 from app.flight.core import JSBSimCueSource
 from app.flight.model import KT
-from app.scenario import AIRCRAFT_DIR, load
+from app.scenario import AIRCRAFT_DIR, load, validate
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 ENTRIES = {"file": (1.0, None), "slow": (0.85, 137.0), "fast": (1.15, 290.0)}
@@ -242,6 +242,64 @@ def test_figure_end_to_end_within_limits(headless_run, name: str) -> None:
         assert metrics["limit_violations"][side] == dict.fromkeys(
             ("position", "velocity", "acceleration", "torque"), 0
         ), (side, metrics["limit_violations"])
+
+
+def test_vertical_line_held_to_a_speed() -> None:
+    """Pull to the vertical, hold the up-line until the airspeed has fallen to 200 kt, pull over
+    the top to inverted: straight up for seconds (where Euler roll and heading are singular)
+    without a roll, and the line ends at its speed."""
+    line = {"figure": "up-line", "throttle": 1.0}
+    data = {
+        "name": "up_line",
+        "duration_s": 40.0,
+        "aircraft": {"initial": {"altitude_ft": 10000.0, "airspeed_kt": 450.0}},
+        "segments": [
+            {"name": "level", "kind": "level", "duration_s": 2.0},
+            {
+                **line,
+                "name": "pull up",
+                "kind": "pull",
+                "angle_deg": 90.0,
+                "load_factor": 5.0,
+                "until": "done",
+                "duration_s": 15.0,
+            },
+            {
+                **line,
+                "name": "vertical",
+                "kind": "line",
+                "until": "airspeed_below",
+                "airspeed_kt": 200.0,
+                "duration_s": 20.0,
+            },
+            {
+                **line,
+                "name": "over the top",
+                "kind": "pull",
+                "angle_deg": 90.0,
+                "load_factor": 4.0,
+                "until": "done",
+                "duration_s": 15.0,
+            },
+            {"name": "level", "kind": "level", "duration_s": 5.0},
+        ],
+    }
+    scenario = validate(data)
+    source = JSBSimCueSource(scenario)
+    cues = [source.step() for _ in range(scenario.steps)]
+    phase = np.array([c.phase for c in cues])
+    up = np.flatnonzero(phase == "up-line: vertical")
+    assert len(up) * scenario.sample_time_s > 3.0, "seconds on the line"
+    pitch = np.degrees([cues[i].euler_rad[1] for i in up])
+    assert pitch.min() > 80.0, f"nose down to {pitch.min():.0f}° on the vertical line"
+    roll = np.degrees(sum(cues[i].omega_A[0] for i in up) * scenario.sample_time_s)
+    assert abs(roll) < 5.0, f"rolled {roll:.0f}° on the line"
+    over = np.flatnonzero(phase == "up-line: over the top")
+    start = cues[over[0]]
+    eas = equivalent_airspeed_kt(np.array([start.airspeed_mps]), np.array([start.altitude_m]))[0]
+    assert abs(eas - 200.0) < 10.0, f"left the line at {eas:.0f} kt EAS"
+    bank = np.degrees(cues[over[-1]].euler_rad[0])
+    assert abs(bank) > 165.0, f"bank {bank:.0f}° after the pull over the top: not inverted"
 
 
 def test_five_g_pull_loops_without_rolling() -> None:

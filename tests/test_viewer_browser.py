@@ -112,8 +112,11 @@ def trail_mask(image: np.ndarray) -> np.ndarray:
 
 
 def check_trail_drawn(mask: np.ndarray, segments: np.ndarray, camera, fov_rad: float) -> None:
-    """The newer half of the trail's points, projected, have trail-blue pixels near them."""
-    newer = segments[len(segments) // 2 :, 1].astype(float)
+    """The drawn segments of the trail (not the collapsed ones), the newer half, have
+    trail-blue pixels near their projected midpoints."""
+    drawn = segments[np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1) > 1e-6]
+    newer = drawn[len(drawn) // 2 :].mean(axis=1).astype(float)
+    assert len(newer) >= 2, f"{len(drawn)} segments drawn"
     near = 0
     for u, v in project(newer, camera, fov_rad).astype(int):
         near += bool(mask[max(v - 4, 0) : v + 5, max(u - 4, 0) : u + 5].any())

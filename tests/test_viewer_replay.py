@@ -9,11 +9,12 @@ import time
 import numpy as np
 import pytest
 from msgspec.structs import replace
-from viewer_helpers import messages_at, write_recording
+from viewer_helpers import loop_position, messages_at, write_recording
 
 from app.messages import Cue, PlantState
 from app.robot import load_robot
 from app.viewer.replay import Recording, ReplayViewer
+from app.viewer.scene import TRAIL_SAMPLES
 
 DT_S = 0.04
 
@@ -68,5 +69,30 @@ def test_replay_plays_seeks_and_stops_at_the_end(recording_path, robot):
         assert viewer.core.frames > 10, "the draw loop runs at its own rate"
         viewer.toggle()  # play again from 0.5 s
         assert viewer.playing and viewer.play_button.label == "Pause"
+    finally:
+        viewer.close()
+
+
+def test_replay_trail_shows_the_recorded_path_after_a_seek(recording_path, robot):
+    """The trail holds the recorded cues up to the replay time, one per trail period, not only
+    the frames drawn: after a jump to 1.6 s it holds the path from 0 to (within a period) 1.6 s."""
+    viewer = ReplayViewer(recording_path, port=0, robot=robot)
+    try:
+        viewer.toggle()  # pause
+        viewer.seek(1.6)
+        time.sleep(0.2)
+        trail = viewer.core.trail
+        order = np.arange(trail.count) % TRAIL_SAMPLES
+        points = trail.points_L[order]
+        recorded = {round(k * DT_S, 6): loop_position(k * DT_S) for k in range(51)}
+        times = []
+        for point in points:
+            t = [t for t, p in recorded.items() if np.allclose(p, point, atol=1e-6)]
+            assert t, f"{point} is no recorded position"
+            times.append(t[0])
+        assert 1.6 - trail.period_s < times[-1] <= 1.6 and times[0] == pytest.approx(0.0)
+        spacing = np.diff(times)
+        assert spacing.min() >= trail.period_s - DT_S - 1e-9, spacing
+        assert spacing.max() <= trail.period_s + DT_S + 1e-9, spacing
     finally:
         viewer.close()

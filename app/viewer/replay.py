@@ -5,8 +5,10 @@ The recording (written by the recorder, DESIGN.md "Command line and outputs"): o
 topic, channel topic = the topic string (`plant/state`), JSON messages (`messages.to_json`) with
 a JSON Schema, log time = `t_s` in ns. Every message is read once into per-topic lists sorted by
 time; the draw thread advances the replay clock by `speed ×` the wall time since the last frame,
-hands the core the newest message of each topic at that time, and draws. Malformed messages are
-dropped and counted (`Recording.dropped`).
+hands the core the newest message of each topic at that time, and draws; the flight-path trail
+is fed every recorded cue up to that time (after a seek, those of the trail's last seconds), so it
+shows the path flown, not the frames drawn. Malformed messages are dropped and counted
+(`Recording.dropped`).
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ from pathlib import Path
 import viser
 
 from app.bus.recording import find_recording, read_recording
-from app.messages import Control, Header, ServiceStats
+from app.messages import Control, Cue, Header, ServiceStats
 from app.viewer.core import DrawLoop, ViewerCore
+from app.viewer.scene import TRAIL_SECONDS
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
 
@@ -46,6 +49,13 @@ class Recording:
 
     def _count_invalid(self, _reason: str) -> None:
         self.dropped += 1
+
+    def between(self, cls: type, t0_s: float, t1_s: float) -> list[Header]:
+        """The messages of type `cls` logged after `t0_s` and at or before `t1_s` (s)."""
+        times = self.times_ns.get(cls, [])
+        lo = bisect.bisect_right(times, round(t0_s * 1e9))
+        hi = bisect.bisect_right(times, round(t1_s * 1e9))
+        return self.messages[cls][lo:hi] if hi > lo else []
 
     def at(self, t_s: float) -> list[Header]:
         """The newest message of each type logged at or before `t_s` (s)."""
@@ -85,6 +95,10 @@ class ReplayViewer:
         self.play_button.on_click(lambda _: self.toggle())
         self.speed_menu.on_update(lambda _: setattr(self, "speed", float(self.speed_menu.value)))
         self._last_wall = time.monotonic()
+        self._trail_s = rec.start_s - TRAIL_SECONDS
+        """Time up to which the flight-path trail has been fed every recorded cue, s."""
+        self._refill_trail = False
+        """Set by a seek: the draw thread refills the trail from the recording."""
         self.loop = DrawLoop(self._step)
         print(f"viewer: {self.url} (replay of {rec.path})", flush=True)
 
@@ -101,6 +115,7 @@ class ReplayViewer:
         if t_s < self.t_s:
             self.core.reset()
         self.t_s = t_s
+        self._refill_trail = True
         self._show_time()
 
     def _show_time(self) -> None:
@@ -120,9 +135,20 @@ class ReplayViewer:
                 self.play_button.label = "Play"
             self._show_time()
         self._last_wall = now
+        self._feed_trail(self.t_s)
         for msg in self.recording.at(self.t_s):
             self.core.receive(msg)
         self.core.draw()
+
+    def _feed_trail(self, t_s: float) -> None:
+        """Every recorded cue up to `t_s` into the trail (after a seek: of its last seconds)."""
+        if self._refill_trail:
+            self._refill_trail = False
+            self.core.trail.clear()
+            self._trail_s = t_s - TRAIL_SECONDS
+        for cue in self.recording.between(Cue, self._trail_s, t_s):
+            self.core.trail.update(cue.t_s, cue.position_L)  # type: ignore[attr-defined]
+        self._trail_s = t_s
 
     def close(self) -> None:
         self.loop.close()

@@ -17,6 +17,8 @@ level aircraft heading north points along +x of the hall.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import viser
@@ -299,7 +301,7 @@ class FlightPathTrail:
         """Ring buffer of positions in L, m."""
         self.count = 0
         self.last_slot = -1
-        """Index of the newest point kept, round(t / period)."""
+        """Index of the newest point kept: the trail period it falls in (from t = 0)."""
         age = np.linspace(1.0, 0.0, TRAIL_SAMPLES - 1)[:, None, None]  # oldest segment first
         colors = age * np.array(TRAIL_COLOR_OLD) + (1 - age) * np.array(TRAIL_COLOR_NEW)
         self.handle = scene.add_line_segments(
@@ -311,7 +313,7 @@ class FlightPathTrail:
         self.count, self.last_slot = 0, -1
 
     def update(self, t_s: float, position_L) -> None:
-        slot = round(t_s / self.period_s)
+        slot = math.floor(t_s / self.period_s + 1e-6)
         if slot <= self.last_slot:
             return
         self.last_slot = slot
