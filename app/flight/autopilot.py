@@ -1,11 +1,11 @@
 """The maneuver autopilot: scenario segments → elevator, aileron, rudder, throttle.
 
 Each segment is flown by an element that turns the flight state into a load-factor target n_t
-(g) and a roll-rate command p_c (rad/s): the horizon kinds (level, bank, inverted, load_factor,
-pitch; app/flight/horizon.py) or the figure kinds (pull, line, roll, barrel_roll;
-app/flight/figures.py). No law reads an Euler angle: the attitude is JSBSim's direction-cosine
-matrix. Under the elements, the same inner loops for every kind (gains in aircraft/<model>.toml,
-all angles in rad):
+(g) and a roll command: a roll-rate command p_c (rad/s) from the horizon kinds (level, bank,
+inverted, load_factor, pitch; app/flight/horizon.py), a roll aim from the figure kinds (pull,
+line, roll, barrel_roll; app/flight/figures.py). No law reads an Euler angle: the attitude is
+JSBSim's direction-cosine matrix. Under the elements, the inner loops (gains in
+aircraft/<model>.toml, all angles in rad):
 
 - Pitch: n_t clipped to the aircraft's load-factor limits and, once the angle of attack where
   it is heading, α' = α + τ_α α̇, passes half the limit α_max, to n α_max/α' (the lift is about
@@ -13,8 +13,10 @@ all angles in rad):
   tracked by a PI on the measured n_z with pitch-rate damping, nose down beyond the limit:
   δ_e = -(k_p e_n + k_i ∫e_n) + k_q q + k_α max(α' - α_max, 0),  e_n = n_c - n_z
   (the integral holds while the elevator is at its stop).
-- Roll: δ_a = k_p (p_c - p) + k_i ∫(p_c - p).
-- Yaw: δ_r = -k_β β (sideslip to rudder; JSBSim rudder > 0 yaws left).
+- Roll: δ_a = k_p (p_c - p) + k_i ∫(p_c - p) for a roll-rate command; a roll aim goes through
+  the inversion of the model's rolling moment (app/flight/roll.py).
+- Yaw: δ_r = -k_β β (sideslip to rudder; JSBSim rudder > 0 yaws left), plus top rudder where a
+  figure holds a line still: k_top times the weight's part across the wings.
 - Throttle: the segment's `throttle`, else trim + k_V (V_c,ref - V_c) on the segment's calibrated
   `airspeed_kt`, else trim + k_V (V_trim - V) on the trim true airspeed; in [0, 1].
 
@@ -36,7 +38,6 @@ from app.flight.model import KT, Airframe, Controls, FlightState
 from app.flight.roll import RollAim, RollModel
 
 ALPHA_LIMIT_ONSET = 0.5
-
 """The angle-of-attack limit acts above this fraction of α_max."""
 
 
