@@ -264,10 +264,16 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
                 f"{ic.airspeed_kt:g} kt, heading {ic.heading_deg:g}°",
             )
         )
-        t = 0.0
+        t: float | None = 0.0
         for seg in scenario.segments:
-            rows.append((f"  {t:6.1f} s", f"{seg.name} ({seg.kind}, {seg.duration_s:g} s)"))
-            t += seg.duration_s
+            at = "  then" if t is None else f"  {t:6.1f} s"
+            name = f"{seg.figure}: {seg.name}" if seg.figure else seg.name
+            if seg.until == "duration":
+                rows.append((at, f"{name} ({seg.kind}, {seg.duration_s:g} s)"))
+                t = None if t is None else t + seg.duration_s
+            else:  # ends on its condition: when the next one starts is not known ahead
+                rows.append((at, f"{name} ({seg.kind}, until {seg.until}, ≤ {seg.duration_s:g} s)"))
+                t = None
     else:
         assert scenario.synthetic is not None
         for sig in scenario.synthetic.signals:
