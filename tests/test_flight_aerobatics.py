@@ -228,7 +228,7 @@ def test_sequence_flies_five_figures(entry: str) -> None:
 
 def test_a_figure_that_is_not_flown_fails_its_check() -> None:
     """The checks can fail: a loop cut short by its longest duration is not a loop."""
-    short = fly("loop", ("segments.2.duration_s=20", "segments.2.until=duration"))
+    short = fly("loop", ("segments.2.duration_s=20", "segments.2.until=duration", "duration_s=40"))
     with pytest.raises(AssertionError, match="pitched through"):
         check_loop(short)
 
