@@ -36,7 +36,9 @@ TRAIL_SECONDS = 40.0
 """Flight-path trail: how far back it reaches, s of flight (a loop takes about 38 s)."""
 TRAIL_SAMPLES = 200
 """Flight-path trail: points kept (one every TRAIL_SECONDS / TRAIL_SAMPLES of flight)."""
-TRAIL_COLOR_NEW = (30, 110, 230)
+TRAIL_WIDTH_PX = 6.0
+"""Flight-path trail: line width on screen, px (the same near and far)."""
+TRAIL_COLOR_NEW = (0, 40, 200)
 TRAIL_COLOR_OLD = (200, 220, 245)
 GHOST_COLOR = (60, 220, 120)
 GHOST_OPACITY = 0.35
@@ -306,7 +308,8 @@ class FlightPathTrail:
         colors = age * np.array(TRAIL_COLOR_OLD) + (1 - age) * np.array(TRAIL_COLOR_NEW)
         self.handle = scene.add_line_segments(
             "/aircraft_trail", np.zeros((TRAIL_SAMPLES - 1, 2, 3), np.float32),
-            np.repeat(colors, 2, axis=1).astype(np.uint8), thickness=0.02,
+            np.repeat(colors, 2, axis=1).astype(np.uint8), thickness=TRAIL_WIDTH_PX,
+            thickness_units="screen",
         )  # fmt: skip
 
     def clear(self) -> None:
