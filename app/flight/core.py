@@ -41,6 +41,7 @@ class JSBSimCueSource:
                 ic.airspeed_kt,
                 ic.heading_deg,
                 scenario.sample_time_s,
+                tuple(aircraft.aileron_moments),
             )
         except ConfigError as err:
             raise ScenarioError(
@@ -54,6 +55,7 @@ class JSBSimCueSource:
             self.model.trim_throttle,
             self.model.trim_airspeed_mps,
             scenario.sample_time_s,
+            self.model.airframe,
         )
 
     def step(self) -> CueSample:

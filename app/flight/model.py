@@ -8,6 +8,7 @@ pilot eye point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `N
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import tempfile
@@ -19,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import ConfigError
+from app.flight.geometry import Vec
 
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
@@ -27,6 +29,16 @@ FT = 0.3048
 """m per ft."""
 KT = 1852.0 / 3600.0
 """m/s per kt."""
+PSF = 47.880259
+"""Pa per lbf/ft²."""
+SLUG_FT2 = 1.3558179
+"""kg·m² per slug·ft²."""
+LBF_FT = 1.3558179
+"""N·m per lbf·ft."""
+WGS84_A_M = 6378137.0
+"""WGS84 semi-major axis, m (JSBSim's default planet)."""
+WGS84_E2 = 6.69437999014e-3
+"""WGS84 first eccentricity squared."""
 
 
 @dataclass
@@ -50,6 +62,25 @@ class FlightState:
     load_factor: float = 1.0
     """n_z at the centre of gravity, g, positive into the seat (JSBSim accelerations/Nz)."""
     sideslip_rad: float = 0.0
+    alpha_rad: float = 0.0
+    """Angle of attack, rad."""
+    alpha_dot_rad_s: float = 0.0
+    """Its rate, rad/s."""
+    qbar_pa: float = 0.0
+    """Dynamic pressure, Pa."""
+    roll_moment_unaided_nm: float = 0.0
+    """Aerodynamic rolling moment about body x less the ailerons' part, N·m (roll damping,
+    dihedral, rudder: what the roll law must add its aileron to)."""
+    calibrated_airspeed_mps: float = 0.0
+    """Calibrated airspeed, m/s (what the pilot's airspeed indicator shows)."""
+    axes_ned: tuple[Vec, Vec, Vec] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    """The body axes x, y, z (FRD) in NED: the rows of JSBSim's attitude matrix T_l2b. The
+    control laws take the attitude from here, never from the Euler angles."""
+    v_ned_mps: Vec = (0.0, 0.0, 0.0)
+    """Velocity of the centre of gravity over the ground, NED, m/s."""
+    position_ned_m: Vec = (0.0, 0.0, 0.0)
+    """Position of the centre of gravity relative to where it started, NED, m (from geodetic
+    latitude, longitude and altitude with the WGS84 radii of curvature at the start)."""
 
 
 _READ = (
@@ -82,6 +113,16 @@ _READ = (
 
 
 @dataclass(frozen=True)
+class Airframe:
+    """What the roll law needs of the JSBSim model's airframe, SI."""
+
+    roll_inertia_kg_m2: float
+    """Moment of inertia about the body x axis (JSBSim inertia/ixx)."""
+    wing_area_m2: float
+    wing_span_m: float
+
+
+@dataclass(frozen=True)
 class Controls:
     """Pilot inputs, JSBSim normalised units: elevator < 0 pulls (nose up), aileron > 0 rolls
     right, rudder > 0 yaws left (JSBSim sign), throttle 0..1 (0.5 military, above: reheat)."""
@@ -100,6 +141,7 @@ class FlightModel:
         altitude_ft, airspeed_kt, heading_deg: trim condition (sea-level altitude, calibrated
             airspeed, true heading).
         dt_s: integration step, s.
+        aileron_moments: the model's properties of the ailerons' rolling moments (lbf·ft).
     Raises:
         ConfigError: JSBSim has no such model, or the trim did not converge.
     """
@@ -111,7 +153,9 @@ class FlightModel:
         airspeed_kt: float,
         heading_deg: float,
         dt_s: float,
+        aileron_moments: tuple[str, ...] = (),
     ) -> None:
+        self.aileron_moments = aileron_moments
         with _console_captured() as console:
             fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
             fdm.set_debug_level(0)
@@ -137,6 +181,18 @@ class FlightModel:
         self.fdm = fdm
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_airspeed_mps = fdm["velocities/vt-fps"] * FT
+        self.airframe = Airframe(
+            fdm["inertia/ixx-slugs_ft2"] * SLUG_FT2,
+            fdm["metrics/Sw-sqft"] * FT * FT,
+            fdm["metrics/bw-ft"] * FT,
+        )
+        self._propagate = fdm.get_propagate()
+        lat0 = fdm["position/lat-geod-rad"]
+        w = math.sqrt(1.0 - WGS84_E2 * math.sin(lat0) ** 2)
+        self._start = (lat0, fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT)
+        self._radii_m = (WGS84_A_M * (1.0 - WGS84_E2) / w**3, WGS84_A_M / w)
+        """Meridian and normal radii of curvature at the start, m."""
+        self._cos_lat0 = math.cos(lat0)
         self.state = FlightState()
         self._read()
 
@@ -156,7 +212,7 @@ class FlightModel:
         """JSBSim's own attitude matrix: local NED into body FRD (3, 3)."""
         with warnings.catch_warnings():  # the binding builds a numpy.matrix
             warnings.simplefilter("ignore", PendingDeprecationWarning)
-            return np.array(self.fdm.get_propagate().get_Tl2b(), dtype=float)
+            return np.array(self._propagate.get_Tl2b(), dtype=float)
 
     def _read(self) -> None:
         fdm, s = self.fdm, self.state
@@ -170,6 +226,26 @@ class FlightModel:
         s.airspeed_mps = fdm["velocities/vt-fps"] * FT
         s.load_factor = fdm["accelerations/Nz"]
         s.sideslip_rad = fdm["aero/beta-rad"]
+        s.alpha_rad = fdm["aero/alpha-rad"]
+        s.alpha_dot_rad_s = fdm["aero/alphadot-rad_sec"]
+        s.qbar_pa = fdm["aero/qbar-psf"] * PSF
+        aileron = sum(fdm[name] for name in self.aileron_moments)
+        s.roll_moment_unaided_nm = (fdm["moments/l-aero-lbsft"] - aileron) * LBF_FT
+        s.calibrated_airspeed_mps = fdm["velocities/vc-kts"] * KT
+        x, y, z = self.tl2b().tolist()
+        s.axes_ned = (tuple(x), tuple(y), tuple(z))  # type: ignore[assignment]
+        s.v_ned_mps = (
+            fdm["velocities/v-north-fps"] * FT,
+            fdm["velocities/v-east-fps"] * FT,
+            fdm["velocities/v-down-fps"] * FT,
+        )
+        lat0, lon0, h0 = self._start
+        h = s.altitude_m
+        s.position_ned_m = (
+            (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h),
+            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0,
+            h0 - h,
+        )
 
 
 @contextmanager
