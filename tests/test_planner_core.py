@@ -163,3 +163,64 @@ def test_bad_start_is_rejected():
         Planner(ROBOT, PlannerConfig(), DT, q0=LIM.q_max + 1.0)
     with pytest.raises(ConfigError, match="dt"):
         Planner(ROBOT, PlannerConfig(), 0.0)
+
+
+MPC = PlannerConfig(kind="mpc")
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(
+    start=st.tuples(*[st.floats(0.05, 0.95)] * 7).map(np.array),
+    targets=st.lists(st.tuples(*[st.floats(-0.5, 1.5)] * 7).map(np.array), min_size=1, max_size=4),
+)
+def test_limits_hold_whatever_plan_it_follows(start, targets):
+    """Hostile plans (`kind = "mpc"`): points jumping anywhere, outside the range too."""
+    q0 = LIM.q_min + start * (LIM.q_max - LIM.q_min)
+    planner = Planner(ROBOT, MPC, DT, q0=q0)
+    outputs, ticks = [], 400
+    for k in range(ticks):
+        q = LIM.q_min + targets[k * len(targets) // ticks] * (LIM.q_max - LIM.q_min)
+        outputs.append(planner.follow(q, q + 0.01 * (k % 3), q - 0.02 * (k % 5)))
+    counts = violations(outputs, ROBOT.new_pin_data(), q0)
+    assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
+
+
+def test_a_feasible_plan_is_followed_exactly():
+    planner = Planner(ROBOT, MPC, DT)
+    t = np.arange(-2, 300) * DT
+    amplitude = 0.2 * np.array([0.5, 0.2, 0.05, 0.05, 0.3, 0.3, 0.3])
+    plan = ROBOT.q_home + amplitude * (1.0 - np.cos(2 * np.pi * 0.5 * t))[:, None]
+    plan[:2] = ROBOT.q_home  # at rest before the start
+    for i in range(2, len(t)):
+        out = planner.follow(plan[i - 2], plan[i - 1], plan[i])
+        assert out.status == "tracking"
+        np.testing.assert_allclose(out.q, plan[i], atol=1e-9)
+
+
+def test_after_a_jump_the_error_decays_at_the_tracking_bandwidth():
+    from app.planner.criteria.joint_tracking import error_after
+
+    planner = Planner(ROBOT, MPC, DT)
+    target = ROBOT.q_home + 1e-4  # a small jump the limits let through unclipped
+    out = [planner.follow(target, target, target) for _ in range(100)]
+    e, _ = error_after(ROBOT.q_home - target, np.zeros(7), 100, planner.joint_tracking.gains)
+    np.testing.assert_allclose(out[-1].q - target, e, atol=1e-12)
+    gap = np.abs(np.array([o.q for o in out]) - target)
+    assert np.all(np.diff(gap, axis=0) <= 1e-15), "the error overshoots or grows"
+    assert gap[-1].max() < 0.05 * 1e-4  # 100 ticks at ω_t = 20 rad/s: e^{-8}·(1 + 8) ≈ 3e-3
+
+
+def test_brake_comes_to_rest_within_limits_and_does_not_latch():
+    planner = Planner(ROBOT, MPC, DT)
+    ramp = ROBOT.q_home + 0.25 * LIM.qdd_max * ((np.arange(-2, 200) * DT).clip(0) ** 2)[:, None]
+    for k in range(2, len(ramp)):  # get moving along a feasible ramp (half the acceleration)
+        planner.follow(ramp[k - 2], ramp[k - 1], ramp[k])
+    q = ramp[-1]
+    outputs = [planner.brake() for _ in range(400)]
+    assert all(o.status == "braking" for o in outputs)
+    assert not np.any(outputs[-1].qd), "not at rest after braking"
+    counts = violations(outputs, ROBOT.new_pin_data(), q)
+    assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
+    assert not planner.in_safe_stop and planner.safe_stop_steps == 0
+    held = outputs[-1].q
+    assert planner.follow(held, held, held).status == "tracking"

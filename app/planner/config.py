@@ -4,12 +4,21 @@ Every field is validated when the scenario is loaded; the robot-dependent checks
 vector length, posture inside the joint range) run in `Planner.__init__`.
 """
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from app.config import Config
+from app.mpc.config import MpcConfig
 
 
 class PlannerConfig(Config):
+    kind: Literal["ls", "mpc"] = "ls"
+    """'ls': the paper's chain, the washout's head reference tracked tick by tick (eqs. 27–35);
+    'mpc': a predictive planner (`[planner.mpc]`, docs/planner.md#mpc) plans the joint motion over
+    a horizon and this planner follows its plan inside every limit."""
+    mpc: MpcConfig = MpcConfig()
+    """The predictive planner's parameters (used with kind = 'mpc')."""
     kp: float = Field(8.0, ge=0.0, le=100.0)
     """Proportional gain K_P of the Cartesian PID velocity law (eq. 31), 1/s."""
     kd: float = Field(2.0, ge=0.0, le=100.0)

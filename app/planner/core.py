@@ -50,7 +50,13 @@ from app.planner.constraints import (
     SpeedLimit,
     TorqueLimit,
 )
-from app.planner.criteria import HeadTracking, NullspaceDamping, PostureTask, Regularization
+from app.planner.criteria import (
+    HeadTracking,
+    JointTracking,
+    NullspaceDamping,
+    PostureTask,
+    Regularization,
+)
 from app.planner.model_terms import ModelTerms
 from app.planner.solve import QpSolver, stack_criteria
 from app.planner.state import TickState
@@ -89,7 +95,7 @@ class Planner:
     def __init__(
         self, robot: Robot, config: PlannerConfig, dt: float, q0: np.ndarray | None = None
     ) -> None:
-        limits = _planning_limits(robot.limits, config)
+        limits = planning_limits(robot.limits, config)
         n = robot.pin_model.nv
         if not (np.isfinite(dt) and 0.0 < dt <= 0.1):
             raise ConfigError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
@@ -123,12 +129,18 @@ class Planner:
         ]
         self.torque = TorqueLimit(limits.tau_max, config.torque_margin)
         self.tracking = HeadTracking(config)
-        self.criteria = [
-            self.tracking,
-            NullspaceDamping(config.k2),
-            PostureTask(q_posture, config.k3),
-            Regularization(config.regularization, n),
-        ]
+        self.joint_tracking = JointTracking(
+            limits.qd_max, config.mpc.tracking_bandwidth_rad_s, self.dt
+        )
+        if config.kind == "mpc":  # the plan sets the whole joint motion, null space included
+            self.criteria = [self.joint_tracking, Regularization(config.regularization, n)]
+        else:
+            self.criteria = [
+                self.tracking,
+                NullspaceDamping(config.k2),
+                PostureTask(q_posture, config.k3),
+                Regularization(config.regularization, n),
+            ]
         m = sum(c.size for c in self.criteria)
         self.A, self.b = np.zeros((m, n)), np.zeros(m)
         self.G = np.zeros((self.torque.size, n))
@@ -170,6 +182,31 @@ class Planner:
         t0 = time.perf_counter()
         self._prepare()
         self.tracking.set_reference(p_WH, q_WH, v_WH, omega_WH)
+        return self._track(t0)
+
+    def follow(self, q_before: np.ndarray, q_last: np.ndarray, q_next: np.ndarray) -> PlannerOutput:
+        """One tick along a joint-space plan (`kind = "mpc"`): the plan's positions at ticks
+        i − 2, i − 1 and i (m | rad), tracked by `JointTracking` inside every limit. In
+        safe_stop this is `safe_stop_step`."""
+        if self.in_safe_stop:
+            return self.safe_stop_step()
+        t0 = time.perf_counter()
+        self._prepare()
+        self.joint_tracking.set_reference(q_before, q_last, q_next)
+        return self._track(t0)
+
+    def brake(self) -> PlannerOutput:
+        """One tick braking toward rest within every limit, as `safe_stop_step` does, but
+        without entering safe_stop (status braking): the tick of a plan that has not come."""
+        if self.in_safe_stop:
+            return self.safe_stop_step()
+        t0 = time.perf_counter()
+        self._prepare()
+        target, active = self._braking_toward_rest()
+        return self._commit(target, PlannerStatus.BRAKING, active, t0)
+
+    def _track(self, t0: float) -> PlannerOutput:
+        """Solve the tick's criteria under the limits (after `_prepare` and the reference)."""
         stack_criteria(self.criteria, self.state, self.A, self.b)
         t_assembled = time.perf_counter()
         solved = self.qp.solve(self.A, self.b, self.G, self.h_l, self.h_u, self.lower, self.upper)
@@ -191,6 +228,15 @@ class Planner:
         self.in_safe_stop = True
         self.safe_stop_steps += 1
         self._prepare()
+        target, active = self._braking_toward_rest()
+        return self._commit(target, PlannerStatus.SAFE_STOP, active, t0)
+
+    # ---------------------------------------------------------------------------- private
+
+    def _braking_toward_rest(self) -> tuple[np.ndarray, list[str]]:
+        """The step of the braking QP (module docstring, safe stop) and its active rows; the
+        braking step itself if that QP fails (counted in `infeasible_steps`). After
+        `_prepare`."""
         target = self._braking_step()
         active: list[str] = []
         if np.any(self.state.dq != 0.0):
@@ -217,9 +263,7 @@ class Planner:
                     target[rest] = 0.0
                 else:
                     self.infeasible_steps += 1
-        return self._commit(target, PlannerStatus.SAFE_STOP, active, t0)
-
-    # ---------------------------------------------------------------------------- private
+        return target, active
 
     def _prepare(self) -> None:
         """Model terms at the commanded state, box bounds and torque rows."""
@@ -297,7 +341,7 @@ def posture(robot: Robot, config: PlannerConfig) -> np.ndarray:
     if config.q_posture is None:
         return robot.q_home.copy()
     q = np.asarray(config.q_posture, dtype=float)
-    limits = _planning_limits(robot.limits, config)
+    limits = planning_limits(robot.limits, config)
     outside = [
         f"{name} = {value:g} not in {lo:g} … {hi:g}"
         for name, value, lo, hi in zip(
@@ -313,7 +357,7 @@ def posture(robot: Robot, config: PlannerConfig) -> np.ndarray:
     return q
 
 
-def _planning_limits(limits: Limits, config: PlannerConfig) -> Limits:
+def planning_limits(limits: Limits, config: PlannerConfig) -> Limits:
     """The robot's limits less the planner's reserve for the plant's tracking error."""
     keep = 1.0 - config.tracking_margin
     return dataclasses.replace(

@@ -1,0 +1,252 @@
+"""The MPC core: every update period, one plan of the joint motion over the horizon. No I/O.
+
+Timing (docs/planner.md#mpc), with P = `update_ticks`: plan i starts at tick `s_i = i·P` and is
+what the per-tick planner follows over the ticks `(i·P, (i+1)·P]`. Plans 0 and 1 are made
+before the run, from rest; plan i ≥ 2 is made when the planner's command of tick `(i−1)·P`
+has been observed, so the solve has one update period before its plan is due.
+
+One update (`update`), for plan i:
+
+1. Prediction: the planner follows plan i−1 over the ticks before `s_i`; its tracking error at
+   the update tick (command − plan) decays by the tracking law's own recursion
+   (app/planner/criteria/joint_tracking.py), which gives the joint state at `s_i`. The
+   perception state ξ, propagated tick by tick from the observed commands (`observe`), is carried
+   on along plan i−1's predicted cue to `s_i`.
+2. Linearisation about plan i−1 shifted to the new nodes (after its end: at rest at its last
+   node): per step, the head cue and its Jacobians at the step's midpoint (app/mpc/head_cue.py),
+   mapped onto the step's start node and acceleration; `M` and `τ_aux` for the torque rows.
+3. The aircraft cue per step (the preview's mean over the step's ticks) and the QP
+   (app/mpc/horizon_qp.py).
+4. On success, the plan; on failure (any PIQP status but SOLVED) plan i−1 again, if it reaches
+   to the end of plan i's period (a shifted plan), else the empty plan (the planner brakes).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from app.mpc.head_cue import HeadCue
+from app.mpc.horizon_qp import HorizonQp, Linearisation, QpLimits
+from app.mpc.plan import Plan
+from app.mpc.preview import Preview
+from app.planner.config import PlannerConfig
+from app.planner.core import planning_limits, posture
+from app.planner.criteria.joint_tracking import error_after, tracking_gains
+
+if TYPE_CHECKING:
+    from app.robot import Robot
+
+
+class Mpc:
+    """Args:
+    robot: the robot model.
+    config: the planner's parameters (`config.mpc` for the MPC's own).
+    dt: base period ΔT, s.
+    preview: the expected aircraft cue.
+    q0: start position at rest, (7,); default the robot's home pose.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        config: PlannerConfig,
+        dt: float,
+        preview: Preview,
+        q0: np.ndarray | None = None,
+    ) -> None:
+        mpc = config.mpc
+        limits = planning_limits(robot.limits, config)
+        self.qp = HorizonQp(
+            mpc,
+            dt,
+            QpLimits(
+                limits.q_min,
+                limits.q_max,
+                limits.qd_max,
+                limits.qdd_max,
+                limits.tau_max * (1.0 - config.torque_margin),
+                config.brake_share * limits.qdd_max,
+            ),
+            posture(robot, config),
+        )
+        self.dt = dt
+        self.period = mpc.update_ticks
+        self.step_ticks = mpc.step_ticks
+        self.N = mpc.horizon_steps
+        self.preview = preview
+        self.cue = HeadCue(robot)
+        self.gains = tracking_gains(mpc.tracking_bandwidth_rad_s, dt)
+        self.perception = self.qp.perception
+        self._A_tick, self._B_tick = self.perception.discrete(dt)
+        self.q0 = np.array(robot.q_home if q0 is None else q0, dtype=float)
+        n = len(self.q0)
+        self.n = n
+        rest = np.zeros(n)
+        self.xi = self.perception.steady_state(self._cue_error(1, self.q0, rest, rest))
+        """Perception state of the commanded motion's cue error at the last observed tick."""
+        self._last_error = np.zeros(6)
+        self.q_cmd, self.dq_cmd = self.q0.copy(), np.zeros(n)
+        self.observed_tick = 0
+        self.last: Plan | None = None
+        """The newest plan made (or re-issued)."""
+        self.solves = 0
+        self.failures = 0
+        """Solves that did not return SOLVED (the previous plan or the empty plan was issued)."""
+        self.empty_plans = 0
+        """Failures after which no plan reached far enough: the planner brakes."""
+        self.solve_times_us: list[float] = []
+        """Wall time of each update (linearisation, QP, plan), µs."""
+        self.iterations: list[int] = []
+        self.failure_status: list[str] = []
+        self._lin = Linearisation.zeros(self.N, n)
+        self._mid = (np.arange(self.N) + 0.5) * self.step_ticks
+        self._step_ticks = np.arange(self.N)[:, None] * self.step_ticks + np.arange(
+            1, self.step_ticks + 1
+        )
+
+    # ----------------------------------------------------------------------------- public
+
+    def start(self) -> list[Plan]:
+        """Plans 0 and 1, from rest at `q0` (made before the run)."""
+        rest = self._rest(-1, 0, self.q0)
+        self.last = self._solve(0, 0, self.q0, np.zeros(self.n), self.xi, rest)
+        return [self.last, self.update()]  # plan 1 as if the command of tick 0 were at q0
+
+    def observe(self, tick: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        """The planner's command of `tick` (its q, q̇, q̈): carries the perception state on."""
+        for _ in range(self.observed_tick + 1, tick):  # missed ticks: the last error holds
+            self.xi = self._A_tick @ self.xi + self._B_tick @ self._last_error
+        self._last_error = self._cue_error(tick, q, qd, qdd)
+        self.xi = self._A_tick @ self.xi + self._B_tick @ self._last_error
+        self.q_cmd[:] = q
+        self.dq_cmd[:] = np.asarray(qd, float) * self.dt
+        self.observed_tick = tick
+
+    def is_update_tick(self, tick: int) -> bool:
+        """True at the ticks whose command starts an update (P, 2P, …)."""
+        return tick > 0 and tick % self.period == 0
+
+    def update(self) -> Plan:
+        """Plan i from the last observed command (its tick an update tick, (i−1)·P)."""
+        assert self.last is not None, "start() first"
+        tick = self.observed_tick
+        index, start = tick // self.period + 1, tick + self.period
+        prev = self.last
+        if prev.steps:
+            q_p = prev.positions(np.array([tick - 1, tick]))
+            e = self.q_cmd - q_p[1]
+            d = self.dq_cmd - (q_p[1] - q_p[0])
+            q_s, v_s, xi_s = self._predict(prev, tick, e, d, self.xi)
+            about = prev
+        else:  # the planner brakes over this period: plan from where it will be, about rest
+            q_s, v_s, xi_s = self._predict_braking(tick)
+            about = self._rest(prev.index, start, q_s)
+        self.last = self._solve(index, start, q_s, v_s, xi_s, about, prev)
+        return self.last
+
+    # ---------------------------------------------------------------------------- private
+
+    def _cue_error(self, tick: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return self.cue.value(q, qd, qdd) - self.preview.at(np.array(tick))
+
+    def _predict(
+        self, plan: Plan, tick: int, e: np.ndarray, d: np.ndarray, xi: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, mean speed over the last tick and perception state at `tick + P`, the
+        planner following `plan` from the error `(e, d)` at `tick`."""
+        e, d = error_after(e, d, self.period, self.gains)
+        ticks = np.arange(tick + 1, tick + self.period + 1)
+        q, qd, qdd = plan.state(ticks)
+        r = self.preview.at(ticks)
+        xi = xi.copy()
+        for k in range(len(ticks)):
+            xi = self._A_tick @ xi + self._B_tick @ (self.cue.value(q[k], qd[k], qdd[k]) - r[k])
+        q_last = plan.positions(np.array(tick + self.period - 1))
+        return q[-1] + e, (q[-1] - q_last + d) / self.dt, xi
+
+    def _predict_braking(self, tick: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, mean speed over the last tick and perception state at `tick + P`, the
+        planner braking every joint at q̈_brake from the last command (`Planner.brake`,
+        without its limits)."""
+        q, dq = self.q_cmd.copy(), self.dq_cmd.copy()
+        xi = self.xi.copy()
+        loss = self.qp.limits.qdd_brake * self.dt**2
+        for k in range(tick + 1, tick + self.period + 1):
+            dq_next = np.copysign(np.maximum(np.abs(dq) - loss, 0.0), dq)
+            q += dq_next
+            e = self._cue_error(k, q, dq_next / self.dt, (dq_next - dq) / self.dt**2)
+            xi = self._A_tick @ xi + self._B_tick @ e
+            dq = dq_next
+        return q, dq / self.dt, xi
+
+    def _rest(self, index: int, start: int, q: np.ndarray) -> Plan:
+        """A plan holding `q` at rest from `start` (what the first plan and a plan after an
+        empty one are linearised about)."""
+        n = self.n
+        return Plan(index, start, self.step_ticks, self.dt, np.tile(q, (self.N + 1, 1)),
+                    np.zeros((self.N + 1, n)), np.zeros((self.N, n)))  # fmt: skip
+
+    def _solve(
+        self,
+        index: int,
+        start: int,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        xi0: np.ndarray,
+        prev: Plan,
+        issued: Plan | None = None,
+    ) -> Plan:
+        """Plan `index` from `start`, linearised about `prev`; on failure `issued` (default
+        `prev`: the last plan issued) again, or the empty plan."""
+        t0 = time.perf_counter()
+        self._linearise(prev, start)
+        r = self.preview.at(start + self._step_ticks).mean(axis=1)
+        a_prev = prev.state(np.array(start))[2] if start < prev.end_tick else np.zeros(self.n)
+        solution = self.qp.solve(q0, v0, xi0, a_prev, self._lin, r)
+        self.solves += 1
+        if solution is not None:
+            plan = Plan(index, start, self.step_ticks, self.dt, solution.q, solution.v,
+                        solution.a)  # fmt: skip
+            self.iterations.append(solution.iterations)
+        else:
+            self.failures += 1
+            self.failure_status.append(str(self.qp.status))
+            plan = self._fallback(index, start, prev if issued is None else issued)
+        self.solve_times_us.append((time.perf_counter() - t0) * 1e6)
+        return plan
+
+    def _fallback(self, index: int, start: int, prev: Plan) -> Plan:
+        """The previous plan re-issued as plan `index` if it reaches through this plan's
+        period, else the empty plan."""
+        if prev.steps and prev.end_tick >= start + self.period:
+            return Plan(index, prev.start_tick, prev.step_ticks, prev.dt, prev.q, prev.qd, prev.qdd)
+        self.empty_plans += 1
+        n = self.n
+        return Plan(index, start, self.step_ticks, self.dt, np.zeros((0, n)), np.zeros((0, n)),
+                    np.zeros((0, n)))  # fmt: skip
+
+    def _linearise(self, prev: Plan, start: int) -> None:
+        """Fill `_lin` about `prev` at the new steps' midpoints (module docstring, step 2)."""
+        h = self.step_ticks * self.dt
+        mid = start + self._mid
+        q, v, a = prev.state(mid)
+        after = mid > prev.end_tick
+        if np.any(after):
+            q[after] = prev.q[-1]
+            v[after] = 0.0
+            a[after] = 0.0
+        lin, cue = self._lin, self.cue
+        for k in range(self.N):
+            y = cue.linearize(q[k], v[k], a[k])
+            Cq, Cv, Ca = cue.dy_dq, cue.dy_dqd, cue.dy_dqdd
+            # y at the midpoint, in the step's start node (q_k, v_k) and acceleration a_k:
+            # q_mid = q_k + v_k h/2 + a_k h²/8, v_mid = v_k + a_k h/2
+            lin.Cq[k] = Cq
+            lin.Cv[k] = Cq * (0.5 * h) + Cv
+            lin.Ca[k] = Cq * (h * h / 8.0) + Cv * (0.5 * h) + Ca
+            lin.c[k] = y - Cq @ q[k] - Cv @ v[k] - Ca @ a[k]
+            lin.M[k] = cue.M
+            lin.tau_aux[k] = cue.tau_aux

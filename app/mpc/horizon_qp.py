@@ -1,0 +1,313 @@
+"""The MPC's quadratic program over the horizon, sparse, one PIQP solve per update.
+
+Nodes `t_k = t_0 + k h`, k = 0 … N. Per step k = 0 … N−1 the joint acceleration `a_k` is held
+over `[t_k, t_{k+1})` (a double integrator, exact):
+
+    q_{k+1} = q_k + h v_k + h²/2 a_k,     v_{k+1} = v_k + h a_k.
+
+The head cue of step k, linearised about the predicted trajectory (app/mpc/head_cue.py, at the
+step's midpoint), is `y_k = C^q_k q_k + C^v_k v_k + C^a_k a_k + c_k`; its error to the aircraft
+cue `r_k` drives the perception state space (app/mpc/perceived_error.py, zero-order hold):
+
+    ξ_{k+1} = A_f ξ_k + B_f (y_k − r_k).
+
+Cost, a time integral (each term times h):
+
+    Σ_k h [ ξ_{k+1}ᵀ Cᵀ W_p C ξ_{k+1} + |q_{k+1} − q_n|²_{W_q} + |v_{k+1}|²_{W_v} + |a_k|²_{W_a}
+            + |a_k − a_{k−1}|²_{W_j} ] + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v})
+
+(`a_{−1}`: the acceleration the previous plan had at `t_0`; `P_∞`: the perceived error's
+cost-to-go; `T`: `terminal_weight`, s). Constraints at every node: joint position, speed and
+acceleration boxes; the motor torque linearised as `τ_k ≈ M̄_k a_k + τ̄_aux,k` (M and
+`N + G − τ_cb` at the predicted state, app/planner/model_terms.py) within `±τ_max`; and a linear
+braking row per joint, `c q + v ∈ [c q_min, c q_max]` with `c = 2 q̈_brake / q̇_max`: the chord of
+the hardware-stop parabola `v² = 2 q̈_brake (q_max − q)` (app/planner/constraints/hardware_stop.py)
+from rest at the stop to full speed, which lies inside it, so a planned node never asks the
+per-tick planner to brake for a stop.
+
+Variables stage by stage, `[a_k, q_{k+1}, v_{k+1}, ξ_{k+1}]`, scaled by the acceleration limit,
+half the range and the speed limit (ξ unscaled): the equality rows couple neighbouring stages
+only, a banded KKT system for PIQP's sparse LDLᵀ. The pattern is fixed; each update refills the
+values (app/mpc/sparse.py) and PIQP is updated, not set up again.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import piqp
+
+from app.mpc.config import MpcConfig
+from app.mpc.perceived_error import PerceivedError
+from app.mpc.sparse import BlockPattern
+
+
+@dataclass(frozen=True)
+class QpLimits:
+    """What the plan must stay inside, each (7,), SI; already less the planner's reserves."""
+
+    q_min: np.ndarray
+    q_max: np.ndarray
+    qd_max: np.ndarray
+    qdd_max: np.ndarray
+    tau_max: np.ndarray
+    qdd_brake: np.ndarray
+
+
+@dataclass
+class Linearisation:
+    """The predicted trajectory's terms per step k = 0 … N−1 (module docstring)."""
+
+    Cq: np.ndarray
+    """(N, 6, 7)"""
+    Cv: np.ndarray
+    """(N, 6, 7)"""
+    Ca: np.ndarray
+    """(N, 6, 7)"""
+    c: np.ndarray
+    """(N, 6)"""
+    M: np.ndarray
+    """(N, 7, 7)"""
+    tau_aux: np.ndarray
+    """(N, 7)"""
+
+    @classmethod
+    def zeros(cls, steps: int, n: int) -> Linearisation:
+        return cls(
+            np.zeros((steps, 6, n)),
+            np.zeros((steps, 6, n)),
+            np.zeros((steps, 6, n)),
+            np.zeros((steps, 6)),
+            np.zeros((steps, n, n)),
+            np.zeros((steps, n)),
+        )
+
+
+@dataclass
+class QpSolution:
+    a: np.ndarray
+    """(N, 7) accelerations per step."""
+    q: np.ndarray
+    """(N+1, 7) node positions, q[0] the initial state."""
+    v: np.ndarray
+    """(N+1, 7) node speeds."""
+    xi: np.ndarray
+    """(N+1, 15) perception states."""
+    iterations: int
+    solve_time_us: float
+
+
+class HorizonQp:
+    """The sparse QP of one robot and one horizon (module docstring).
+
+    Args:
+        config: horizon, step and weights.
+        dt: base period ΔT, s.
+        limits: the joint limits the plan keeps.
+        q_posture: the posture the workspace term pulls toward, (7,).
+    """
+
+    def __init__(
+        self, config: MpcConfig, dt: float, limits: QpLimits, q_posture: np.ndarray
+    ) -> None:
+        n = len(q_posture)
+        self.perception = pe = PerceivedError()
+        nf = pe.n_states
+        N, h = config.horizon_steps, config.step_ticks * dt
+        self.N, self.n, self.nf, self.h = N, n, nf, h
+        self.Af, self.Bf = pe.discrete(h)
+        ns, ne, ng = 3 * n + nf, 2 * n + nf, 2 * n
+        self._ns, self._ne, self._ng = ns, ne, ng
+        oa, oq, ov, ox = 0, n, 2 * n, 3 * n  # stage offsets of a_k, q_{k+1}, v_{k+1}, ξ_{k+1}
+        self._off = (oa, oq, ov, ox)
+
+        def cols(part: int, steps: range) -> list[int]:
+            return [k * ns + part for k in steps]
+
+        stages, later = range(N), range(1, N)
+        # scaling x = S z: accelerations by q̈_max, positions by half the range, speeds by q̇_max
+        half_range = 0.5 * (limits.q_max - limits.q_min)
+        stage_scale = np.concatenate([limits.qdd_max, half_range, limits.qd_max, np.ones(nf)])
+        self.scale = np.tile(stage_scale, N)
+        self.limits = limits
+        self._q_posture = np.asarray(q_posture, float)
+
+        # --- equality rows: dynamics and perception, stage k rows [dq (n), dv (n), dξ (nf)]
+        A = BlockPattern(N * ne, N * ns)
+        r_dq, r_dv, r_dx = (lambda k: k * ne), (lambda k: k * ne + n), (lambda k: k * ne + 2 * n)
+        A.add("q_next", [(r_dq(k), k * ns + oq) for k in stages], n)
+        A.add("v_next", [(r_dv(k), k * ns + ov) for k in stages], n)
+        A.add("x_next", [(r_dx(k), k * ns + ox) for k in stages], nf)
+        A.add("dq_a", [(r_dq(k), k * ns + oa) for k in stages], n)
+        A.add("dv_a", [(r_dv(k), k * ns + oa) for k in stages], n)
+        A.add("dq_q", [(r_dq(k), c) for k, c in zip(later, cols(oq, range(N - 1)), strict=True)], n)
+        A.add("dq_v", [(r_dq(k), c) for k, c in zip(later, cols(ov, range(N - 1)), strict=True)], n)
+        A.add("dv_v", [(r_dv(k), c) for k, c in zip(later, cols(ov, range(N - 1)), strict=True)], n)
+        af_mask = self.Af != 0.0
+        bf_mask = (np.abs(self.Bf) > 0.0) @ np.ones((6, n), bool)  # rows of B_f C: dense
+        ba_mask = (np.abs(self.Bf[:, :3]) > 0.0) @ np.ones((3, n), bool)  # C^a: force rows only
+        A.add("dx_x", [(r_dx(k), c) for k, c in zip(later, cols(ox, range(N - 1)), strict=True)],
+              af_mask)  # fmt: skip
+        A.add("dx_q", [(r_dx(k), c) for k, c in zip(later, cols(oq, range(N - 1)), strict=True)],
+              bf_mask)  # fmt: skip
+        A.add("dx_v", [(r_dx(k), c) for k, c in zip(later, cols(ov, range(N - 1)), strict=True)],
+              bf_mask)  # fmt: skip
+        A.add("dx_a", [(r_dx(k), k * ns + oa) for k in stages], ba_mask)
+        A.build(col_scale=self.scale)
+        A.set("q_next", 1.0)
+        A.set("v_next", 1.0)
+        A.set("x_next", 1.0)
+        # the first step starts from the last tick's mean speed w: v_0 = w + a_0 ΔT/2 (solve)
+        dq_a, dv_a = np.full((N, n), -0.5 * h * h), np.full((N, n), -h)
+        dq_a[0] -= 0.5 * h * dt
+        dv_a[0] -= 0.5 * dt
+        A.set("dq_a", dq_a)
+        A.set("dv_a", dv_a)
+        self.dt = dt
+        A.set("dq_q", -1.0)
+        A.set("dq_v", -h)
+        A.set("dv_v", -1.0)
+        A.set("dx_x", -self.Af)
+        self._A = A
+
+        # --- cost (upper triangle), weights of the module docstring
+        w = config
+        thresholds = pe.thresholds
+        Wp = w.perceived_weight / thresholds**2
+        self._Wq = w.workspace_weight / half_range**2
+        self._Wv = w.speed_weight / limits.qd_max**2
+        Wa = w.acceleration_weight / limits.qdd_max**2
+        self._Wj = w.jerk_weight / (limits.qdd_max**2 * h * h)  # |Δa/h|² per second
+        Qx = h * (pe.C.T @ (Wp[:, None] * pe.C))
+        P_inf = pe.terminal_cost(h, h * Wp)
+        P = BlockPattern(N * ns, N * ns, upper=True)
+        P.add("aa", [(k * ns + oa, k * ns + oa) for k in stages], n)
+        P.add("aa_next", [(k * ns + oa, (k + 1) * ns + oa) for k in range(N - 1)], n)
+        P.add("qq", [(k * ns + oq, k * ns + oq) for k in stages], n)
+        P.add("vv", [(k * ns + ov, k * ns + ov) for k in stages], n)
+        x_mask = (Qx != 0.0) | (P_inf != 0.0)
+        P.add("xx", [(k * ns + ox, k * ns + ox) for k in stages], x_mask)
+        P.build(row_scale=self.scale, col_scale=self.scale)
+        jerk_count = np.full((N, 1), 2.0)
+        jerk_count[-1] = 1.0
+        P.set("aa", h * (Wa + jerk_count * self._Wj))
+        P.set("aa_next", -h * np.tile(self._Wj, (N - 1, 1)))
+        terminal = np.ones((N, 1))
+        terminal[-1] += w.terminal_weight / h
+        P.set("qq", h * terminal * self._Wq)
+        P.set("vv", h * terminal * self._Wv)
+        xx = np.tile(Qx, (N, 1, 1))
+        xx[-1] += P_inf
+        P.set("xx", xx)
+        self._terminal = terminal
+        self._P = P
+
+        # --- inequality rows: torque at each step, braking chord at each node
+        G = BlockPattern(N * ng, N * ns)
+        G.add("torque", [(k * ng, k * ns + oa) for k in stages], (n, n))
+        G.add("stop_q", [(k * ng + n, k * ns + oq) for k in stages], n)
+        G.add("stop_v", [(k * ng + n, k * ns + ov) for k in stages], n)
+        G.build(col_scale=self.scale)
+        self._chord = 2.0 * limits.qdd_brake / limits.qd_max
+        G.set("stop_q", self._chord)
+        G.set("stop_v", 1.0)
+        self._G = G
+
+        # --- vectors
+        self._c = np.zeros(N * ns)
+        self._b = np.zeros(N * ne)
+        self._h_l = np.zeros(N * ng)
+        self._h_u = np.zeros(N * ng)
+        inf = np.full(nf, np.inf)
+        lo = np.concatenate([-limits.qdd_max, limits.q_min, -limits.qd_max, -inf])
+        hi = np.concatenate([limits.qdd_max, limits.q_max, limits.qd_max, inf])
+        self._x_l = np.tile(lo, N) / self.scale
+        self._x_u = np.tile(hi, N) / self.scale
+        stop_l, stop_u = self._chord * limits.q_min, self._chord * limits.q_max
+        for k in stages:
+            self._h_l[k * ng + n : (k + 1) * ng] = stop_l
+            self._h_u[k * ng + n : (k + 1) * ng] = stop_u
+        self._solver = piqp.SparseSolver()
+        s = self._solver.settings
+        s.verbose = False
+        s.max_iter = config.max_iter
+        s.eps_abs = s.eps_rel = config.eps_abs
+        s.kkt_solver = piqp.KKTSolver.sparse_multistage  # banded stages: O(N) per iteration
+        self._set_up = False
+        self.status = piqp.PIQP_UNSOLVED
+
+    def solve(
+        self,
+        q0: np.ndarray,
+        w0: np.ndarray,
+        xi0: np.ndarray,
+        a_prev: np.ndarray,
+        lin: Linearisation,
+        r: np.ndarray,
+    ) -> QpSolution | None:
+        """The plan from the position `q0` reached with the mean speed `w0` over the last tick
+        (the per-tick planner's state, app/planner/core.py) and the perception state `xi0`
+        (15,); the plan's node speed is `v_0 = w0 + a_0 ΔT/2`, so that its first step extended
+        one tick back passes through the planner's previous position (no jump where plans
+        meet, app/mpc/plan.py). `a_prev` is the
+        acceleration before it, about `lin`, toward the aircraft cue `r` (N, 6); None if PIQP
+        did not return SOLVED."""
+        t0 = time.perf_counter()
+        N, n, h = self.N, self.n, self.h
+        ns, ne, ng = self._ns, self._ne, self._ng
+        oa, oq, ov, ox = self._off
+        Bf, Af = self.Bf, self.Af
+        A = self._A
+        BCq = Bf @ lin.Cq  # (N, nf, n)
+        BCv = Bf @ lin.Cv
+        A.set("dx_q", -BCq[1:])
+        A.set("dx_v", -BCv[1:])
+        BCa = Bf @ lin.Ca
+        BCa[0] += (0.5 * self.dt) * BCv[0]  # v_0 = w0 + a_0 ΔT/2
+        A.set("dx_a", -BCa)
+        b = self._b.reshape(N, ne)
+        b[:] = 0.0
+        b[:, 2 * n :] = (Bf @ (lin.c - r)[:, :, None])[:, :, 0]
+        b[0, :n] = q0 + h * w0
+        b[0, n : 2 * n] = w0
+        b[0, 2 * n :] += Af @ xi0 + BCq[0] @ q0 + BCv[0] @ w0
+        c = self._c.reshape(N, ns)
+        c[:] = 0.0
+        c[:, oq:ov] = -h * self._terminal * self._Wq * self._q_posture
+        c[0, oa:oq] = -h * self._Wj * a_prev
+        tau = self.limits.tau_max
+        self._G.set("torque", lin.M / tau[:, None])
+        hl = self._h_l.reshape(N, ng)
+        hu = self._h_u.reshape(N, ng)
+        hl[:, :n] = (-tau - lin.tau_aux) / tau
+        hu[:, :n] = (tau - lin.tau_aux) / tau
+        s = self.scale
+        cz = self._c * s
+        Am, Gm = self._A.matrix(), self._G.matrix()
+        solver = self._solver
+        if self._set_up:  # P and the boxes are constant
+            solver.update(c=cz, A=Am, b=self._b, G=Gm, h_l=self._h_l, h_u=self._h_u)
+        else:
+            P = self._P.matrix()
+            solver.setup(P, cz, Am, self._b, Gm, self._h_l, self._h_u, self._x_l, self._x_u)
+            self._set_up = True
+        self.status = solver.solve()
+        result = solver.result
+        x = result.x * s
+        if self.status != piqp.PIQP_SOLVED or not np.all(np.isfinite(x)):
+            return None
+        stage = x.reshape(N, ns)
+        a = stage[:, oa:oq]
+        q = np.vstack([q0, stage[:, oq:ov]])
+        v = np.vstack([w0 + (0.5 * self.dt) * a[0], stage[:, ov:ox]])
+        xi = np.vstack([xi0, stage[:, ox:]])
+        return QpSolution(
+            a=a.copy(),
+            q=q,
+            v=v,
+            xi=xi,
+            iterations=int(result.info.iter),
+            solve_time_us=(time.perf_counter() - t0) * 1e6,
+        )
