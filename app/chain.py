@@ -11,6 +11,9 @@ service shells (one core each, between bus messages), the objective motion cuein
   produced. A core's output and the bus message made from it carry the same field names
   (app/messages.py `from_core`), so each takes either.
 - `CoreChain`: the three cores after a cue source, one tick each, no bus.
+- `make_mpc`, `MpcChain` (`planner.kind = "mpc"`): the MPC of a scenario, and the chain with the
+  planner following its plans exactly as the services do in headless lockstep (each tick's plan
+  the one due, docs/planner.md#mpc), so a bus-free run repeats a headless run's trajectory.
 """
 
 from __future__ import annotations
@@ -20,11 +23,17 @@ from typing import Protocol
 
 import numpy as np
 
+from app.constants import G0
+from app.flight.core import make_cue_source
+from app.mpc.core import Mpc
+from app.mpc.plan import PlanSchedule
+from app.mpc.preview import ConstantPreview, OraclePreview, cue_channels
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner, PlannerOutput
 from app.plant.config import PlantConfig
 from app.plant.core import Plant, PlantOutput
 from app.robot import Robot, load_robot
+from app.scenario import Scenario
 from app.washout.config import WashoutConfig
 from app.washout.core import Washout, WashoutOutput
 
@@ -69,6 +78,20 @@ def make_plant(config: PlantConfig, dt: float, robot: Robot | None = None) -> Pl
     return Plant(robot or load_robot(), config, dt)
 
 
+LEVEL_FLIGHT_CUE = np.array([0.0, 0.0, G0, 0.0, 0.0, 0.0])
+"""(f_A, ω_A) of steady level flight: the constant preview before any cue has come."""
+
+
+def make_mpc(scenario: Scenario, dt: float, robot: Robot | None = None) -> Mpc:
+    """The scenario's MPC; with `preview = "oracle"` it flies its own copy of the scenario's cue
+    source over the whole run first (app/mpc/preview.py)."""
+    if scenario.planner.mpc.preview == "oracle":
+        preview = OraclePreview(make_cue_source(scenario), scenario.steps)
+    else:
+        preview = ConstantPreview(LEVEL_FLIGHT_CUE)
+    return Mpc(robot or load_robot(), scenario.planner, dt, preview)
+
+
 def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
     return washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
 
@@ -109,4 +132,36 @@ class CoreChain:
     def step(self, cue: AircraftCue) -> ChainTick:
         reference = washout_step(self.washout, cue)
         command = planner_step(self.planner, reference)
+        return ChainTick(reference, command, plant_step(self.plant, command))
+
+
+class MpcChain:
+    """Washout, MPC, planner and plant of a scenario with `planner.kind = "mpc"`, one tick each
+    per cue (no bus): every tick follows the plan due for it, every update tick makes the next
+    plan, as the services do in headless lockstep. The washout's reference is computed as in a
+    run (it is recorded there) but not tracked."""
+
+    def __init__(self, scenario: Scenario, robot: Robot | None = None) -> None:
+        robot = robot or load_robot()
+        dt = scenario.sample_time_s
+        self.steps = scenario.steps
+        self.washout = make_washout(scenario.washout, dt, robot)
+        self.mpc = make_mpc(scenario, dt, robot)
+        self.planner = make_planner(scenario.planner, dt, robot)
+        self.plant = make_plant(scenario.plant, dt, robot)
+        self.schedule = PlanSchedule(self.mpc.period)
+        for plan in self.mpc.start():
+            self.schedule.add(plan)
+        self.tick = 0
+
+    def step(self, cue: AircraftCue) -> ChainTick:
+        self.tick = tick = self.tick + 1
+        self.mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
+        reference = washout_step(self.washout, cue)
+        points = self.schedule.points(tick)
+        command = self.planner.brake() if points is None else self.planner.follow(*points)
+        mpc = self.mpc
+        mpc.observe(tick, command.q, command.qd, command.qdd)
+        if mpc.is_update_tick(tick) and mpc.next_start() < self.steps:
+            self.schedule.add(mpc.update())
         return ChainTick(reference, command, plant_step(self.plant, command))

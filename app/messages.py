@@ -135,6 +135,39 @@ class PlantState(Header, frozen=True, kw_only=True):
     """Commands the plant's own guard refused so far (outside the limits)."""
 
 
+class PlanStatus(StrEnum):
+    SOLVED = "solved"
+    """A new plan."""
+    PREVIOUS = "previous"
+    """The solve failed: the previous plan again (its node 0 earlier than this plan's tick)."""
+    EMPTY = "empty"
+    """The solve failed and no plan reaches far enough: the planner brakes."""
+
+
+class MpcPlan(Header, frozen=True, kw_only=True):
+    """`rms/<run>/mpc/plan`, from mpc: the joint trajectory the planner follows over the ticks
+    `(tick, tick + P]`, P = `planner.mpc.update_ticks`; `tick = index · P` (docs/planner.md#mpc).
+
+    Node 0 at `node_tick` has the state `(q0, qd0)`; step m (of `step_ticks` ticks) has the
+    constant acceleration `qdd[m]`; the nodes follow by integration (app/mpc/plan.py)."""
+
+    topic: ClassVar[str] = "mpc/plan"
+    index: Tick
+    node_tick: Tick
+    step_ticks: Annotated[int, msgspec.Meta(ge=1, le=1000)]
+    q0: Joints
+    """Joint positions at node 0, m | rad."""
+    qd0: Joints
+    """Joint speeds at node 0."""
+    qdd: Annotated[tuple[Joints, ...], msgspec.Meta(max_length=1000)]
+    """One joint acceleration per step (none: the empty plan), m/s² | rad/s²."""
+    status: PlanStatus
+    solve_time_ms: Num
+    """Wall time of the update that made it, ms."""
+    iterations: Tick
+    """PIQP iterations of its solve."""
+
+
 class ControlAction(StrEnum):
     START = "start"
     PAUSE = "pause"
@@ -183,6 +216,7 @@ MESSAGE_TYPES: tuple[type[Header], ...] = (
     PlantState,
     Control,
     ServiceStats,
+    MpcPlan,
 )
 PIPELINE_TYPES: tuple[type[Header], ...] = (Cue, Reference, Command, PlantState)
 """One message per tick, ticks going forward: what TickGuard checks and drops are counted on."""

@@ -86,7 +86,27 @@ def samples() -> list[m.Header]:
             latency_us_p99=40.0,
             counters={"infeasible_steps": 0.0},
         ),
+        plan(),
     ]
+
+
+def plan(**changes: object) -> m.MpcPlan:
+    fields = dict(
+        tick=24,
+        t_s=0.096,
+        stamp_ns=7,
+        index=2,
+        node_tick=24,
+        step_ticks=12,
+        q0=Z7,
+        qd0=(0.1,) * 7,
+        qdd=((0.5,) * 7, (-0.5,) * 7),
+        status=m.PlanStatus.SOLVED,
+        solve_time_ms=9.0,
+        iterations=12,
+    )
+    fields.update(changes)
+    return m.MpcPlan(**fields)
 
 
 @pytest.mark.parametrize("msg", samples(), ids=lambda s: type(s).__name__)
@@ -134,6 +154,7 @@ def test_every_topic_has_one_struct() -> None:
         "plant/state",
         "control",
         "stats",
+        "mpc/plan",
     }
     assert m.key("default", m.Cue.topic) == "rms/default/aircraft/cue"
 
@@ -169,3 +190,18 @@ def test_tick_guard_refuses_ticks_going_back() -> None:
         guard.check(cue(tick=3))
     with pytest.raises(m.InvalidMessage, match="not after"):
         guard.check(cue(tick=2))
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, 1e9])
+def test_every_acceleration_of_a_plan_is_checked(bad: float) -> None:
+    body = msgspec.structs.asdict(plan())
+    body["qdd"] = ((0.5,) * 7, (0.5,) * 6 + (bad,))
+    with pytest.raises(m.InvalidMessage, match="MpcPlan"):
+        m.decode(m.MpcPlan, msgspec.msgpack.encode(body))
+
+
+def test_a_plan_of_too_many_steps_or_a_short_row_is_refused() -> None:
+    for qdd in (((0.0,) * 7,) * 1001, ((0.0,) * 6,)):
+        body = {**msgspec.structs.asdict(plan()), "qdd": qdd}
+        with pytest.raises(m.InvalidMessage, match="MpcPlan"):
+            m.decode(m.MpcPlan, msgspec.msgpack.encode(body))

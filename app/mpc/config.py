@@ -37,7 +37,7 @@ class MpcConfig(Config):
     """Weight of each joint's speed, normalised by its speed limit, dimensionless."""
     acceleration_weight: float = Field(0.01, ge=0.0, le=1e6)
     """Weight of each joint's acceleration, normalised by its limit, dimensionless."""
-    jerk_weight: float = Field(0.001, ge=0.0, le=1e6)
+    jerk_weight: float = Field(1.0, ge=0.0, le=1e6)
     """Weight of the change of acceleration from one step to the next, normalised by the
     acceleration limit per second, dimensionless."""
     terminal_weight: float = Field(10.0, ge=0.0, le=1e6)

@@ -129,20 +129,27 @@ class Mpc:
         """True at the ticks whose command starts an update (P, 2P, …)."""
         return tick > 0 and tick % self.period == 0
 
+    def next_start(self) -> int:
+        """The start tick of the plan `update` would make now."""
+        return (self.observed_tick // self.period + 1) * self.period
+
     def update(self) -> Plan:
-        """Plan i from the last observed command (its tick an update tick, (i−1)·P)."""
+        """The next plan from the last observed command: plan i = ⌊tick/P⌋ + 1, starting at
+        i·P (one update period ahead when the command's tick is an update tick, (i−1)·P; less
+        when a real-time update comes late)."""
         assert self.last is not None, "start() first"
         tick = self.observed_tick
-        index, start = tick // self.period + 1, tick + self.period
+        start = self.next_start()
+        index = start // self.period
         prev = self.last
         if prev.steps:
             q_p = prev.positions(np.array([tick - 1, tick]))
             e = self.q_cmd - q_p[1]
             d = self.dq_cmd - (q_p[1] - q_p[0])
-            q_s, v_s, xi_s = self._predict(prev, tick, e, d, self.xi)
+            q_s, v_s, xi_s = self._predict(prev, tick, start, e, d, self.xi)
             about = prev
         else:  # the planner brakes over this period: plan from where it will be, about rest
-            q_s, v_s, xi_s = self._predict_braking(tick)
+            q_s, v_s, xi_s = self._predict_braking(tick, start)
             about = self._rest(prev.index, start, q_s)
         self.last = self._solve(index, start, q_s, v_s, xi_s, about, prev)
         return self.last
@@ -153,28 +160,28 @@ class Mpc:
         return self.cue.value(q, qd, qdd) - self.preview.at(np.array(tick))
 
     def _predict(
-        self, plan: Plan, tick: int, e: np.ndarray, d: np.ndarray, xi: np.ndarray
+        self, plan: Plan, tick: int, start: int, e: np.ndarray, d: np.ndarray, xi: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, mean speed over the last tick and perception state at `tick + P`, the
+        """Position, mean speed over the last tick and perception state at `start`, the
         planner following `plan` from the error `(e, d)` at `tick`."""
-        e, d = error_after(e, d, self.period, self.gains)
-        ticks = np.arange(tick + 1, tick + self.period + 1)
+        e, d = error_after(e, d, start - tick, self.gains)
+        ticks = np.arange(tick + 1, start + 1)
         q, qd, qdd = plan.state(ticks)
         r = self.preview.at(ticks)
         xi = xi.copy()
         for k in range(len(ticks)):
             xi = self._A_tick @ xi + self._B_tick @ (self.cue.value(q[k], qd[k], qdd[k]) - r[k])
-        q_last = plan.positions(np.array(tick + self.period - 1))
+        q_last = plan.positions(np.array(start - 1))
         return q[-1] + e, (q[-1] - q_last + d) / self.dt, xi
 
-    def _predict_braking(self, tick: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, mean speed over the last tick and perception state at `tick + P`, the
+    def _predict_braking(self, tick: int, start: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, mean speed over the last tick and perception state at `start`, the
         planner braking every joint at q̈_brake from the last command (`Planner.brake`,
         without its limits)."""
         q, dq = self.q_cmd.copy(), self.dq_cmd.copy()
         xi = self.xi.copy()
         loss = self.qp.limits.qdd_brake * self.dt**2
-        for k in range(tick + 1, tick + self.period + 1):
+        for k in range(tick + 1, start + 1):
             dq_next = np.copysign(np.maximum(np.abs(dq) - loss, 0.0), dq)
             q += dq_next
             e = self._cue_error(k, q, dq_next / self.dt, (dq_next - dq) / self.dt**2)
@@ -186,8 +193,8 @@ class Mpc:
         """A plan holding `q` at rest from `start` (what the first plan and a plan after an
         empty one are linearised about)."""
         n = self.n
-        return Plan(index, start, self.step_ticks, self.dt, np.tile(q, (self.N + 1, 1)),
-                    np.zeros((self.N + 1, n)), np.zeros((self.N, n)))  # fmt: skip
+        return Plan(index, start, self.step_ticks, self.dt, q.copy(), np.zeros(n),
+                    np.zeros((self.N, n)))  # fmt: skip
 
     def _solve(
         self,
@@ -208,8 +215,7 @@ class Mpc:
         solution = self.qp.solve(q0, v0, xi0, a_prev, self._lin, r)
         self.solves += 1
         if solution is not None:
-            plan = Plan(index, start, self.step_ticks, self.dt, solution.q, solution.v,
-                        solution.a)  # fmt: skip
+            plan = Plan(index, start, self.step_ticks, self.dt, q0, solution.v[0], solution.a)
             self.iterations.append(solution.iterations)
         else:
             self.failures += 1
@@ -222,10 +228,11 @@ class Mpc:
         """The previous plan re-issued as plan `index` if it reaches through this plan's
         period, else the empty plan."""
         if prev.steps and prev.end_tick >= start + self.period:
-            return Plan(index, prev.start_tick, prev.step_ticks, prev.dt, prev.q, prev.qd, prev.qdd)
+            return Plan(index, prev.start_tick, prev.step_ticks, prev.dt, prev.q0, prev.qd0,
+                        prev.qdd)  # fmt: skip
         self.empty_plans += 1
         n = self.n
-        return Plan(index, start, self.step_ticks, self.dt, np.zeros((0, n)), np.zeros((0, n)),
+        return Plan(index, start, self.step_ticks, self.dt, self.q_cmd.copy(), np.zeros(n),
                     np.zeros((0, n)))  # fmt: skip
 
     def _linearise(self, prev: Plan, start: int) -> None:

@@ -1,7 +1,9 @@
 """A plan of the MPC: a joint trajectory, piecewise quadratic, on the tick grid.
 
-Node m (m = 0 … N) lies at tick `start_tick + m · step_ticks`; over step m the acceleration
-`qdd[m]` is constant, so at `τ` seconds into the step
+A plan is its initial state `(q0, qd0)` and one acceleration per step, `qdd[m]` (what the bus
+carries, `messages.MpcPlan`); its nodes follow by the double integrator, the same arithmetic
+wherever a plan is read. Node m (m = 0 … N) lies at tick `start_tick + m · step_ticks`; at `τ`
+seconds into step m
 
     q(τ) = q[m] + qd[m] τ + qdd[m] τ²/2,     q̇(τ) = qd[m] + qdd[m] τ.
 
@@ -12,7 +14,7 @@ plan has ended. An empty plan (no nodes) tells the planner to brake.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,12 +29,33 @@ class Plan:
     """Ticks per step."""
     dt: float
     """Base period ΔT, s."""
-    q: np.ndarray
-    """(N+1, 7) node positions, m | rad."""
-    qd: np.ndarray
-    """(N+1, 7) node speeds."""
+    q0: np.ndarray
+    """(7,) position at node 0, m | rad."""
+    qd0: np.ndarray
+    """(7,) speed at node 0."""
     qdd: np.ndarray
-    """(N, 7) step accelerations."""
+    """(N, 7) step accelerations (N = 0: the empty plan)."""
+    q: np.ndarray = field(init=False, repr=False)
+    """(N+1, 7) node positions."""
+    qd: np.ndarray = field(init=False, repr=False)
+    """(N+1, 7) node speeds."""
+
+    def __post_init__(self) -> None:
+        h = self.step_ticks * self.dt
+        qdd = np.asarray(self.qdd, dtype=float).reshape(-1, len(self.q0))
+        qd = np.vstack([self.qd0, h * qdd]).cumsum(axis=0)
+        q = np.vstack([self.q0, h * qd[:-1] + 0.5 * h * h * qdd]).cumsum(axis=0)
+        object.__setattr__(self, "qdd", qdd)
+        object.__setattr__(self, "qd", qd if len(qdd) else qd[:0])
+        object.__setattr__(self, "q", q if len(qdd) else q[:0])
+
+    @classmethod
+    def of(cls, msg: object, dt: float) -> Plan:
+        """The plan a `messages.MpcPlan` carries (any object with its fields)."""
+        q0 = np.array(msg.q0, dtype=float)  # type: ignore[attr-defined]
+        qdd = np.array(msg.qdd, dtype=float).reshape(-1, len(q0))  # type: ignore[attr-defined]
+        return cls(msg.index, msg.node_tick, msg.step_ticks, dt, q0,  # type: ignore[attr-defined]
+                   np.array(msg.qd0, dtype=float), qdd)  # type: ignore[attr-defined]  # fmt: skip
 
     @property
     def steps(self) -> int:
@@ -59,3 +82,62 @@ class Plan:
 
     def positions(self, ticks: np.ndarray | int) -> np.ndarray:
         return self.state(ticks)[0]
+
+
+class PlanSchedule:
+    """Which plan the per-tick planner follows at each tick (docs/planner.md#mpc).
+
+    Plan i is due for the ticks `(i·P, (i+1)·P]`. `points(tick)` gives the due plan's positions
+    at ticks − 2, − 1 and `tick` for `Planner.follow`; if the due plan has not arrived (real time:
+    late), the newest earlier one that still reaches `tick` stands in (a shifted plan); if none
+    reaches, or the due plan is empty, None: the planner brakes. Headless lockstep waits for the
+    due plan instead (`has_due`), so every run follows the same plans.
+
+    Args:
+        period: P, the MPC's update period in ticks.
+    """
+
+    KEEP = 4
+
+    def __init__(self, period: int) -> None:
+        self.period = period
+        self.plans: dict[int, Plan] = {}
+        self.late_plans = 0
+        """Plans not there when their first tick was planned (real time)."""
+        self.fallback_ticks = 0
+        """Ticks that followed an earlier plan than the due one."""
+        self.braking_ticks = 0
+        """Ticks with no plan reaching them: the planner braked."""
+        self._late_seen = -1
+
+    def add(self, plan: Plan) -> bool:
+        """Keep `plan` unless a plan of its index or a newer one is kept already."""
+        if self.plans and plan.index <= max(self.plans):
+            return False
+        self.plans[plan.index] = plan
+        for old in sorted(self.plans)[: -self.KEEP]:
+            del self.plans[old]
+        return True
+
+    def due(self, tick: int) -> int:
+        return (tick - 1) // self.period
+
+    def has_due(self, tick: int) -> bool:
+        return bool(self.plans) and max(self.plans) >= self.due(tick)
+
+    def points(self, tick: int) -> np.ndarray | None:
+        """(3, 7) positions of the plan to follow at ticks `tick − 2 … tick`, or None."""
+        due = self.due(tick)
+        plan = self.plans.get(due)
+        if plan is None:
+            if due > self._late_seen:
+                self.late_plans += 1
+                self._late_seen = due
+            older = [p for i, p in self.plans.items() if i < due and p.covers(tick)]
+            plan = max(older, key=lambda p: p.index) if older else None
+            if plan is not None:
+                self.fallback_ticks += 1
+        if plan is None or not plan.covers(tick):
+            self.braking_ticks += 1
+            return None
+        return plan.positions(np.arange(tick - 2, tick + 1))

@@ -1,13 +1,19 @@
 """Planner service shell: head reference in, joint command out (paper sections II–IV).
 
+With `planner.kind = "mpc"` the reference still paces the ticks, and each tick follows the MPC's
+plan (`mpc/plan`, app/mpc/plan.py `PlanSchedule`) instead of tracking the reference: in headless
+lockstep a tick waits until its plan has come (so runs repeat exactly), in real time it never
+waits (a late plan is stood in for by the previous one, and no plan means braking).
+
 Safety (docs/conventions.md#safety-rules): no fresh valid reference within the watchdog
-(planner.watchdog_s in real time, HEADLESS_WATCHDOG_S in lockstep), a vanished flight or washout
-service, or an emergency stop: every joint brakes to standstill within its limits (`safe_stop`),
-paced by the wall clock, and holds. A restart is explicit (a new run).
+(planner.watchdog_s in real time, HEADLESS_WATCHDOG_S in lockstep), a vanished flight, washout
+or mpc service, or an emergency stop: every joint brakes to standstill within its limits
+(`safe_stop`), paced by the wall clock, and holds. A restart is explicit (a new run).
 """
 
 from __future__ import annotations
 
+import collections
 import time
 from collections.abc import Generator
 
@@ -17,10 +23,12 @@ from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
 from app.chain import make_planner, planner_step
+from app.mpc.plan import Plan, PlanSchedule
 from app.planner.core import Planner, PlannerOutput
 from app.scenario import Scenario
 
-UPSTREAM = {"flight", "washout"}
+UPSTREAM = frozenset({"flight", "washout", "mpc"})
+"""Services whose death the planner answers by a safe stop (the launcher lets it)."""
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Planner:
@@ -30,17 +38,27 @@ def make_core(scenario: Scenario, clock: RunClock) -> Planner:
 def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClock) -> Inputs:
     shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
+    follower = _PlanFollower(planner, scenario, clock) if scenario.planner.kind == "mpc" else None
+    if follower is not None:
+        shell.subscribe(m.MpcPlan)
     shell.wake_on = frozenset(UPSTREAM)  # a vanished upstream is noticed at once, not by timeout
     shell.ready()
     shell.extra_stats = lambda: {
         "infeasible_steps": planner.infeasible_steps,
         "safe_stop_steps": planner.safe_stop_steps,
+        **(follower.counters() if follower is not None else {}),
     }
     timeout = clock.input_timeout_s(scenario.planner.watchdog_s)
     armed = paused = halted = False
     tick = 0
     while True:
-        msg = yield (timeout if armed and not (paused or halted) else None)
+        waiting = follower is not None and bool(follower.waiting)  # lockstep: for a plan
+        msg = yield (timeout if armed and not (waiting or paused or halted) else None)
+        if isinstance(msg, m.MpcPlan) and follower is not None:
+            follower.add(msg)
+            for ref, out in follower.ready():
+                tick = _publish(shell, ref, out)
+            continue
         if isinstance(msg, m.Control):
             if msg.action is m.ControlAction.STOP:
                 break
@@ -60,12 +78,55 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if not isinstance(msg, m.Reference):
             continue
-        tick = msg.tick
-        armed = tick < clock.steps  # after the run's last tick no reference is due
-        shell.publish(_command(tick, msg.t_s, planner_step(planner, msg)))
-        shell.last_tick = tick
-        shell.maybe_publish_stats(tick, msg.t_s)
+        armed = msg.tick < clock.steps  # after the run's last tick no reference is due
+        if follower is None:
+            tick = _publish(shell, msg, planner_step(planner, msg))
+            continue
+        follower.waiting.append(msg)
+        for ref, out in follower.ready():
+            tick = _publish(shell, ref, out)
     shell.maybe_publish_stats(tick, clock.t_s(tick), force=True)
+
+
+def _publish(shell: ServiceShell, ref: m.Reference, out: PlannerOutput) -> int:
+    shell.publish(_command(ref.tick, ref.t_s, out))
+    shell.last_tick = ref.tick
+    shell.maybe_publish_stats(ref.tick, ref.t_s)
+    return ref.tick
+
+
+class _PlanFollower:
+    """The ticks of `kind = "mpc"`: references wait (lockstep) until their plan has come."""
+
+    def __init__(self, planner: Planner, scenario: Scenario, clock: RunClock) -> None:
+        self.planner = planner
+        self.dt = clock.dt
+        self.lockstep = not clock.realtime
+        self.schedule = PlanSchedule(scenario.planner.mpc.update_ticks)
+        self.waiting: collections.deque[m.Reference] = collections.deque()
+        self.refused_plans = 0
+
+    def add(self, msg: m.MpcPlan) -> None:
+        if not self.schedule.add(Plan.of(msg, self.dt)):
+            self.refused_plans += 1  # not newer than one already held
+
+    def ready(self) -> Generator[tuple[m.Reference, PlannerOutput]]:
+        """Each waiting reference whose tick can be planned now, with its command. Lockstep:
+        once its plan has come, however long that takes (the MPC's vanishing is a safe stop);
+        real time: at once."""
+        while self.waiting and (not self.lockstep or self.schedule.has_due(self.waiting[0].tick)):
+            ref = self.waiting.popleft()
+            points = self.schedule.points(ref.tick)
+            yield ref, self.planner.brake() if points is None else self.planner.follow(*points)
+
+    def counters(self) -> dict[str, float]:
+        s = self.schedule
+        return {
+            "late_plans": s.late_plans,
+            "fallback_ticks": s.fallback_ticks,
+            "braking_ticks": s.braking_ticks,
+            "refused_plans": self.refused_plans,
+        }
 
 
 def _safe_stop(

@@ -100,6 +100,7 @@ def compute_metrics(
         "bus": _bus(run),
         "aircraft": _aircraft(run.cue, dt),
         "planner_status_ticks": _status_counts(run.command),
+        "mpc": mpc_block(run),
         "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
     }
 
@@ -306,6 +307,34 @@ def _aircraft(cue: Series, dt: float) -> dict:
         "max_load_factor": float(n.max()),
         "roll_total_deg": float(np.sum(np.abs(np.degrees(cue["euler_rate_rad_s"][:, 0]))) * dt),
         "time_inverted_s": float(np.sum(np.abs(roll_deg) > INVERTED_BANK_DEG) * dt),
+    }
+
+
+MPC_COUNTERS = ("solves", "failures", "empty_plans", "skipped_updates", "preview_mismatches")
+PLAN_COUNTERS = ("late_plans", "fallback_ticks", "braking_ticks", "refused_plans")
+
+
+def mpc_block(run: RunData) -> dict:
+    """The MPC's figures (`planner.kind = "mpc"`; empty without it): its solves, failed solves
+    (the previous plan re-issued, or the empty one), updates skipped in real time and preview
+    mismatches, the wall time of an update (`solve_time_us` p50, p99, max, µs) from its stats;
+    the planner's late plans, ticks that followed an earlier plan than the one due
+    (`fallback_ticks`) and ticks that braked for want of one (`braking_ticks`); and the plans
+    recorded."""
+    mpc, planner = run.stats.get("mpc"), run.stats.get("planner")
+    if mpc is None:
+        return {}
+    c, p = mpc.counters, planner.counters if planner else {}
+    return {
+        **{k: int(c.get(k, 0)) for k in MPC_COUNTERS},
+        "solve_time_us": {
+            "median": float(c.get("solve_time_us_p50", 0.0)),
+            "p99": float(c.get("solve_time_us_p99", 0.0)),
+            "max": float(c.get("solve_time_us_max", 0.0)),
+        },
+        "iterations_max": int(c.get("iterations_max", 0)),
+        **{k: int(p.get(k, 0)) for k in PLAN_COUNTERS},
+        "plans_recorded": len(run.plans),
     }
 
 

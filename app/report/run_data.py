@@ -46,6 +46,8 @@ class RunData:
     stats: dict[str, m.ServiceStats] = field(default_factory=dict)
     """The last stats message of each service."""
     controls: list[m.Control] = field(default_factory=list)
+    plans: list[m.MpcPlan] = field(default_factory=list)
+    """The MPC's plans, in order (`planner.kind = "mpc"`)."""
 
     @property
     def sample_time_s(self) -> float:
@@ -65,11 +67,14 @@ def load_run(path: str | Path) -> RunData:
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
+    plans: list[m.MpcPlan] = []
     for msg in read_recording(path):
         if isinstance(msg, m.ServiceStats):
             stats[msg.service] = msg
         elif isinstance(msg, m.Control):
             controls.append(msg)
+        elif isinstance(msg, m.MpcPlan):
+            plans.append(msg)
         else:
             rows[type(msg)].append(msg)
     if not any(rows.values()):
@@ -81,6 +86,7 @@ def load_run(path: str | Path) -> RunData:
         state=_series(rows[m.PlantState], m.PlantState),
         stats=stats,
         controls=controls,
+        plans=sorted(plans, key=lambda p: p.index),
     )
 
 
