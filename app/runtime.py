@@ -42,9 +42,10 @@ from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
+from app.planner.service import UPSTREAM
 from app.scenario import Scenario
 
-SERVICES = ("flight", "washout", "planner", "plant")
+SERVICES = ("flight", "washout", "planner", "plant", "mpc")
 STARTUP_TIMEOUT_S = 120.0
 UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
@@ -131,6 +132,11 @@ def service_module(name: str) -> Any:
     return importlib.import_module(f"app.{name}.service")
 
 
+def scenario_services(scenario: Scenario) -> tuple[str, ...]:
+    """The services a run of `scenario` has: the MPC only with `planner.kind = "mpc"`."""
+    return tuple(n for n in SERVICES if n != "mpc" or scenario.planner.kind == "mpc")
+
+
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
     return RunClock(
         dt=scenario.sample_time_s,
@@ -200,10 +206,17 @@ def run_scenario(
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
+    wanted = scenario_services(scenario)
+    local = tuple(n for n in options.local if n in wanted)
+    # the MPC holds the interpreter through its solves: in a process of its own in both layouts
+    # where it can be started (the scenario file is known), so the 250 Hz loop never waits on it
+    alone = ("mpc",) if "mpc" in local and options.scenario_path is not None else ()
     bus = scenario.bus
+    port = free_port()
     if layout == "processes":
-        port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    elif alone:
+        bus = bus.model_copy(update={"listen": [*bus.listen, f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus)
     for cls in WATCHED:
@@ -214,17 +227,19 @@ def run_scenario(
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
+                lambda: recorder.run(rec_shell, recording, clock, (*wanted, "launcher")),
                 [rec_shell],
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
+            workers += [_ProcessWorker(n, options, bus, port) for n in local]
         else:
-            workers.append(_inline_worker(scenario, clock, session, bus, options.local))
-        workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
+            workers += [_ProcessWorker(n, options, bus, port) for n in alone]
+            inline = tuple(n for n in local if n not in alone)
+            workers.append(_inline_worker(scenario, clock, session, bus, inline))
+        workers += [_RemoteWorker(n, launcher) for n in wanted if n not in local]
         _wait_ready(session, bus, workers)
-        if layout == "processes" or len(options.local) < len(SERVICES):
+        if layout == "processes" or alone or len(local) < len(wanted):
             time.sleep(MESH_SETTLE_S)
         freeze_heap()
         t0 = time.perf_counter()
@@ -255,9 +270,9 @@ def _supervise(
     """Watch the run through the launcher's shell until it is over; return (completed,
     safe_stop).
 
-    A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
-    service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    A dead flight, washout or mpc is the planner's to handle (it safe-stops the robot); any other
+    dead service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S,
+    ends the run as failed."""
     kill = dict(options.kill)
     first_death: float | None = None
     safe_stop = False
@@ -290,7 +305,7 @@ def _supervise(
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
             return False, safe_stop
-        if dead - {"flight", "washout"}:
+        if dead - UPSTREAM:
             return False, safe_stop
         if dead:
             first_death = first_death or time.monotonic()
