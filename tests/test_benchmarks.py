@@ -57,6 +57,13 @@ FIGURES = {
         "soak dropped messages",
         "soak plant limit violations",
     ],
+    "mpc_vs_ls": [
+        "mean perceived ratio mpc/ls",
+        "worst total error ratio mpc/ls",
+        "limit violations",
+        "mpc solve p99 max (headless)",
+        "mpc speed factor min",
+    ],
     "peak_rss": [
         "peak RSS overhead inline process tree",
         "peak PSS overhead inline process tree",

@@ -93,7 +93,7 @@ def test_a_failed_solve_reissues_the_previous_plan_then_the_empty_one():
     plans = {p.index: p for p in core.start()}
     assert core.failures == 2 and core.empty_plans == 0
     rest = plans[0]  # the first failure re-issues the plan of rest
-    assert plans[1].q is rest.q and plans[1].start_tick == rest.start_tick
+    assert plans[1].start_tick == rest.start_tick and not np.any(plans[1].qdd)
     commands = follow(core, plans, 80 * core.period, config)
     empty = [p for p in plans.values() if not p.steps]
     assert core.failures == core.solves and core.empty_plans == len(empty) > 0
@@ -112,7 +112,9 @@ def test_plan_evaluation_is_continuous_and_extends_backward():
     for a in qdd:
         q.append(q[-1] + h * qd[-1] + 0.5 * h * h * a)
         qd.append(qd[-1] + h * a)
-    plan = Plan(3, 100, 12, DT, np.array(q), np.array(qd), qdd)
+    plan = Plan(3, 100, 12, DT, q[0], qd[0], qdd)
+    np.testing.assert_allclose(plan.q, q, atol=1e-12)
+    np.testing.assert_allclose(plan.qd, qd, atol=1e-12)
     assert plan.end_tick == 160 and plan.covers(101) and plan.covers(160)
     assert not plan.covers(100) and not plan.covers(161)
     ticks = np.arange(98, 161)

@@ -1,10 +1,11 @@
 """MPC service shell: the planner's commands (and the aircraft cue) in, plans out.
 
-At `start` it publishes plans 0 and 1 (made from rest before the run); then it observes every command in tick
-order and, at each update tick (every `planner.mpc.update_ticks`), publishes the next plan
-(docs/planner.md#mpc). Headless lockstep: every update tick is solved, so two runs publish the
-same plans. Real time: commands that queued up during a solve are observed first and only the
-newest update is solved (older ones are `skipped_updates`); the planner never waits for it.
+At `start` it publishes plans 0 and 1 (made from rest before the run); then it observes every
+command in tick order and, at each update tick (every `planner.mpc.update_ticks`), publishes
+the next plan (docs/planner.md#mpc). Headless lockstep: every update tick is solved, so two
+runs publish the same plans. Real time: commands that queued up during a solve are observed
+first and only the newest update is solved (older ones are `skipped_updates`); the planner
+never waits for it.
 
 With `preview = "constant"` the newest cue is the preview, so a command is observed only once
 the cue of its tick has come; with "oracle" the cues are only compared with the flown-ahead ones

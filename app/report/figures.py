@@ -10,6 +10,8 @@
   without negative-G compensation.
 - `fig8_overhead.png` (scenario `overhead`, Fig. 8): aircraft and cell roll, aircraft and
   delivered specific force.
+- `planners_<scenario>.png`, for an `ls` and an `mpc` run of one scenario: the two planners side
+  by side (app/report/planners.py).
 
 Everything comes from the recording (`load_run`); time is the cue's `t_s`.
 """
@@ -28,6 +30,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from app.report.metrics import cell_roll_pitch_tilt_deg  # noqa: E402
+from app.report.planners import planner_kind, write_planners_figure  # noqa: E402
 from app.report.run_data import RunData, load_run  # noqa: E402
 from app.robot import Limits, load_robot  # noqa: E402
 
@@ -273,7 +276,12 @@ def write_report(run_dirs: Sequence[Path], out: Path | None = None) -> list[Path
     by_scenario: dict[str, list[Path]] = {}
     for d in run_dirs:
         by_scenario.setdefault(_scenario_name(d), []).append(d)
-    for dirs in by_scenario.values():
+    for name, dirs in by_scenario.items():
         if len(dirs) > 1:
             paths.append(write_comparison_figure(dirs, Path(out) if out else dirs[0]))
+            by_kind = {planner_kind(run): run for run in map(load_run, dirs)}
+            if len(by_kind) == 2:  # an ls and an mpc run: the planners side by side
+                runs = {kind: by_kind[kind] for kind in ("ls", "mpc")}
+                target = Path(out) if out else dirs[0]
+                paths.append(write_planners_figure(runs, load_robot().limits, name, target))
     return paths
