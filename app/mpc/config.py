@@ -27,9 +27,10 @@ class MpcConfig(Config):
     preview: Literal["oracle", "constant"] = "oracle"
     """Future aircraft cue over the horizon: 'oracle' flies the scenario's cue source ahead of
     the run (scripted flights are deterministic), 'constant' holds the newest cue (live input)."""
-    perceived_weight: float = Field(1.0, gt=0.0, le=1e6)
-    """Weight of the perceived cue error, per channel normalised by its perception threshold
-    (app/report/perception.py), dimensionless."""
+    perceived_weights: tuple[float, float, float, float, float, float] = (1, 1, 1, 1, 1, 1)
+    """Weight of the perceived cue error per channel (f_x, f_y, f_z, ω_x, ω_y, ω_z), each
+    channel normalised by its perception threshold (app/report/perception.py); each in
+    (0, 1e6], dimensionless."""
     workspace_weight: float = Field(0.05, ge=0.0, le=1e6)
     """Weight of each joint's distance from the preferred posture (`planner.q_posture`),
     normalised by half its range, dimensionless."""
@@ -53,6 +54,9 @@ class MpcConfig(Config):
 
     @model_validator(mode="after")
     def _update_inside_horizon(self) -> "MpcConfig":
+        bad = [w for w in self.perceived_weights if not 0.0 < w <= 1e6]
+        if bad:
+            raise ValueError(f"perceived_weights = {list(self.perceived_weights)}: each in (0, 1e6]")
         span = self.horizon_steps * self.step_ticks
         if 2 * self.update_ticks > span:
             raise ValueError(

@@ -175,7 +175,7 @@ class HorizonQp:
         # --- cost (upper triangle), weights of the module docstring
         w = config
         thresholds = pe.thresholds
-        Wp = w.perceived_weight / thresholds**2
+        Wp = np.array(w.perceived_weights) / thresholds**2
         self._Wq = w.workspace_weight / half_range**2
         self._Wv = w.speed_weight / limits.qd_max**2
         Wa = w.acceleration_weight / limits.qdd_max**2
