@@ -84,12 +84,14 @@ LEVEL_FLIGHT_CUE = np.array([0.0, 0.0, G0, 0.0, 0.0, 0.0])
 
 def make_mpc(scenario: Scenario, dt: float, robot: Robot | None = None) -> Mpc:
     """The scenario's MPC; with `preview = "oracle"` it flies its own copy of the scenario's cue
-    source over the whole run first (app/mpc/preview.py)."""
+    source and its washout over the whole run first (app/mpc/preview.py)."""
+    robot = robot or load_robot()
     if scenario.planner.mpc.preview == "oracle":
-        preview = OraclePreview(make_cue_source(scenario), scenario.steps)
+        washout = make_washout(scenario.washout, dt, robot)
+        preview = OraclePreview(make_cue_source(scenario), scenario.steps, washout)
     else:
         preview = ConstantPreview(LEVEL_FLIGHT_CUE)
-    return Mpc(robot or load_robot(), scenario.planner, dt, preview)
+    return Mpc(robot, scenario.planner, dt, preview)
 
 
 def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
@@ -158,6 +160,7 @@ class MpcChain:
         self.tick = tick = self.tick + 1
         self.mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
         reference = washout_step(self.washout, cue)
+        self.mpc.preview.observe_reference(tick, reference.q_WH)
         points = self.schedule.points(tick)
         command = self.planner.brake() if points is None else self.planner.follow(*points)
         mpc = self.mpc

@@ -148,13 +148,15 @@ class MpcPlan(Header, frozen=True, kw_only=True):
     """`rms/<run>/mpc/plan`, from mpc: the joint trajectory the planner follows over the ticks
     `(tick, tick + P]`, P = `planner.mpc.update_ticks`; `tick = index · P` (docs/planner.md#mpc).
 
-    Node 0 at `node_tick` has the state `(q0, qd0)`; step m (of `step_ticks` ticks) has the
+    Node 0 at `node_tick` has the state `(q0, qd0)`; step m, `step_ticks[m]` ticks long, has the
     constant acceleration `qdd[m]`; the nodes follow by integration (app/mpc/plan.py)."""
 
     topic: ClassVar[str] = "mpc/plan"
     index: Tick
     node_tick: Tick
-    step_ticks: Annotated[int, msgspec.Meta(ge=1, le=1000)]
+    step_ticks: Annotated[
+        tuple[Annotated[int, msgspec.Meta(ge=1, le=1000)], ...], msgspec.Meta(max_length=1000)
+    ]
     q0: Joints
     """Joint positions at node 0, m | rad."""
     qd0: Joints

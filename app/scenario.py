@@ -343,10 +343,23 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
         )
     )
     p = scenario.planner
-    rows.append(
-        (
-            "planner",
-            f"K_P {p.kp:g}, K_D {p.kd:g}, K_I {p.ki:g}, K1 {p.k1:g}, K2 {p.k2:g}, K3 {p.k3:g}",
+    if p.kind == "mpc":
+        c, steps = p.mpc, p.mpc.steps()
+        dt_ms = scenario.sample_time_s * 1000
+        rows.append(
+            (
+                "planner",
+                f"mpc: {len(steps)} steps ({len(steps) - c.coarse_steps} × "
+                f"{c.step_ticks * dt_ms:g} ms, {c.coarse_steps} × {c.coarse_step_ticks * dt_ms:g}"
+                f" ms) = {sum(steps) * dt_ms / 1000:g} s ahead, a plan every "
+                f"{c.update_ticks * dt_ms:g} ms, preview {c.preview}",
+            )
         )
-    )
+    else:
+        rows.append(
+            (
+                "planner",
+                f"K_P {p.kp:g}, K_D {p.kd:g}, K_I {p.ki:g}, K1 {p.k1:g}, K2 {p.k2:g}, K3 {p.k3:g}",
+            )
+        )
     return rows

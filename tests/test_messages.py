@@ -97,7 +97,7 @@ def plan(**changes: object) -> m.MpcPlan:
         stamp_ns=7,
         index=2,
         node_tick=24,
-        step_ticks=12,
+        step_ticks=(12, 48),
         q0=Z7,
         qd0=(0.1,) * 7,
         qdd=((0.5,) * 7, (-0.5,) * 7),

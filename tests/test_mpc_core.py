@@ -58,10 +58,10 @@ def test_a_sustained_lateral_cue_is_reproduced_onset_first_within_every_limit():
     head = HeadCue(ROBOT)
     f_y = []
     for plan in plans.values():
-        h = plan.step_ticks * DT
+        h = np.array(plan.step_ticks)[:, None] * DT
         np.testing.assert_allclose(plan.q[1:], plan.q[:-1] + h * plan.qd[:-1]
-                                   + 0.5 * h * h * plan.qdd, atol=1e-6)  # fmt: skip
-        np.testing.assert_allclose(plan.qd[1:], plan.qd[:-1] + h * plan.qdd, atol=1e-6)
+                                   + 0.5 * h * h * plan.qdd, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(plan.qd[1:], plan.qd[:-1] + h * plan.qdd, atol=1e-12)
         tol = 1e-6
         assert np.all(plan.q >= limits.q_min - tol) and np.all(plan.q <= limits.q_max + tol)
         assert np.all(np.abs(plan.qd) <= limits.qd_max * (1 + tol))
@@ -98,7 +98,7 @@ def test_a_failed_solve_reissues_the_previous_plan_then_the_empty_one():
     empty = [p for p in plans.values() if not p.steps]
     assert core.failures == core.solves and core.empty_plans == len(empty) > 0
     first_empty = min(p.index for p in empty)
-    horizon = core.N * core.step_ticks
+    horizon = sum(core.step_ticks)
     assert first_empty * core.period > horizon - core.period  # once the old plan ran out
     assert not plans[first_empty].covers(first_empty * core.period + 1)
     assert all(c.status == "braking" for c in commands[first_empty * core.period :])
@@ -107,19 +107,20 @@ def test_a_failed_solve_reissues_the_previous_plan_then_the_empty_one():
 def test_plan_evaluation_is_continuous_and_extends_backward():
     rng = np.random.default_rng(0)
     qdd = rng.normal(0.0, 1.0, (5, 7))
-    h = 12 * DT
+    steps = (12, 12, 12, 24, 24)
     q, qd = [np.zeros(7)], [rng.normal(0.0, 1.0, 7)]
-    for a in qdd:
+    for a, ticks in zip(qdd, steps, strict=True):
+        h = ticks * DT
         q.append(q[-1] + h * qd[-1] + 0.5 * h * h * a)
         qd.append(qd[-1] + h * a)
-    plan = Plan(3, 100, 12, DT, q[0], qd[0], qdd)
+    plan = Plan(3, 100, steps, DT, q[0], qd[0], qdd)
     np.testing.assert_allclose(plan.q, q, atol=1e-12)
     np.testing.assert_allclose(plan.qd, qd, atol=1e-12)
-    assert plan.end_tick == 160 and plan.covers(101) and plan.covers(160)
-    assert not plan.covers(100) and not plan.covers(161)
-    ticks = np.arange(98, 161)
+    assert plan.end_tick == 184 and plan.covers(101) and plan.covers(184)
+    assert not plan.covers(100) and not plan.covers(185)
+    ticks = np.arange(98, 185)
     pos, vel, _ = plan.state(ticks)
-    np.testing.assert_allclose(pos[2::12], plan.q, atol=1e-12)  # node m at tick 100 + 12 m
+    np.testing.assert_allclose(pos[2 + np.array([0, 12, 24, 36, 60, 84])], plan.q, atol=1e-12)
     np.testing.assert_allclose(np.diff(pos, axis=0) / DT, 0.5 * (vel[1:] + vel[:-1]), atol=1e-9)
 
 

@@ -69,3 +69,23 @@ def test_mass_matrix_and_motor_torque_terms_are_the_planners():
         terms.update(q, qd)
         np.testing.assert_allclose(cue.M, terms.M, atol=1e-9)
         np.testing.assert_allclose(cue.tau_aux, terms.tau_aux, atol=1e-6)
+
+
+def test_attitude_error_is_the_turn_to_the_reference_and_its_jacobian_is_exact():
+    import pinocchio as pin
+
+    from app.mpc.preview import rotation
+
+    cue = HeadCue(ROBOT)
+    turn = np.array([0.3, -0.2, 0.5])
+    for q, _, _ in states(7, 4):
+        R_ref = pin.exp3(turn) @ rotation(ROBOT.head_pose(q)[1])
+        e, J = cue.attitude_error(q, R_ref)
+        np.testing.assert_allclose(e, turn, atol=1e-9)
+        numeric = np.zeros((3, 7))
+        for j in range(7):
+            dq = np.zeros(7)
+            dq[j] = 1e-6
+            plus, minus = cue.attitude_error(q + dq, R_ref)[0], cue.attitude_error(q - dq, R_ref)[0]
+            numeric[:, j] = (plus - minus) / 2e-6
+        np.testing.assert_allclose(J, numeric, atol=1e-6)

@@ -15,11 +15,16 @@ from app.config import Config
 
 
 class MpcConfig(Config):
-    horizon_steps: int = Field(60, ge=5, le=200)
-    """Nodes N of the horizon; its length is N · step_ticks · ΔT (60 × 48 ms = 2.88 s, as
-    Katliar et al. 2018)."""
+    horizon_steps: int = Field(30, ge=5, le=200)
+    """Steps N of the horizon, the fine ones first: (N − coarse_steps) · step_ticks +
+    coarse_steps · coarse_step_ticks base periods (20 × 48 ms + 10 × 192 ms = 2.88 s, the
+    horizon of Katliar et al. 2018 in half their 60 steps of 48 ms)."""
     step_ticks: int = Field(12, ge=1, le=100)
-    """Length of one horizon step in base periods ΔT (12 × 4 ms = 48 ms)."""
+    """Length of a fine step in base periods ΔT (12 × 4 ms = 48 ms)."""
+    coarse_steps: int = Field(10, ge=0, le=200)
+    """The last this many steps are coarse (the far future needs less resolution)."""
+    coarse_step_ticks: int = Field(48, ge=1, le=500)
+    """Length of a coarse step in base periods ΔT (48 × 4 ms = 192 ms)."""
     update_ticks: int = Field(12, ge=1, le=250)
     """A new plan every this many ticks (12 × 4 ms = 48 ms, 20.8 Hz); it is computed from the
     commanded state at its update tick and used from one update period later (the solve's
@@ -41,6 +46,10 @@ class MpcConfig(Config):
     jerk_weight: float = Field(1.0, ge=0.0, le=1e6)
     """Weight of the change of acceleration from one step to the next, normalised by the
     acceleration limit per second, dimensionless."""
+    attitude_weight: float = Field(10.0, ge=0.0, le=1e6)
+    """Weight of the cell's turn away from the attitude of the washout's tilt coordination, per
+    rad² (app/mpc/horizon_qp.py: the prior out of the perceived error's saddles),
+    dimensionless."""
     terminal_weight: float = Field(10.0, ge=0.0, le=1e6)
     """The horizon's last node weighs its posture and speed terms this many seconds' worth
     (and its perceived error by the error's cost-to-go, docs/planner.md#mpc), s."""
@@ -56,12 +65,22 @@ class MpcConfig(Config):
     def _update_inside_horizon(self) -> "MpcConfig":
         bad = [w for w in self.perceived_weights if not 0.0 < w <= 1e6]
         if bad:
-            raise ValueError(f"perceived_weights = {list(self.perceived_weights)}: each in (0, 1e6]")
-        span = self.horizon_steps * self.step_ticks
+            weights = list(self.perceived_weights)
+            raise ValueError(f"perceived_weights = {weights}: each must be in (0, 1e6]")
+        if self.coarse_steps >= self.horizon_steps:
+            raise ValueError(
+                f"coarse_steps = {self.coarse_steps}: must be fewer than horizon_steps = "
+                f"{self.horizon_steps} (the first step is a fine one)"
+            )
+        span = sum(self.steps())
         if 2 * self.update_ticks > span:
             raise ValueError(
                 f"update_ticks = {self.update_ticks}: a plan is used up to two update periods "
-                f"after it is computed, so it must be at most half the horizon "
-                f"(horizon_steps × step_ticks = {span} ticks)"
+                f"after it is computed, so it must be at most half the horizon ({span} ticks)"
             )
         return self
+
+    def steps(self) -> list[int]:
+        """Each step's length in base periods, the fine ones first."""
+        fine = self.horizon_steps - self.coarse_steps
+        return [self.step_ticks] * fine + [self.coarse_step_ticks] * self.coarse_steps

@@ -74,7 +74,8 @@ class Mpc:
         )
         self.dt = dt
         self.period = mpc.update_ticks
-        self.step_ticks = mpc.step_ticks
+        self.step_ticks = tuple(mpc.steps())
+        """Ticks of each step of the horizon."""
         self.N = mpc.horizon_steps
         self.preview = preview
         self.cue = HeadCue(robot)
@@ -102,10 +103,16 @@ class Mpc:
         self.iterations: list[int] = []
         self.failure_status: list[str] = []
         self._lin = Linearisation.zeros(self.N, n)
-        self._mid = (np.arange(self.N) + 0.5) * self.step_ticks
-        self._step_ticks = np.arange(self.N)[:, None] * self.step_ticks + np.arange(
-            1, self.step_ticks + 1
-        )
+        steps = np.array(self.step_ticks)
+        self._h = steps * dt
+        offsets = np.concatenate([[0], np.cumsum(steps)])
+        self._mid = offsets[:-1] + 0.5 * steps
+        """Each step's middle, ticks after node 0."""
+        self._nodes = offsets[1:]
+        """Ticks from node 0 to nodes 1 … N."""
+        self._horizon_ticks = np.arange(1, offsets[-1] + 1)
+        self._step_starts = offsets[:-1]
+        """Where each step's ticks begin in `_horizon_ticks` (for the cue's mean per step)."""
 
     # ----------------------------------------------------------------------------- public
 
@@ -117,6 +124,7 @@ class Mpc:
 
     def observe(self, tick: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
         """The planner's command of `tick` (its q, q̇, q̈): carries the perception state on."""
+        self.preview.hold_after(tick)
         for _ in range(self.observed_tick + 1, tick):  # missed ticks: the last error holds
             self.xi = self._A_tick @ self.xi + self._B_tick @ self._last_error
         self._last_error = self._cue_error(tick, q, qd, qdd)
@@ -210,7 +218,8 @@ class Mpc:
         `prev`: the last plan issued) again, or the empty plan."""
         t0 = time.perf_counter()
         self._linearise(prev, start)
-        r = self.preview.at(start + self._step_ticks).mean(axis=1)
+        cue = self.preview.at(start + self._horizon_ticks)
+        r = np.add.reduceat(cue, self._step_starts, axis=0) / self._h[:, None] * self.dt
         a_prev = prev.state(np.array(start))[2] if start < prev.end_tick else np.zeros(self.n)
         solution = self.qp.solve(q0, v0, xi0, a_prev, self._lin, r)
         self.solves += 1
@@ -232,12 +241,10 @@ class Mpc:
                         prev.qdd)  # fmt: skip
         self.empty_plans += 1
         n = self.n
-        return Plan(index, start, self.step_ticks, self.dt, self.q_cmd.copy(), np.zeros(n),
-                    np.zeros((0, n)))  # fmt: skip
+        return Plan(index, start, (), self.dt, self.q_cmd.copy(), np.zeros(n), np.zeros((0, n)))
 
     def _linearise(self, prev: Plan, start: int) -> None:
         """Fill `_lin` about `prev` at the new steps' midpoints (module docstring, step 2)."""
-        h = self.step_ticks * self.dt
         mid = start + self._mid
         q, v, a = prev.state(mid)
         after = mid > prev.end_tick
@@ -246,7 +253,7 @@ class Mpc:
             v[after] = 0.0
             a[after] = 0.0
         lin, cue = self._lin, self.cue
-        for k in range(self.N):
+        for k, h in enumerate(self._h):
             y = cue.linearize(q[k], v[k], a[k])
             Cq, Cv, Ca = cue.dy_dq, cue.dy_dqd, cue.dy_dqdd
             # y at the midpoint, in the step's start node (q_k, v_k) and acceleration a_k:
@@ -257,3 +264,9 @@ class Mpc:
             lin.c[k] = y - Cq @ q[k] - Cv @ v[k] - Ca @ a[k]
             lin.M[k] = cue.M
             lin.tau_aux[k] = cue.tau_aux
+        nodes = start + self._nodes
+        q_node = prev.positions(nodes)
+        q_node[nodes > prev.end_tick] = prev.q[-1]
+        lin.q_node[:] = q_node
+        for k, R_ref in enumerate(self.preview.attitude(nodes)):
+            lin.e[k], lin.E[k] = cue.attitude_error(q_node[k], R_ref)

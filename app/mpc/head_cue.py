@@ -97,6 +97,17 @@ class HeadCue:
         np.subtract(nle, self._robot.counterbalance_torque(q, self._cb), out=self.tau_aux)
         return y
 
+    def attitude_error(self, q: np.ndarray, R_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rotation vector `e = log(R_ref R_WH(q)ᵀ)` (3,), rad, W axes, that turns the head
+        into `R_ref`, and `∂e/∂q = −Jlog(R_ref R_WHᵀ) J_ω` (3, 7) with J_ω the world-aligned
+        angular Jacobian (a turn δθ of the head in W gives `log(E Exp(−δθ))`)."""
+        model, data, frame = self._model, self._data, self._frame
+        pin.computeJointJacobians(model, data, q)
+        R = pin.updateFramePlacement(model, data, frame).rotation
+        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[3:]
+        E = R_ref @ R.T
+        return pin.log3(E), -pin.Jlog3(E) @ J
+
     def _output(self) -> np.ndarray:
         model, data, frame = self._model, self._data, self._frame
         self._R = pin.updateFramePlacement(model, data, frame).rotation

@@ -1,34 +1,43 @@
 """The MPC's quadratic program over the horizon, sparse, one PIQP solve per update.
 
-Nodes `t_k = t_0 + k h`, k = 0 … N. Per step k = 0 … N−1 the joint acceleration `a_k` is held
-over `[t_k, t_{k+1})` (a double integrator, exact):
+Nodes `t_{k+1} = t_k + h_k`, k = 0 … N−1 (fine steps first, then coarse ones: the far future
+needs less resolution). Over step k the joint acceleration `a_k` is held (a double integrator,
+exact):
 
-    q_{k+1} = q_k + h v_k + h²/2 a_k,     v_{k+1} = v_k + h a_k.
+    q_{k+1} = q_k + h_k v_k + h_k²/2 a_k,     v_{k+1} = v_k + h_k a_k.
 
 The head cue of step k, linearised about the predicted trajectory (app/mpc/head_cue.py, at the
 step's midpoint), is `y_k = C^q_k q_k + C^v_k v_k + C^a_k a_k + c_k`; its error to the aircraft
 cue `r_k` drives the perception state space (app/mpc/perceived_error.py, zero-order hold):
 
-    ξ_{k+1} = A_f ξ_k + B_f (y_k − r_k).
+    ξ_{k+1} = A_f(h_k) ξ_k + B_f(h_k) (y_k − r_k).
 
-Cost, a time integral (each term times h):
+Cost, a time integral:
 
-    Σ_k h [ ξ_{k+1}ᵀ Cᵀ W_p C ξ_{k+1} + |q_{k+1} − q_n|²_{W_q} + |v_{k+1}|²_{W_v} + |a_k|²_{W_a}
-            + |a_k − a_{k−1}|²_{W_j} ] + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v})
+    Σ_k h_k [ ξ_{k+1}ᵀ Cᵀ W_p C ξ_{k+1} + |q_{k+1} − q_n|²_{W_q} + |v_{k+1}|²_{W_v}
+              + |a_k|²_{W_a} + w_R |e_R(q_{k+1})|² ] + Σ_k h̄_k |(a_k − a_{k−1}) / h̄_k|²_{W_j}
+    + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v})
 
-(`a_{−1}`: the acceleration the previous plan had at `t_0`; `P_∞`: the perceived error's
-cost-to-go; `T`: `terminal_weight`, s). Constraints at every node: joint position, speed and
-acceleration boxes; the motor torque linearised as `τ_k ≈ M̄_k a_k + τ̄_aux,k` (M and
-`N + G − τ_cb` at the predicted state, app/planner/model_terms.py) within `±τ_max`; and a linear
-braking row per joint, `c q + v ∈ [c q_min, c q_max]` with `c = 2 q̈_brake / q̇_max`: the chord of
-the hardware-stop parabola `v² = 2 q̈_brake (q_max − q)` (app/planner/constraints/hardware_stop.py)
-from rest at the stop to full speed, which lies inside it, so a planned node never asks the
-per-tick planner to brake for a stop.
+(`a_{−1}`: the acceleration the previous plan had at `t_0`; `h̄_k` the time between the middles
+of steps k − 1 and k; `P_∞`: the perceived error's cost-to-go; `T`: `terminal_weight`, s).
+`e_R(q) = log(R_ref R_WH(q)ᵀ)` is the turn from the head's orientation to the one the washout's
+tilt coordination asks for at that node (the preview's `attitude`), linearised about q̄: a weak
+prior on the cell's attitude. The perceived error alone has a saddle wherever the cell is
+upside down to the cue (turning it either way changes f_z only to second order: after a half
+roll back of the aircraft the plan would stay inverted); the prior's gradient points out of it.
+
+Constraints at every node: joint position, speed and acceleration boxes; the motor torque
+linearised as `τ_k ≈ M̄_k a_k + τ̄_aux,k` (M and `N + G − τ_cb` at the predicted state,
+app/planner/model_terms.py) within `±τ_max`; and a linear braking row per joint, `c q + v ∈ [c
+q_min, c q_max]` with `c = 2 q̈_brake / q̇_max`: the chord of the hardware-stop parabola `v² = 2
+q̈_brake (q_max − q)` (app/planner/constraints/hardware_stop.py) from rest at the stop to full
+speed, which lies inside it, so a planned node never asks the per-tick planner to brake for a
+stop.
 
 Variables stage by stage, `[a_k, q_{k+1}, v_{k+1}, ξ_{k+1}]`, scaled by the acceleration limit,
 half the range and the speed limit (ξ unscaled): the equality rows couple neighbouring stages
-only, a banded KKT system for PIQP's sparse LDLᵀ. The pattern is fixed; each update refills the
-values (app/mpc/sparse.py) and PIQP is updated, not set up again.
+only, a banded KKT system for PIQP's multistage backend (`sparse_multistage`). The pattern is
+fixed; each update refills the values (app/mpc/sparse.py) and PIQP is updated, not set up again.
 """
 
 from __future__ import annotations
@@ -72,6 +81,12 @@ class Linearisation:
     """(N, 7, 7)"""
     tau_aux: np.ndarray
     """(N, 7)"""
+    E: np.ndarray
+    """(N, 3, 7) ∂e/∂q of the attitude error at node k + 1 (app/mpc/head_cue.py)."""
+    e: np.ndarray
+    """(N, 3) the attitude error there, at the predicted q̄_{k+1}, rad."""
+    q_node: np.ndarray
+    """(N, 7) q̄_{k+1}."""
 
     @classmethod
     def zeros(cls, steps: int, n: int) -> Linearisation:
@@ -81,6 +96,9 @@ class Linearisation:
             np.zeros((steps, 6, n)),
             np.zeros((steps, 6)),
             np.zeros((steps, n, n)),
+            np.zeros((steps, n)),
+            np.zeros((steps, 3, n)),
+            np.zeros((steps, 3)),
             np.zeros((steps, n)),
         )
 
@@ -115,9 +133,14 @@ class HorizonQp:
         n = len(q_posture)
         self.perception = pe = PerceivedError()
         nf = pe.n_states
-        N, h = config.horizon_steps, config.step_ticks * dt
+        self.step_ticks = np.array(config.steps())
+        N, h = len(self.step_ticks), self.step_ticks * dt
         self.N, self.n, self.nf, self.h = N, n, nf, h
-        self.Af, self.Bf = pe.discrete(h)
+        zoh = {length: pe.discrete(length) for length in set(h.tolist())}
+        self.Af = np.array([zoh[length][0] for length in h.tolist()])
+        """(N, 15, 15) perception transition of each step."""
+        self.Bf = np.array([zoh[length][1] for length in h.tolist()])
+        """(N, 15, 6)"""
         ns, ne, ng = 3 * n + nf, 2 * n + nf, 2 * n
         self._ns, self._ne, self._ng = ns, ne, ng
         oa, oq, ov, ox = 0, n, 2 * n, 3 * n  # stage offsets of a_k, q_{k+1}, v_{k+1}, ξ_{k+1}
@@ -145,9 +168,10 @@ class HorizonQp:
         A.add("dq_q", [(r_dq(k), c) for k, c in zip(later, cols(oq, range(N - 1)), strict=True)], n)
         A.add("dq_v", [(r_dq(k), c) for k, c in zip(later, cols(ov, range(N - 1)), strict=True)], n)
         A.add("dv_v", [(r_dv(k), c) for k, c in zip(later, cols(ov, range(N - 1)), strict=True)], n)
-        af_mask = self.Af != 0.0
-        bf_mask = (np.abs(self.Bf) > 0.0) @ np.ones((6, n), bool)  # rows of B_f C: dense
-        ba_mask = (np.abs(self.Bf[:, :3]) > 0.0) @ np.ones((3, n), bool)  # C^a: force rows only
+        af_mask = np.any(self.Af != 0.0, axis=0)
+        b_any = np.any(self.Bf != 0.0, axis=0)
+        bf_mask = b_any @ np.ones((6, n), bool)  # rows of B_f C: dense
+        ba_mask = b_any[:, :3] @ np.ones((3, n), bool)  # C^a: force rows only
         A.add("dx_x", [(r_dx(k), c) for k, c in zip(later, cols(ox, range(N - 1)), strict=True)],
               af_mask)  # fmt: skip
         A.add("dx_q", [(r_dx(k), c) for k, c in zip(later, cols(oq, range(N - 1)), strict=True)],
@@ -160,16 +184,17 @@ class HorizonQp:
         A.set("v_next", 1.0)
         A.set("x_next", 1.0)
         # the first step starts from the last tick's mean speed w: v_0 = w + a_0 ΔT/2 (solve)
-        dq_a, dv_a = np.full((N, n), -0.5 * h * h), np.full((N, n), -h)
-        dq_a[0] -= 0.5 * h * dt
+        col = h[:, None] * np.ones(n)
+        dq_a, dv_a = -0.5 * col * col, -col
+        dq_a[0] -= 0.5 * h[0] * dt
         dv_a[0] -= 0.5 * dt
         A.set("dq_a", dq_a)
         A.set("dv_a", dv_a)
         self.dt = dt
         A.set("dq_q", -1.0)
-        A.set("dq_v", -h)
+        A.set("dq_v", -col[1:])
         A.set("dv_v", -1.0)
-        A.set("dx_x", -self.Af)
+        A.set("dx_x", -self.Af[1:])
         self._A = A
 
         # --- cost (upper triangle), weights of the module docstring
@@ -179,29 +204,31 @@ class HorizonQp:
         self._Wq = w.workspace_weight / half_range**2
         self._Wv = w.speed_weight / limits.qd_max**2
         Wa = w.acceleration_weight / limits.qdd_max**2
-        self._Wj = w.jerk_weight / (limits.qdd_max**2 * h * h)  # |Δa/h|² per second
-        Qx = h * (pe.C.T @ (Wp[:, None] * pe.C))
-        P_inf = pe.terminal_cost(h, h * Wp)
+        between = np.concatenate([[h[0]], 0.5 * (h[1:] + h[:-1])])  # h̄_k
+        self._Wj = w.jerk_weight / (limits.qdd_max**2 * between[:, None])  # (N, n)
+        Qx = pe.C.T @ (Wp[:, None] * pe.C)
+        P_inf = pe.terminal_cost(h[-1], h[-1] * Wp)
         P = BlockPattern(N * ns, N * ns, upper=True)
         P.add("aa", [(k * ns + oa, k * ns + oa) for k in stages], n)
         P.add("aa_next", [(k * ns + oa, (k + 1) * ns + oa) for k in range(N - 1)], n)
-        P.add("qq", [(k * ns + oq, k * ns + oq) for k in stages], n)
+        P.add("qq", [(k * ns + oq, k * ns + oq) for k in stages], (n, n))
         P.add("vv", [(k * ns + ov, k * ns + ov) for k in stages], n)
         x_mask = (Qx != 0.0) | (P_inf != 0.0)
         P.add("xx", [(k * ns + ox, k * ns + ox) for k in stages], x_mask)
         P.build(row_scale=self.scale, col_scale=self.scale)
-        jerk_count = np.full((N, 1), 2.0)
-        jerk_count[-1] = 1.0
-        P.set("aa", h * (Wa + jerk_count * self._Wj))
-        P.set("aa_next", -h * np.tile(self._Wj, (N - 1, 1)))
-        terminal = np.ones((N, 1))
-        terminal[-1] += w.terminal_weight / h
-        P.set("qq", h * terminal * self._Wq)
-        P.set("vv", h * terminal * self._Wv)
-        xx = np.tile(Qx, (N, 1, 1))
+        jerk = self._Wj.copy()  # a_k appears in the jerk terms of steps k and k + 1
+        jerk[:-1] += self._Wj[1:]
+        P.set("aa", col * Wa + jerk)
+        P.set("aa_next", -self._Wj[1:])
+        span = h.copy()  # each node's share of the time integral, the terminal one extended
+        span[-1] += w.terminal_weight
+        self._span = span[:, None]
+        self._Pqq = self._span[:, :, None] * np.eye(n) * self._Wq  # + the attitude prior (solve)
+        self._Watt = w.attitude_weight * h[:, None, None]
+        P.set("vv", self._span * self._Wv)
+        xx = h[:, None, None] * Qx
         xx[-1] += P_inf
         P.set("xx", xx)
-        self._terminal = terminal
         self._P = P
 
         # --- inequality rows: torque at each step, braking chord at each node
@@ -270,13 +297,18 @@ class HorizonQp:
         b = self._b.reshape(N, ne)
         b[:] = 0.0
         b[:, 2 * n :] = (Bf @ (lin.c - r)[:, :, None])[:, :, 0]
-        b[0, :n] = q0 + h * w0
+        b[0, :n] = q0 + h[0] * w0
         b[0, n : 2 * n] = w0
-        b[0, 2 * n :] += Af @ xi0 + BCq[0] @ q0 + BCv[0] @ w0
+        b[0, 2 * n :] += Af[0] @ xi0 + BCq[0] @ q0 + BCv[0] @ w0
         c = self._c.reshape(N, ns)
         c[:] = 0.0
-        c[:, oq:ov] = -h * self._terminal * self._Wq * self._q_posture
-        c[0, oa:oq] = -h * self._Wj * a_prev
+        c[:, oq:ov] = -self._span * self._Wq * self._q_posture
+        c[0, oa:oq] = -self._Wj[0] * a_prev
+        # attitude prior: h_k w |e_k + E_k (q_{k+1} − q̄_{k+1})|²
+        Et = np.swapaxes(lin.E, 1, 2)
+        self._P.set("qq", self._Pqq + self._Watt * (Et @ lin.E))
+        d = lin.e - (lin.E @ lin.q_node[:, :, None])[:, :, 0]
+        c[:, oq:ov] += self._Watt[:, :, 0] * (Et @ d[:, :, None])[:, :, 0]
         tau = self.limits.tau_max
         self._G.set("torque", lin.M / tau[:, None])
         hl = self._h_l.reshape(N, ng)
@@ -285,12 +317,11 @@ class HorizonQp:
         hu[:, :n] = (tau - lin.tau_aux) / tau
         s = self.scale
         cz = self._c * s
-        Am, Gm = self._A.matrix(), self._G.matrix()
+        P, Am, Gm = self._P.matrix(), self._A.matrix(), self._G.matrix()
         solver = self._solver
-        if self._set_up:  # P and the boxes are constant
-            solver.update(c=cz, A=Am, b=self._b, G=Gm, h_l=self._h_l, h_u=self._h_u)
+        if self._set_up:  # the boxes are constant
+            solver.update(P=P, c=cz, A=Am, b=self._b, G=Gm, h_l=self._h_l, h_u=self._h_u)
         else:
-            P = self._P.matrix()
             solver.setup(P, cz, Am, self._b, Gm, self._h_l, self._h_u, self._x_l, self._x_u)
             self._set_up = True
         self.status = solver.solve()

@@ -2,8 +2,8 @@
 
 A plan is its initial state `(q0, qd0)` and one acceleration per step, `qdd[m]` (what the bus
 carries, `messages.MpcPlan`); its nodes follow by the double integrator, the same arithmetic
-wherever a plan is read. Node m (m = 0 … N) lies at tick `start_tick + m · step_ticks`; at `τ`
-seconds into step m
+wherever a plan is read. Step m lasts `step_ticks[m]` ticks, so node m (m = 0 … N) lies at tick
+`start_tick + Σ_{l<m} step_ticks[l]`; at `τ` seconds into step m
 
     q(τ) = q[m] + qd[m] τ + qdd[m] τ²/2,     q̇(τ) = qd[m] + qdd[m] τ.
 
@@ -25,8 +25,8 @@ class Plan:
     """i: used for ticks (i·P, (i+1)·P] of the update period P (docs/planner.md#mpc)."""
     start_tick: int
     """Tick of node 0."""
-    step_ticks: int
-    """Ticks per step."""
+    step_ticks: tuple[int, ...]
+    """Ticks of each step (N)."""
     dt: float
     """Base period ΔT, s."""
     q0: np.ndarray
@@ -39,10 +39,17 @@ class Plan:
     """(N+1, 7) node positions."""
     qd: np.ndarray = field(init=False, repr=False)
     """(N+1, 7) node speeds."""
+    offsets: np.ndarray = field(init=False, repr=False)
+    """(N+1,) ticks from node 0 to each node."""
 
     def __post_init__(self) -> None:
-        h = self.step_ticks * self.dt
+        ticks = np.asarray(self.step_ticks, dtype=np.int64)
+        object.__setattr__(self, "step_ticks", tuple(ticks.tolist()))
+        object.__setattr__(self, "offsets", np.concatenate([[0], np.cumsum(ticks)]))
+        h = (ticks * self.dt)[:, None]
         qdd = np.asarray(self.qdd, dtype=float).reshape(-1, len(self.q0))
+        if len(qdd) != len(ticks):
+            raise ValueError(f"a plan of {len(ticks)} steps has {len(qdd)} accelerations")
         qd = np.vstack([self.qd0, h * qdd]).cumsum(axis=0)
         q = np.vstack([self.q0, h * qd[:-1] + 0.5 * h * h * qdd]).cumsum(axis=0)
         object.__setattr__(self, "qdd", qdd)
@@ -54,8 +61,8 @@ class Plan:
         """The plan a `messages.MpcPlan` carries (any object with its fields)."""
         q0 = np.array(msg.q0, dtype=float)  # type: ignore[attr-defined]
         qdd = np.array(msg.qdd, dtype=float).reshape(-1, len(q0))  # type: ignore[attr-defined]
-        return cls(msg.index, msg.node_tick, msg.step_ticks, dt, q0,  # type: ignore[attr-defined]
-                   np.array(msg.qd0, dtype=float), qdd)  # type: ignore[attr-defined]  # fmt: skip
+        return cls(msg.index, msg.node_tick, tuple(msg.step_ticks), dt,  # type: ignore[attr-defined]
+                   q0, np.array(msg.qd0, dtype=float), qdd)  # type: ignore[attr-defined]  # fmt: skip
 
     @property
     def steps(self) -> int:
@@ -63,7 +70,7 @@ class Plan:
 
     @property
     def end_tick(self) -> int:
-        return self.start_tick + self.steps * self.step_ticks
+        return self.start_tick + int(self.offsets[-1])
 
     def covers(self, tick: int) -> bool:
         """True if the plan reaches from its start to `tick` (the tracking law also reads two
@@ -74,8 +81,8 @@ class Plan:
         """(q, q̇, q̈) at `ticks` (any shape; each (…, 7)), extended backward before node 0 and
         forward from the last step after the end."""
         t = np.asarray(ticks) - self.start_tick
-        m = np.clip(np.floor_divide(t, self.step_ticks).astype(np.int64), 0, self.steps - 1)
-        tau = ((t - m * self.step_ticks) * self.dt)[..., None]
+        m = np.clip(np.searchsorted(self.offsets, t, side="right") - 1, 0, self.steps - 1)
+        tau = ((t - self.offsets[m]) * self.dt)[..., None]
         a = self.qdd[m]
         v = self.qd[m]
         return self.q[m] + v * tau + 0.5 * a * tau * tau, v + a * tau, a

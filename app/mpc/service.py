@@ -7,9 +7,9 @@ runs publish the same plans. Real time: commands that queued up during a solve a
 first and only the newest update is solved (older ones are `skipped_updates`); the planner
 never waits for it.
 
-With `preview = "constant"` the newest cue is the preview, so a command is observed only once
-the cue of its tick has come; with "oracle" the cues are only compared with the flown-ahead ones
-(`preview_mismatches`).
+With `preview = "constant"` the newest cue and washout reference are the preview, so a command
+is observed only once the cue and the reference of its tick have come; with "oracle" the cues
+are only compared with the flown-ahead ones (`preview_mismatches`).
 """
 
 from __future__ import annotations
@@ -34,12 +34,15 @@ def make_core(scenario: Scenario, clock: RunClock) -> Mpc:
 
 
 def run(shell: ServiceShell, mpc: Mpc, scenario: Scenario, clock: RunClock) -> Inputs:
+    constant = scenario.planner.mpc.preview == "constant"
     shell.subscribe(m.Command)
     shell.subscribe(m.Cue)
+    if constant:
+        shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
     first = mpc.start()  # plans 0 and 1, from rest: made before the run starts
     shell.ready()
-    inbox = _Inbox(mpc, constant=scenario.planner.mpc.preview == "constant")
+    inbox = _Inbox(mpc, constant)
     shell.extra_stats = lambda: statistics(mpc) | {"skipped_updates": inbox.skipped}
     while not inbox.started:
         inbox.take((yield None))
@@ -65,7 +68,7 @@ class _Inbox:
         self.mpc = mpc
         self.constant = constant
         self.commands: collections.deque[m.Command] = collections.deque()
-        self.cue_tick = 0
+        self.cue_tick = self.reference_tick = 0
         self.started = self.stopped = False
         self.skipped = 0
         """Real time: update ticks passed over because a newer one had come before the solve."""
@@ -77,15 +80,20 @@ class _Inbox:
         elif isinstance(msg, m.Cue):
             self.mpc.preview.observe(msg.tick, cue_channels(msg.f_A, msg.omega_A))
             self.cue_tick = msg.tick
+        elif isinstance(msg, m.Reference):
+            self.mpc.preview.observe_reference(msg.tick, msg.q_WH)
+            self.reference_tick = msg.tick
         elif isinstance(msg, m.Command):
             self.commands.append(msg)
 
     def observe(self, steps: int, every_update: bool) -> Generator[None]:
-        """Observe the commands that can be (with a constant preview: once their tick's cue has
-        come); yield where an update is to be solved: at every update tick (`every_update`,
-        lockstep), else once, after the newest command, if an update tick was among them."""
+        """Observe the commands that can be (with a constant preview: once their tick's cue and
+        reference have come); yield where an update is to be solved: at every update tick
+        (`every_update`, lockstep), else once, after the newest command, if an update tick was
+        among them."""
         mpc, pending = self.mpc, False
-        while self.commands and (not self.constant or self.commands[0].tick <= self.cue_tick):
+        seen = min(self.cue_tick, self.reference_tick)
+        while self.commands and (not self.constant or self.commands[0].tick <= seen):
             c = self.commands.popleft()
             mpc.observe(c.tick, np.array(c.q), np.array(c.qd), np.array(c.qdd))
             if mpc.is_update_tick(c.tick) and mpc.next_start() < steps:
