@@ -36,6 +36,10 @@ class MpcConfig(Config):
     """Weight of the perceived cue error per channel (f_x, f_y, f_z, ω_x, ω_y, ω_z), each
     channel normalised by its perception threshold (app/report/perception.py); each in
     (0, 1e6], dimensionless."""
+    reweighting: bool = True
+    """Weigh each channel by its threshold over the perceived error the previous plan predicted
+    for it (iteratively reweighted least squares toward the sum of the channels' RMS errors,
+    app/mpc/core.py); false: the squared errors as they are."""
     workspace_weight: float = Field(0.05, ge=0.0, le=1e6)
     """Weight of each joint's distance from the preferred posture (`planner.q_posture`),
     normalised by half its range, dimensionless."""

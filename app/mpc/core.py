@@ -16,7 +16,12 @@ One update (`update`), for plan i:
    node): per step, the head cue and its Jacobians at the step's midpoint (app/mpc/head_cue.py),
    mapped onto the step's start node and acceleration; `M` and `τ_aux` for the torque rows.
 3. The aircraft cue per step (the preview's mean over the step's ticks) and the QP
-   (app/mpc/horizon_qp.py).
+   (app/mpc/horizon_qp.py). Each channel's perceived error is weighted by its threshold over
+   the RMS perceived error the previous plan predicted for it, if larger (`reweighting`): one
+   step per update of iteratively reweighted least squares toward the sum over channels of
+   each channel's RMS error, in thresholds. A large error that no motion can remove (a
+   sustained load factor above 1 g) then weighs in proportion to itself, not to its square,
+   and cannot buy a small gain of its own with false cues on the quiet channels.
 4. On success, the plan; on failure (any PIQP status but SOLVED) plan i−1 again, if it reaches
    to the end of plan i's period (a shifted plan), else the empty plan (the planner brakes).
 """
@@ -103,6 +108,9 @@ class Mpc:
         self.iterations: list[int] = []
         self.failure_status: list[str] = []
         self._lin = Linearisation.zeros(self.N, n)
+        self.reweighting = mpc.reweighting
+        self.channel_scale = np.ones(6)
+        """Each channel's weight factor of the next solve (step 3 of the module docstring)."""
         steps = np.array(self.step_ticks)
         self._h = steps * dt
         offsets = np.concatenate([[0], np.cumsum(steps)])
@@ -221,9 +229,12 @@ class Mpc:
         cue = self.preview.at(start + self._horizon_ticks)
         r = np.add.reduceat(cue, self._step_starts, axis=0) / self._h[:, None] * self.dt
         a_prev = prev.state(np.array(start))[2] if start < prev.end_tick else np.zeros(self.n)
-        solution = self.qp.solve(q0, v0, xi0, a_prev, self._lin, r)
+        solution = self.qp.solve(q0, v0, xi0, a_prev, self._lin, r, self.channel_scale)
         self.solves += 1
         if solution is not None:
+            if self.reweighting:  # IRLS toward Σ_c |ê_c| (module docstring, step 3)
+                thr = self.perception.thresholds
+                self.channel_scale = thr / np.maximum(solution.perceived_rms, thr)
             plan = Plan(index, start, self.step_ticks, self.dt, q0, solution.v[0], solution.a)
             self.iterations.append(solution.iterations)
         else:

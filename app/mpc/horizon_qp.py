@@ -16,10 +16,15 @@ Cost, a time integral:
 
     Σ_k h_k [ ξ_{k+1}ᵀ Cᵀ W_p C ξ_{k+1} + |q_{k+1} − q_n|²_{W_q} + |v_{k+1}|²_{W_v}
               + |a_k|²_{W_a} + w_R |e_R(q_{k+1})|² ] + Σ_k h̄_k |(a_k − a_{k−1}) / h̄_k|²_{W_j}
-    + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v})
+    + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v} + |G (y_{N−1} − r_{N−1})|²_{W_p})
 
 (`a_{−1}`: the acceleration the previous plan had at `t_0`; `h̄_k` the time between the middles
-of steps k − 1 and k; `P_∞`: the perceived error's cost-to-go; `T`: `terminal_weight`, s).
+of steps k − 1 and k; `P_∞`: the cost-to-go of the perceived error's free response; `T`:
+`terminal_weight`, s; `G` the perception's gains at rest, 0.4 for the otoliths and 0 for the
+canals: the last step's error as it would go on being felt if it lasted. Without that term a
+sustained error beyond the horizon would look free: upside down after the aircraft has rolled
+back, a plan would weigh the roll's false rotation against 2.88 s of error, not against all the
+error to come.)
 `e_R(q) = log(R_ref R_WH(q)ᵀ)` is the turn from the head's orientation to the one the washout's
 tilt coordination asks for at that node (the preview's `attitude`), linearised about q̄: a weak
 prior on the cell's attitude. The perceived error alone has a saddle wherever the cell is
@@ -49,7 +54,7 @@ import numpy as np
 import piqp
 
 from app.mpc.config import MpcConfig
-from app.mpc.perceived_error import PerceivedError
+from app.mpc.perceived_error import N_CHANNELS, PerceivedError
 from app.mpc.sparse import BlockPattern
 
 
@@ -113,6 +118,8 @@ class QpSolution:
     """(N+1, 7) node speeds."""
     xi: np.ndarray
     """(N+1, 15) perception states."""
+    perceived_rms: np.ndarray
+    """(6,) RMS over the horizon of the perceived error the plan predicts, per channel."""
     iterations: int
     solve_time_us: float
 
@@ -201,34 +208,40 @@ class HorizonQp:
         w = config
         thresholds = pe.thresholds
         Wp = np.array(w.perceived_weights) / thresholds**2
+        self._Wp = Wp
         self._Wq = w.workspace_weight / half_range**2
         self._Wv = w.speed_weight / limits.qd_max**2
         Wa = w.acceleration_weight / limits.qdd_max**2
         between = np.concatenate([[h[0]], 0.5 * (h[1:] + h[:-1])])  # h̄_k
         self._Wj = w.jerk_weight / (limits.qdd_max**2 * between[:, None])  # (N, n)
-        Qx = pe.C.T @ (Wp[:, None] * pe.C)
-        P_inf = pe.terminal_cost(h[-1], h[-1] * Wp)
+        # per channel c with unit weight: the running cost's ξ block, its cost-to-go, the
+        # sustained error's block; an update weighs them by W_p,c times its channel scale
+        unit = np.eye(N_CHANNELS)
+        self._Qx = np.array([np.outer(pe.C[c], pe.C[c]) for c in range(N_CHANNELS)])
+        self._P_inf = np.array([pe.terminal_cost(h[-1], h[-1] * unit[c]) for c in range(6)])
+        dc = pe.C @ pe.steady_state(unit)  # the channels' gains at rest (0.4 otolith, 0 canal)
+        self._dc = np.array([np.outer(dc[c], dc[c]) for c in range(N_CHANNELS)])
+        self._terminal_T = w.terminal_weight
+        Qx, P_inf = np.tensordot(Wp, self._Qx, 1), np.tensordot(Wp, self._P_inf, 1)
         P = BlockPattern(N * ns, N * ns, upper=True)
-        P.add("aa", [(k * ns + oa, k * ns + oa) for k in stages], n)
+        P.add("aa", [(k * ns + oa, k * ns + oa) for k in stages], (n, n))
         P.add("aa_next", [(k * ns + oa, (k + 1) * ns + oa) for k in range(N - 1)], n)
-        P.add("qq", [(k * ns + oq, k * ns + oq) for k in stages], (n, n))
-        P.add("vv", [(k * ns + ov, k * ns + ov) for k in stages], n)
+        P.add("qv", [(k * ns + oq, k * ns + oq) for k in stages], (2 * n, 2 * n))
+        P.add("qv_a_last", [((N - 2) * ns + oq, (N - 1) * ns + oa)], (2 * n, n))
         x_mask = (Qx != 0.0) | (P_inf != 0.0)
         P.add("xx", [(k * ns + ox, k * ns + ox) for k in stages], x_mask)
         P.build(row_scale=self.scale, col_scale=self.scale)
         jerk = self._Wj.copy()  # a_k appears in the jerk terms of steps k and k + 1
         jerk[:-1] += self._Wj[1:]
-        P.set("aa", col * Wa + jerk)
+        self._Paa = (col * Wa + jerk)[:, :, None] * np.eye(n)  # + the sustained error (solve)
         P.set("aa_next", -self._Wj[1:])
         span = h.copy()  # each node's share of the time integral, the terminal one extended
         span[-1] += w.terminal_weight
         self._span = span[:, None]
-        self._Pqq = self._span[:, :, None] * np.eye(n) * self._Wq  # + the attitude prior (solve)
+        self._Pqv = np.zeros((N, 2 * n, 2 * n))  # + the attitude prior, the sustained error
+        self._Pqv[:, :n, :n] = self._span[:, :, None] * np.eye(n) * self._Wq
+        self._Pqv[:, n:, n:] = self._span[:, :, None] * np.eye(n) * self._Wv
         self._Watt = w.attitude_weight * h[:, None, None]
-        P.set("vv", self._span * self._Wv)
-        xx = h[:, None, None] * Qx
-        xx[-1] += P_inf
-        P.set("xx", xx)
         self._P = P
 
         # --- inequality rows: torque at each step, braking chord at each node
@@ -273,14 +286,16 @@ class HorizonQp:
         a_prev: np.ndarray,
         lin: Linearisation,
         r: np.ndarray,
+        channel_scale: np.ndarray,
     ) -> QpSolution | None:
         """The plan from the position `q0` reached with the mean speed `w0` over the last tick
         (the per-tick planner's state, app/planner/core.py) and the perception state `xi0`
         (15,); the plan's node speed is `v_0 = w0 + a_0 ΔT/2`, so that its first step extended
         one tick back passes through the planner's previous position (no jump where plans
         meet, app/mpc/plan.py). `a_prev` is the
-        acceleration before it, about `lin`, toward the aircraft cue `r` (N, 6); None if PIQP
-        did not return SOLVED."""
+        acceleration before it, about `lin`, toward the aircraft cue `r` (N, 6); each channel's
+        perceived-error weight times `channel_scale` (6,); None if PIQP did not return
+        SOLVED."""
         t0 = time.perf_counter()
         N, n, h = self.N, self.n, self.h
         ns, ne, ng = self._ns, self._ne, self._ng
@@ -306,9 +321,27 @@ class HorizonQp:
         c[0, oa:oq] = -self._Wj[0] * a_prev
         # attitude prior: h_k w |e_k + E_k (q_{k+1} − q̄_{k+1})|²
         Et = np.swapaxes(lin.E, 1, 2)
-        self._P.set("qq", self._Pqq + self._Watt * (Et @ lin.E))
+        qv = self._Pqv.copy()
+        qv[:, :n, :n] += self._Watt * (Et @ lin.E)
         d = lin.e - (lin.E @ lin.q_node[:, :, None])[:, :, 0]
         c[:, oq:ov] += self._Watt[:, :, 0] * (Et @ d[:, :, None])[:, :, 0]
+        # perceived error, each channel weighted W_p,c · scale_c
+        weights = self._Wp * channel_scale
+        xx = self.h[:, None, None] * np.tensordot(weights, self._Qx, 1)
+        xx[-1] += np.tensordot(weights, self._P_inf, 1)
+        self._P.set("xx", xx)
+        # sustained last error: |W^½ (C_z z + C_a a_{N−1} + c − r)|², z = (q_{N−1}, v_{N−1})
+        W = self._terminal_T * np.tensordot(weights, self._dc, 1)
+        Cz = np.hstack([lin.Cq[-1], lin.Cv[-1]])
+        Ca, e0 = lin.Ca[-1], lin.c[-1] - r[-1]
+        qv[-2] += Cz.T @ W @ Cz
+        aa = self._Paa.copy()
+        aa[-1] += Ca.T @ W @ Ca
+        self._P.set("qv", qv)
+        self._P.set("aa", aa)
+        self._P.set("qv_a_last", Cz.T @ W @ Ca)
+        c[-2, oq:ox] += Cz.T @ W @ e0
+        c[-1, oa:oq] += Ca.T @ W @ e0
         tau = self.limits.tau_max
         self._G.set("torque", lin.M / tau[:, None])
         hl = self._h_l.reshape(N, ng)
@@ -334,11 +367,13 @@ class HorizonQp:
         q = np.vstack([q0, stage[:, oq:ov]])
         v = np.vstack([w0 + (0.5 * self.dt) * a[0], stage[:, ov:ox]])
         xi = np.vstack([xi0, stage[:, ox:]])
+        perceived = xi[1:] @ self.perception.C.T
         return QpSolution(
             a=a.copy(),
             q=q,
             v=v,
             xi=xi,
+            perceived_rms=np.sqrt(self.h @ perceived**2 / self.h.sum()),
             iterations=int(result.info.iter),
             solve_time_us=(time.perf_counter() - t0) * 1e6,
         )
