@@ -16,6 +16,7 @@ from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
+from app.bus.auth import RunKeyError, service_key
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.scenario import REPO, ScenarioError, load, summary
 
@@ -208,14 +209,17 @@ def cmd_service(args: argparse.Namespace) -> int:
         update["run"] = args.run
     try:
         bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
+        key = service_key(bus.key_file)
     except ValidationError as err:
         raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
+    except RunKeyError as err:
+        raise UsageError(f"rms service: {err}") from None
     if names is None:
         from app.viewer.service import run_viewer_service
 
-        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.parent_pid)
+        run_viewer_service(bus, key, args.host, args.port, args.allow_controls, args.parent_pid)
         return EXIT_OK
-    run_service(names, scenario, bus, args.realtime)
+    run_service(names, scenario, bus, args.realtime, key)
     return EXIT_OK
 
 

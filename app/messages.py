@@ -165,6 +165,9 @@ class ServiceStats(Header, frozen=True, kw_only=True):
     """Input messages missing (tick gaps) or refused (invalid, out of order)."""
     invalid: int
     """Of `dropped`: refused as malformed, non-finite, implausible or out of order."""
+    foreign: int = 0
+    """Samples refused as not from this run's own services: their tag was missing or wrong
+    (app/bus/auth.py). Never decoded, never in `dropped` or `invalid`."""
     deadline_misses: int
     """Ticks whose handling took longer than the base period (real-time mode)."""
     latency_us_median: Num

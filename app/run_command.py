@@ -17,6 +17,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
+from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.cli import UsageError
 from app.report.metrics import compute_metrics
 from app.report.run_data import RunData, load_run
@@ -30,10 +31,14 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
+    try:
+        key = launcher_key(scenario.bus.key_file, elsewhere=local != SERVICES)
+    except RunKeyError as err:
+        raise UsageError(f"rms run: {err}") from None
     console = Console(stderr=True)
     viewer = None
     if not args.headless:
-        viewer, url, endpoint = _start_viewer(args)
+        viewer, url, endpoint = _start_viewer(args, key)
         scenario = scenario.model_copy(
             update={
                 "bus": scenario.bus.model_copy(
@@ -50,6 +55,7 @@ def run_command(args: argparse.Namespace) -> int:
         overrides=tuple(args.overrides),
         scenario_path=Path(args.scenario),
         local=local,
+        key=key,
     )
     try:
         result = _run_with_progress(scenario, options, console)
@@ -78,9 +84,9 @@ def run_command(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]:
-    """The live viewer as a process of its own (`rms service viewer`): (process, URL, the Zenoh
-    endpoint it listens on for the run to connect to)."""
+def _start_viewer(args: argparse.Namespace, key: RunKey) -> tuple[subprocess.Popen, str, str]:
+    """The live viewer as a process of its own (`rms service viewer`), handed the run key in its
+    environment: (process, URL, the Zenoh endpoint it listens on for the run to connect to)."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
            endpoint, "--port", str(args.port), "--parent-pid", str(os.getpid()),
@@ -88,7 +94,8 @@ def _start_viewer(args: argparse.Namespace) -> tuple[subprocess.Popen, str, str]
     if args.allow_controls:
         cmd.append("--allow-controls")
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
+                            stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, **key.environment()})  # fmt: skip
     said = []
     for line in proc.stdout:
         said.append(line.rstrip())
@@ -239,6 +246,10 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
         (
             "dropped messages / deadline misses",
             f"{bus['dropped_messages']} / {bus['deadline_misses']}",
+        ),
+        (
+            "refused: foreign / invalid messages",
+            f"{bus['foreign_messages']} / {bus['invalid_messages']}",
         ),
         (
             "bus hop median / p99",

@@ -36,6 +36,7 @@ import zenoh
 
 from app import messages as m
 from app.bus import recorder
+from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.bus.clock import RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
@@ -77,6 +78,8 @@ class RunOptions:
     run waits for their liveliness tokens."""
     kill: dict[str, float] = field(default_factory=dict)
     """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
+    key: RunKey | None = None
+    """The run key; None: the one this process was given (`bus.key_file`), else a fresh one."""
 
 
 @dataclass
@@ -114,7 +117,9 @@ def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
     )
 
 
-def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+def run_service(
+    names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool, key: RunKey
+) -> None:
     """Services alone in this process (`rms service NAME[,NAME…]`), until the run is stopped:
     one blocks its thread on its own queue; several share one session and take turns in one
     thread, as in layout `inline` (e.g. planner and plant together on the robot's machine)."""
@@ -124,11 +129,11 @@ def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, real
     session = open_session(bus)
     if len(names) == 1:
         name = names[0]
-        shells = [ServiceShell(name, session, bus)]
+        shells = [ServiceShell(name, session, bus, key, clock)]
         loop = service_module(name).run(shells[0], cores[name], scenario, clock)
         run: Callable[[], None] = functools.partial(run_alone, shells[0], loop)
     else:
-        group, shells = cooperative_group(scenario, clock, session, bus, cores)
+        group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
         run = group.run
     try:
         run()
@@ -149,13 +154,14 @@ def cooperative_group(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     cores: dict[str, Any],
 ) -> tuple[Cooperative, list[ServiceShell]]:
     """The services of `cores` taking turns in one thread (driver.Cooperative), on `session`."""
     group = Cooperative()
     shells = []
     for name, core in cores.items():
-        shell = ServiceShell(name, session, bus, queue=group.queue)
+        shell = ServiceShell(name, session, bus, key, clock, queue=group.queue)
         group.add(shell, service_module(name).run(shell, core, scenario, clock))
         shells.append(shell)
     return group, shells
@@ -171,15 +177,19 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
     bus = scenario.bus
+    try:
+        key = options.key or launcher_key(bus.key_file, elsewhere=options.local != SERVICES)
+    except RunKeyError as err:
+        raise StartupError(str(err)) from None
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus)
+    launcher = ServiceShell("launcher", session, bus, key, clock)
     watch = _Watch()
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus)
+        rec_shell = ServiceShell("recorder", session, bus, key, clock)
         workers.append(
             _ThreadWorker(
                 "recorder",
@@ -188,9 +198,9 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in options.local]
         else:
-            workers.append(_inline_worker(scenario, clock, session, bus, options.local))
+            workers.append(_inline_worker(scenario, clock, session, bus, key, options.local))
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
         if layout == "processes" or len(options.local) < len(SERVICES):
@@ -359,11 +369,12 @@ def _inline_worker(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     names: tuple[str, ...],
 ) -> _Worker:
     """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
     cores = build_cores(scenario, clock, names)
-    group, shells = cooperative_group(scenario, clock, session, bus, cores)
+    group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
     return _ThreadWorker("+".join(names), group.run, shells)
 
 
@@ -392,7 +403,9 @@ class _RemoteWorker(_Worker):
 
 
 class _ProcessWorker(_Worker):
-    def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
+    def __init__(
+        self, name: str, options: RunOptions, bus: BusConfig, key: RunKey, port: int
+    ) -> None:
         self.name = name
         self.names = (name,)
         if options.scenario_path is None:
@@ -418,7 +431,7 @@ class _ProcessWorker(_Worker):
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env=dict(os.environ),
+            env={**os.environ, **key.environment()},  # not on the command line: `ps` shows it
         )
 
     def alive(self) -> bool:

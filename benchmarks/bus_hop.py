@@ -20,9 +20,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import zenoh
 from _common import figure, header, parser, percentiles
 
 from app import messages as m
+from app.bus.auth import RunKey
+from app.bus.clock import RunClock
 from app.bus.config import BusConfig
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
@@ -53,13 +56,13 @@ def command(tick: int) -> m.Command:
 def hops_us(sender: ServiceShell, receiver: ServiceShell, n: int) -> np.ndarray:
     """µs from before `publish` to after `receive` returned the decoded message, n times.
 
-    First publishes until one message comes through (the peers' subscriptions are exchanged
-    asynchronously), then times WARMUP + n hops and returns the last n."""
+    First publishes tick 1 until it comes through (the peers' subscriptions are exchanged
+    asynchronously; the copies after the first are refused as not going forward), then times
+    WARMUP + n hops and returns the last n."""
     receiver.subscribe(m.Command)
-    tick = 0
+    tick = 1
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while True:
-        tick += 1
         sender.publish(command(tick))
         if receiver.receive(0.05) is not None:
             break
@@ -81,10 +84,19 @@ def hops_us(sender: ServiceShell, receiver: ServiceShell, n: int) -> np.ndarray:
     return out[WARMUP:]
 
 
+def _shells(
+    tx: zenoh.Session, rx: zenoh.Session, tx_bus: BusConfig, rx_bus: BusConfig
+) -> tuple[ServiceShell, ServiceShell]:
+    """A sender and a receiver of one run (same key) in lockstep: each tick is the next one."""
+    key = RunKey.generate()
+    clock = RunClock(dt=0.004, steps=1 << 40, realtime=False, window_ticks=1)
+    return ServiceShell("tx", tx, tx_bus, key, clock), ServiceShell("rx", rx, rx_bus, key, clock)
+
+
 def in_process(n: int) -> np.ndarray:
     bus = BusConfig(run="bench-hop-local")
     session = open_session(bus)
-    sender, receiver = ServiceShell("tx", session, bus), ServiceShell("rx", session, bus)
+    sender, receiver = _shells(session, session, bus, bus)
     try:
         return hops_us(sender, receiver, n)
     finally:
@@ -98,7 +110,7 @@ def tcp_loopback(n: int) -> np.ndarray:
     listen_bus = BusConfig(run="bench-hop-tcp", listen=[endpoint])
     connect_bus = BusConfig(run="bench-hop-tcp", connect=[endpoint])
     a, b = open_session(listen_bus), open_session(connect_bus)
-    sender, receiver = ServiceShell("tx", a, listen_bus), ServiceShell("rx", b, connect_bus)
+    sender, receiver = _shells(a, b, listen_bus, connect_bus)
     try:
         return hops_us(sender, receiver, n)
     finally:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from app import messages as m
+from app.bus.auth import RunKey
 from app.bus.faults import Poisoner
 from app.report.metrics import compute_metrics
 from app.report.run_data import RunData, Series, load_run
@@ -31,13 +32,15 @@ class FaultedRun:
 
 def faulted_run(out: Path, scenario: str, overrides: tuple[str, ...] = (),
                 layout: str = "inline", kill: dict[str, float] | None = None,
-                on_progress: Callable[[m.Header], None] | None = None) -> FaultedRun:  # fmt: skip
-    """Run `scenarios/<scenario>.toml` headless with faults; the recording, metrics, result."""
+                on_progress: Callable[[m.Header], None] | None = None,
+                key: RunKey | None = None, realtime: bool = False) -> FaultedRun:  # fmt: skip
+    """Run `scenarios/<scenario>.toml` with faults (headless lockstep unless `realtime`; `key`:
+    the run key, None: a fresh one); the recording, metrics, result."""
     path = REPO / "scenarios" / f"{scenario}.toml"
     loaded = load(path, overrides)
     result = run_scenario(loaded, RunOptions(
-        layout=layout, out_dir=out, overrides=overrides, scenario_path=path,
-        kill=kill or {}, on_progress=on_progress,
+        realtime=realtime, layout=layout, out_dir=out, overrides=overrides, scenario_path=path,
+        kill=kill or {}, on_progress=on_progress, key=key,
     ))  # fmt: skip
     data = load_run(out)
     metrics = run_metrics(result, loaded.name, overrides, data)
@@ -65,11 +68,12 @@ def first_safe_stop_tick(data: RunData) -> int:
 
 
 def poisoner_and_overrides(run: str) -> tuple[Poisoner, tuple[str, ...]]:
-    """A poisoner listening on a loopback port, and the overrides that connect run `run` to it."""
+    """A poisoner holding a fresh run key (an insider: pass `poisoner.key` to `faulted_run`)
+    listening on a loopback port, and the overrides that connect run `run` to it."""
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     loaded = load(REPO / "scenarios" / "overhead.toml", (f"bus.run={run}",))
-    poisoner = Poisoner(loaded.bus.model_copy(update={"listen": [endpoint]}))
+    poisoner = Poisoner(loaded.bus.model_copy(update={"listen": [endpoint]}), RunKey.generate())
     return poisoner, (f"bus.run={run}", f'bus.connect=["{endpoint}"]')
 
 

@@ -9,12 +9,16 @@ import time
 import pytest
 
 from app import messages as m
+from app.bus.auth import RunKey
+from app.bus.clock import RunClock
 from app.bus.config import BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.service import Inputs, ServiceShell
 from app.bus.session import open_session
 
 A = m.ControlAction
+KEY = RunKey.generate()
+CLOCK = RunClock(dt=0.004, steps=100, realtime=False, window_ticks=4)
 
 
 def _control(action: m.ControlAction) -> m.Control:
@@ -51,8 +55,8 @@ def test_cooperative_loops_take_turns_in_one_thread_and_hand_over_each_message(s
     bus = BusConfig(run="driver-test")
     group = Cooperative()
     log: list = []
-    receiver = ServiceShell("receiver", session, bus, queue=group.queue)
-    sender = ServiceShell("sender", session, bus, queue=group.queue)
+    receiver = ServiceShell("receiver", session, bus, KEY, CLOCK, queue=group.queue)
+    sender = ServiceShell("sender", session, bus, KEY, CLOCK, queue=group.queue)
     group.add(receiver, _receiver(receiver, A.STOP, log))
     group.add(sender, _sender(sender, [A.PAUSE, A.RESUME, A.STOP], log))
     group.run()
@@ -64,7 +68,9 @@ def test_cooperative_loops_take_turns_in_one_thread_and_hand_over_each_message(s
 
 def test_a_wait_that_runs_out_sends_none_after_its_timeout(session) -> None:
     group = Cooperative()
-    shell = ServiceShell("waiter", session, BusConfig(run="driver-test"), queue=group.queue)
+    shell = ServiceShell(
+        "waiter", session, BusConfig(run="driver-test"), KEY, CLOCK, queue=group.queue
+    )
     got: list = []
 
     def waiter() -> Inputs:
@@ -83,9 +89,9 @@ def test_stop_arrives_keeps_what_came_before_the_stop_for_the_loop(session) -> N
     """A loop that waits for a stop message (a peer vanished) sees every message received
     meanwhile afterwards, in order; the wait ends at the stop, not at its timeout."""
     bus = BusConfig(run="driver-test")
-    shell = ServiceShell("waiter", session, bus)
+    shell = ServiceShell("waiter", session, bus, KEY, CLOCK)
     shell.subscribe(m.Control)
-    publisher = ServiceShell("publisher", session, bus)
+    publisher = ServiceShell("publisher", session, bus, KEY, CLOCK)
     seen: list = []
 
     def waiter() -> Inputs:

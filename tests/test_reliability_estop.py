@@ -29,7 +29,7 @@ def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
 
     try:
         run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides),
-                          on_progress=on_progress)  # fmt: skip
+                          on_progress=on_progress, key=poisoner.key)  # fmt: skip
     finally:
         poisoner.close()
     assert run.result.safe_stop and not run.result.completed and not run.result.failures

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from app import messages as m
+from app.bus.auth import RunKey
 from app.bus.faults import Poisoner
 from app.robot import load_robot
 from app.runtime import free_port, run_service
@@ -41,11 +42,12 @@ def test_plant_refuses_out_of_limit_commands_and_holds_when_the_planner_dies():
     port = free_port()
     scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
     plant_bus = scenario.bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    key = RunKey.generate()  # the poisoner plays the run's planner: it holds the run key
     service = threading.Thread(
-        target=run_service, args=(("plant",), scenario, plant_bus, False), daemon=True
+        target=run_service, args=(("plant",), scenario, plant_bus, False, key), daemon=True
     )
     service.start()
-    poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}))
+    poisoner = Poisoner(scenario.bus.model_copy(update={"connect": [f"tcp/127.0.0.1:{port}"]}), key)
     states: list[m.PlantState] = []
     sub = poisoner.session.declare_subscriber(
         m.key("plantonly", "plant/state"),

@@ -1,9 +1,11 @@
-"""Poisoned and random payloads on the real keys of a running pipeline: dropped, counted, unused.
+"""Poisoned and random payloads on the real keys of a running pipeline: refused, counted, unused.
 
-A poisoner session publishes every hostile variant (app.bus.faults.POISON_KINDS) of a valid
-message on the cue, reference, command and state keys once the run is under way; each receiving
-service refuses every one (`invalid`, `dropped`), none reaches a core or the recording, and the
-run completes within the limits.
+A poisoner session holding the run key (an insider: a faulty service of the run, so the tags
+pass and the checks behind them are what is tried) publishes every hostile variant
+(app.bus.faults.POISON_KINDS) of a valid message on the cue, reference, command and state keys
+once the run is under way; each receiving service refuses every one (`invalid`, `dropped`),
+none reaches a core or the recording, and the run completes within the limits. Outside peers,
+whose samples are foreign, are tests/test_security.py's.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
 
     try:
         run = faulted_run(tmp_path, "overhead", ("duration_s=5", *overrides),
-                          on_progress=on_progress)  # fmt: skip
+                          on_progress=on_progress, key=poisoner.key)  # fmt: skip
     finally:
         poisoner.close()
     sent[m.Cue] += 1
@@ -68,6 +70,7 @@ def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
     for cls, service in RECEIVERS.items():
         assert stats[service].invalid == sent[cls], (service, stats[service])
         assert stats[service].dropped == sent[cls], (service, stats[service])
+        assert stats[service].foreign == 0, (service, stats[service])
     # nothing hostile reached the recording or the cores' outputs
     for series in (run.data.cue, run.data.reference, run.data.command, run.data.state):
         assert np.all(np.diff(series.tick) == 1)

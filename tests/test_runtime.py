@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import REPO, read_metrics, run_headless
 
+from app.bus.auth import RunKey
 from app.report.run_data import load_run
 from app.runtime import RunOptions, free_port, run_scenario
 from app.scenario import load
@@ -117,7 +118,11 @@ def test_services_started_elsewhere_join_the_run(
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     path = REPO / "scenarios" / "overhead.toml"
-    overrides = (*SHORT, f'bus.listen=["{endpoint}"]', "bus.run=twomachines")
+    key_file = tmp_path / "run.key"  # the key every machine of the run holds
+    key_file.write_text(RunKey.generate().hex())
+    key_file.chmod(0o600)
+    shared = (*SHORT, f"bus.key_file={key_file}")
+    overrides = (*shared, f'bus.listen=["{endpoint}"]', "bus.run=twomachines")
     remote = [
         subprocess.Popen(
             [
@@ -131,7 +136,7 @@ def test_services_started_elsewhere_join_the_run(
                 endpoint,
                 "--run",
                 "twomachines",
-                *(a for o in SHORT for a in ("--set", o)),
+                *(a for o in shared for a in ("--set", o)),
             ],
             cwd=REPO,
             stdout=subprocess.DEVNULL,

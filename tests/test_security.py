@@ -13,6 +13,7 @@ import pytest
 import zenoh
 
 from app import messages as m
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig
 from app.bus.session import open_session
 from app.runtime import free_port
@@ -45,7 +46,7 @@ def test_every_listening_socket_of_a_default_run_is_on_loopback(tmp_path, layout
 
 def test_viewer_binds_to_loopback_by_default():
     bus = BusConfig(run="viewer-sec")
-    viewer = start_live_viewer(bus, port=free_port())
+    viewer = start_live_viewer(bus, RunKey.generate(), port=free_port())
     try:
         port = viewer.server.get_port()
         mine = [ip for ip, p in _listening(os.getpid()) if p == port]

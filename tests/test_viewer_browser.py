@@ -18,9 +18,9 @@ import pytest
 from matplotlib.colors import rgb_to_hsv
 from viewer_helpers import free_port, messages_at, write_recording
 
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig
-from app.bus.session import open_session
-from app.messages import encode, key
+from app.bus.faults import Poisoner
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
 from app.viewer.replay import ReplayViewer
@@ -158,14 +158,13 @@ def wait_for_shot(page: Page, box, timeout_s: float = 20.0) -> np.ndarray:
 
 class Publisher:
     """A run's plant, flight, washout and planner, as far as the viewer sees: messages of the
-    posture `q` at 100 Hz on a real Zenoh session, ticks going forward."""
+    posture `q` at 100 Hz on a real Zenoh session, ticks going forward, tagged with `key`."""
 
-    def __init__(self, robot, bus: BusConfig):
-        self.robot, self.run = robot, bus.run
-        self.session = open_session(bus)
+    def __init__(self, robot, bus: BusConfig, key: RunKey):
+        self.robot = robot
+        self.poisoner = Poisoner(bus, key=key)
         self.q = np.asarray(robot.q_home, float)
         self.tick, self.published = 0, 0
-        self._pubs: dict[str, object] = {}
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._loop, daemon=True)
         self.thread.start()
@@ -176,22 +175,20 @@ class Publisher:
             for msg in messages_at(
                 self.robot, self.q, self.tick, bank_rad=0.8 * np.sin(0.02 * self.tick)
             ):
-                topic = key(self.run, msg.topic)
-                if topic not in self._pubs:
-                    self._pubs[topic] = self.session.declare_publisher(topic)
-                self._pubs[topic].put(encode(msg))
+                self.poisoner.publish(msg)
             self.published += 1
 
     def close(self) -> None:
         self._stop.set()
         self.thread.join()
-        self.session.close()
+        self.poisoner.close()
 
 
 def test_live_page_shows_the_robot_and_follows_it(browser, robot, tmp_path):
     run, endpoint = f"view{uuid.uuid4().hex[:8]}", f"tcp/127.0.0.1:{free_port()}"
-    publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]))
-    viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), port=0, robot=robot)
+    key = RunKey.generate()
+    publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]), key)
+    viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), key, port=0, robot=robot)
     page = None
     try:
         page = Page(browser, viewer.url)

@@ -1,5 +1,6 @@
 """Live viewer over a real Zenoh bus: newest states drawn, bad payloads dropped and counted,
-controls published on the run's control topic."""
+samples without the run's tag counted as foreign and never drawn, controls published (tagged) on
+the run's control topic."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ import numpy as np
 import pytest
 from viewer_helpers import free_port, messages_at
 
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig
-from app.bus.session import open_session
+from app.bus.faults import Poisoner
 from app.messages import Control, ControlAction, PlantState, decode, encode, key
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
@@ -26,52 +28,80 @@ def wait_for(condition, timeout_s: float = 5.0) -> bool:
     return True
 
 
+KEY = RunKey.generate()
+
+
 @pytest.fixture
 def bus():
-    """A 'run' session listening on a free loopback port, and the viewer's BusConfig for it."""
+    """A 'run' session (a poisoner holding the run key) listening on a free loopback port, and
+    the viewer's BusConfig for it."""
     run = f"viewer{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    session = open_session(BusConfig(run=run, listen=[endpoint]))
-    yield session, BusConfig(run=run, connect=[endpoint])
-    session.close()
+    run_side = Poisoner(BusConfig(run=run, listen=[endpoint]), key=KEY)
+    yield run_side, BusConfig(run=run, connect=[endpoint])
+    run_side.close()
+
+
+def _publish(run_side: Poisoner, msgs) -> None:
+    for msg in msgs:
+        run_side.publish(msg)
 
 
 def test_live_viewer_draws_the_newest_state_and_drops_bad_payloads(bus):
-    session, viewer_bus = bus
+    run_side, viewer_bus = bus
     robot = load_robot()
-    viewer = LiveViewer(viewer_bus, port=0, robot=robot)
+    viewer = LiveViewer(viewer_bus, KEY, port=0, robot=robot)
     try:
-        publishers = {}
         q = np.asarray(robot.q_home, float) + [1.25, 0, 0, 0, 0, 0, 0]
-
-        def publish(msgs):
-            for msg in msgs:
-                topic = key(viewer_bus.run, msg.topic)
-                publishers.setdefault(topic, session.declare_publisher(topic)).put(encode(msg))
-
-        assert wait_for(lambda: (publish(messages_at(robot, q, tick=1)),
+        assert wait_for(lambda: (_publish(run_side, messages_at(robot, q, tick=1)),
                                  viewer.core.latest[PlantState])[1] is not None)  # fmt: skip
         assert wait_for(lambda: viewer.core.links.frames[1].position[0] == pytest.approx(1.25))
         time.sleep(0.1)
         dropped = viewer.dropped  # the repeats of tick 1 published while waiting
-        publishers[key(viewer_bus.run, PlantState.topic)].put(b"\x93not a state")
+        run_side.put(PlantState.topic, b"\x93not a state")
         assert wait_for(lambda: viewer.dropped == dropped + 1), (dropped, viewer.dropped)
-        publish(messages_at(robot, q, tick=1)[3:])  # tick not after the last one: dropped too
+        _publish(run_side, messages_at(robot, q, tick=1)[3:])  # tick not after the last one
         assert wait_for(lambda: viewer.dropped == dropped + 2), (dropped, viewer.dropped)
         assert "dropped messages" in viewer.core.panels.status.content
     finally:
         viewer.close()
 
 
+def test_live_viewer_counts_untagged_states_as_foreign_and_never_draws_them(bus):
+    run_side, viewer_bus = bus
+    robot = load_robot()
+    viewer = LiveViewer(viewer_bus, KEY, port=0, robot=robot)
+    try:
+        home = np.asarray(robot.q_home, float)
+        assert wait_for(lambda: (_publish(run_side, messages_at(robot, home, tick=1)),
+                                 viewer.core.latest[PlantState])[1] is not None)  # fmt: skip
+        time.sleep(0.1)
+        moved = messages_at(robot, home + [1.25, 0, 0, 0, 0, 0, 0], tick=2)[3]
+        run_side.put(PlantState.topic, encode(moved), tag=b"")  # no tag
+        run_side.put(PlantState.topic, encode(moved), tag=bytes(16))  # a wrong one
+        assert wait_for(lambda: viewer.foreign == 2), viewer.foreign
+        time.sleep(0.2)  # a few draws
+        assert viewer.core.latest[PlantState].tick == 1
+        assert viewer.core.links.frames[1].position[0] == pytest.approx(home[0])
+        assert "foreign messages: 2" in viewer.core.panels.status.content
+    finally:
+        viewer.close()
+
+
 @pytest.mark.parametrize("allow_controls", [False, True])
 def test_controls_publish_on_the_control_topic(bus, allow_controls):
-    session, viewer_bus = bus
+    run_side, viewer_bus = bus
     received: list[Control] = []
-    sub = session.declare_subscriber(
-        key(viewer_bus.run, Control.topic),
-        lambda sample: received.append(decode(Control, sample.payload.to_bytes())),
-    )
-    viewer = LiveViewer(viewer_bus, port=0, allow_controls=allow_controls, robot=load_robot())
+    signer = KEY.signer(key(viewer_bus.run, Control.topic))
+
+    def receive(sample) -> None:
+        payload = sample.payload.to_bytes()
+        assert signer.genuine(payload, sample.attachment.to_bytes())
+        received.append(decode(Control, payload))
+
+    sub = run_side.session.declare_subscriber(key(viewer_bus.run, Control.topic), receive)
+    viewer = LiveViewer(viewer_bus, KEY, port=0, allow_controls=allow_controls,
+                        robot=load_robot())  # fmt: skip
     try:
         labels = {b.label for b in viewer.buttons}
         expected = {"Pause", "Resume"} | ({"Start", "Stop", "Emergency stop"} if allow_controls

@@ -2,8 +2,9 @@
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
+from app.bus.auth import read_key_file
 from app.config import Config
 
 Topic = Literal["aircraft/cue", "washout/reference", "planner/command", "plant/state"]
@@ -56,3 +57,15 @@ class BusConfig(Config):
     """A Zenoh json5 file merged over the defaults (TLS, access control; docs/security.md)."""
     faults: FaultConfig = FaultConfig()
     """Fault injection for tests (off by default)."""
+    key_file: str | None = None
+    """A file holding the run key as 64 hex digits, readable by its owner only (mode 0600;
+    `openssl rand -hex 32 > run.key && chmod 600 run.key`). Needed when services run on other
+    machines (`rms run --only`, `rms service`): they must all hold the same key. Without it the
+    launcher makes a fresh key for every run (app/bus/auth.py, docs/security.md)."""
+
+    @field_validator("key_file")
+    @classmethod
+    def _key_file_holds_a_key(cls, path: str | None) -> str | None:
+        if path is not None:
+            read_key_file(path)
+        return path

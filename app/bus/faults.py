@@ -8,7 +8,9 @@ Two pieces:
 - `Poisoner`: its own Zenoh session on the run's keys, publishing hostile payloads — NaN, ±inf,
   1e9, a non-unit quaternion, a tick going backwards, the wrong message type, random bytes — and
   any raw bytes or message a test wants (out-of-limit commands for the plant's guard, a control
-  action, a liveliness token it can drop to play a dying service).
+  action, a liveliness token it can drop to play a dying service). Given the run key it tags
+  what it publishes, as a faulty service of the run would (an insider); without it, it is an
+  outside peer, and everything it publishes is foreign to the run (app/bus/auth.py).
 
 `poisoned_payloads(msg)` builds the hostile variants of one valid message; each must be refused
 by `app.messages.decode` or by the receiver's `TickGuard`.
@@ -27,6 +29,7 @@ import msgspec
 import zenoh
 
 from app import messages as m
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig, FaultConfig
 from app.bus.session import open_session
 
@@ -81,8 +84,7 @@ def poisoned_payloads(msg: m.Header) -> dict[str, bytes]:
 
     Numeric poison goes into the first float vector field; the tick of every variant but
     `tick_backwards` is `msg.tick`, so a receiver that has handled `msg.tick − 1` would take it."""
-    vec = next(n for n in msg.__struct_fields__ if isinstance(getattr(msg, n), tuple)
-               and isinstance(getattr(msg, n)[0], float))  # fmt: skip
+    vec = _first_vector(msg)
     plain = msgspec.to_builtins(msg)
 
     def with_value(value: float) -> bytes:
@@ -111,32 +113,43 @@ def poisoned_payloads(msg: m.Header) -> dict[str, bytes]:
     }
 
 
+def _first_vector(msg: m.Header) -> str:
+    return next(n for n in msg.__struct_fields__ if isinstance(getattr(msg, n), tuple)
+                and isinstance(getattr(msg, n)[0], float))  # fmt: skip
+
+
 class Poisoner:
     """A Zenoh session of its own on run `bus.run`, publishing whatever a test asks on real keys.
 
     Args:
         bus: The run's bus table; `listen`/`connect` say how this session meets the run
             (e.g. listen on a fixed loopback port that the run connects to).
+        key: The run's key, to tag what it publishes (an insider); None: an outside peer.
     """
 
-    def __init__(self, bus: BusConfig) -> None:
+    def __init__(self, bus: BusConfig, key: RunKey | None = None) -> None:
         self.bus = bus
+        self.key = key
         self.session = open_session(bus)
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._token: zenoh.LivelinessToken | None = None
         self.sent: dict[str, int] = {}
         """Payloads published so far, by topic."""
 
-    def put(self, topic: str, payload: bytes) -> None:
-        """Publish raw bytes on `rms/<run>/<topic>`."""
+    def put(self, topic: str, payload: bytes, tag: bytes | None = None) -> None:
+        """Publish raw bytes on `rms/<run>/<topic>`, with `tag` as its attachment (None: its
+        tag under the poisoner's key, if it has one)."""
+        key_expr = m.key(self.bus.run, topic)
         pub = self._publishers.get(topic)
         if pub is None:
             pub = self.session.declare_publisher(
-                m.key(self.bus.run, topic), congestion_control=zenoh.CongestionControl.BLOCK,
+                key_expr, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE,
             )  # fmt: skip
             self._publishers[topic] = pub
-        pub.put(payload)
+        if tag is None and self.key is not None:
+            tag = self.key.signer(key_expr).tag(payload)
+        pub.put(payload, attachment=tag)
         self.sent[topic] = self.sent.get(topic, 0) + 1
 
     def publish(self, msg: m.Header) -> None:

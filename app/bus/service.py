@@ -2,11 +2,16 @@
 
 A shell subscribes to its input topics; every sample lands in a FIFO mailbox (a callback that
 only enqueues; app/bus/mailbox.py), so the service's loop (`Inputs`) can wait on several topics
-with a timeout (watchdogs). A received payload is decoded and validated (app.messages), checked
-for a forward-going tick per topic, and counted: gaps in the tick sequence and refused payloads
-are `dropped`, refusals are also `invalid`. Nothing that fails a check reaches the core. A run's
-`[bus.faults]` table (app/bus/faults.py) may lose or hold samples before those checks, as a
-faulty network would.
+with a timeout (watchdogs). What arrives is checked in this order, and the first check it fails
+decides how it is counted; nothing that fails a check reaches the core:
+
+1. its tag (app/bus/auth.py): a sample not from this run's own services is `foreign`;
+2. decoding and validation (app.messages): a malformed or implausible value is `invalid`;
+3. its tick (pipeline topics): not after the topic's last tick is `invalid`.
+
+Refused genuine samples and the ticks a gap skips are `dropped`. A run's `[bus.faults]` table
+(app/bus/faults.py) may lose or hold samples before those checks, as a faulty network would.
+Everything published carries its tag.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ import numpy as np
 import zenoh
 
 from app import messages as m
+from app.bus.auth import RunKey, Signer
+from app.bus.clock import RunClock
 from app.bus.config import BusConfig
 from app.bus.faults import ReceiveFaults
 from app.bus.mailbox import Mailbox
@@ -33,16 +40,20 @@ LATENCY_WINDOW = 20000
 """Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
 
 
-_Arrival = tuple["type[m.Header] | None", bytes, int]
-"""A sample as it arrived: its message type (None: a wake-up), payload, arrival time (ns)."""
-Queue = Mailbox[tuple["ServiceShell", "type[m.Header] | None", bytes, int]]
+_Arrival = tuple["type[m.Header] | None", bytes, bytes, int]
+"""A sample as it arrived: its message type (None: a wake-up), payload, tag, arrival time
+(monotonic ns)."""
+Queue = Mailbox[tuple["ServiceShell", "type[m.Header] | None", bytes, bytes, int]]
 
 
 @dataclass
 class Counters:
+    """What a shell counted (see the module docstring and `messages.ServiceStats`)."""
+
     received: int = 0
     dropped: int = 0
     invalid: int = 0
+    foreign: int = 0
     deadline_misses: int = 0
     busy_s: float = 0.0
     """Wall time the service spent in its own steps (core and shell work, not its waits), s:
@@ -67,6 +78,8 @@ class ServiceShell:
         name: The service's name (liveliness token, stats).
         session: The Zenoh session it uses.
         bus: The run's bus configuration.
+        key: The run's key: what it publishes is tagged with it, what it receives checked.
+        clock: The run's pacing.
         queue: Where its subscriptions put what arrives, tagged with this shell. Its own by
             default; the services of a `driver.Cooperative` group share the group's.
     """
@@ -76,11 +89,18 @@ class ServiceShell:
         name: str,
         session: zenoh.Session,
         bus: BusConfig,
+        key: RunKey,
+        clock: RunClock,
         queue: Queue | None = None,
     ) -> None:
         self.name = name
         self.session = session
         self.bus = bus
+        self._key = key
+        self._signers: dict[str, Signer] = {}
+        self.clock = clock
+        self._wall_minus_monotonic_ns = time.time_ns() - time.monotonic_ns()
+        """For hop latencies: publish stamps are wall clock, arrival times monotonic."""
         self.counters = Counters()
         self.queue: Queue = queue if queue is not None else Queue()
         self.arrived: collections.deque[_Arrival] = collections.deque()
@@ -110,14 +130,16 @@ class ServiceShell:
     # --- inputs -------------------------------------------------------------------------------
     def subscribe(self, cls: type[m.Header]) -> None:
         """Route `cls`'s topic into the queue."""
-        put, shell = self.queue.put, self
+        put, shell, clock = self.queue.put, self, time.monotonic_ns
 
         def enqueue(sample: zenoh.Sample) -> None:
-            put((shell, cls, sample.payload.to_bytes(), time.time_ns()))
+            tag = sample.attachment
+            put((shell, cls, sample.payload.to_bytes(), tag.to_bytes() if tag else b"", clock()))
 
         if cls in m.PIPELINE_TYPES:
             self._guards[cls] = m.TickGuard()
         key = m.key(self.bus.run, cls.topic)
+        self._signer(cls.topic)
         self._subscribers.append(
             self.session.declare_subscriber(key, zenoh.handlers.Callback(enqueue, indirect=False))
         )
@@ -144,8 +166,8 @@ class ServiceShell:
                     self._release_at = verdict.release_at
             if self._release_at > time.monotonic():
                 return EMPTY
-            (cls, payload, received_ns), self._held = self._held, None
-            msg = self._accept(cls, payload, received_ns)
+            (cls, payload, tag, received_ns), self._held = self._held, None
+            msg = self._accept(cls, payload, tag, received_ns)
             if msg is not None:
                 return msg
 
@@ -205,7 +227,14 @@ class ServiceShell:
             batch.append(msg)
         return batch
 
-    def _accept(self, cls: type[m.Header], payload: bytes, received_ns: int) -> m.Header | None:
+    def _accept(
+        self, cls: type[m.Header], payload: bytes, tag: bytes, received_ns: int
+    ) -> m.Header | None:
+        """The checks of the module docstring, in order; the message if it passes them all."""
+        c = self.counters
+        if not self._signers[cls.topic].genuine(payload, tag):
+            c.foreign += 1
+            return None
         guard = self._guards.get(cls)
         before = guard.last_tick if guard else -1
         try:
@@ -213,16 +242,23 @@ class ServiceShell:
             if guard:
                 guard.check(msg)
         except m.InvalidMessage:
-            self.counters.invalid += 1
-            self.counters.dropped += 1
+            c.invalid += 1
+            c.dropped += 1
             return None
         if guard:
             if before >= 0:
-                self.counters.dropped += msg.tick - before - 1
-            self.counters.received += 1
-            self._latency_us[self._latency_n % LATENCY_WINDOW] = (received_ns - msg.stamp_ns) / 1e3
+                c.dropped += msg.tick - before - 1
+            c.received += 1
+            latency_ns = received_ns + self._wall_minus_monotonic_ns - msg.stamp_ns
+            self._latency_us[self._latency_n % LATENCY_WINDOW] = latency_ns / 1e3
             self._latency_n += 1
         return msg
+
+    def _signer(self, topic: str) -> Signer:
+        signer = self._signers.get(topic)
+        if signer is None:
+            signer = self._signers[topic] = self._key.signer(m.key(self.bus.run, topic))
+        return signer
 
     # --- outputs ------------------------------------------------------------------------------
     def publish(self, msg: m.Header) -> None:
@@ -236,7 +272,8 @@ class ServiceShell:
                 reliability=zenoh.Reliability.RELIABLE,
             )
             self._publishers[topic] = pub
-        pub.put(m.encode(msg))
+        payload = m.encode(msg)
+        pub.put(payload, attachment=self._signer(topic).tag(payload))
 
     def maybe_publish_stats(self, tick: int, t_s: float, force: bool = False) -> None:
         """Publish this service's counters about once a second (and when `force`)."""
@@ -257,6 +294,7 @@ class ServiceShell:
             received=c.received,
             dropped=c.dropped,
             invalid=c.invalid,
+            foreign=c.foreign,
             deadline_misses=c.deadline_misses,
             latency_us_median=float(np.median(lat)) if n else 0.0,
             latency_us_p99=float(np.percentile(lat, 99)) if n else 0.0,
@@ -275,7 +313,7 @@ class ServiceShell:
             name = str(sample.key_expr).rsplit("/", 1)[-1]
             self.vanished.add(name)
             if name in self.wake_on:
-                self.queue.put((self, None, b"", 0))
+                self.queue.put((self, None, b"", b"", 0))
 
     def close(self) -> None:
         for sub in self._subscribers:

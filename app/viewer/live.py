@@ -1,13 +1,15 @@
 """The live viewer: a run's topics from Zenoh into the viewer core, controls back onto the bus.
 
 Its own Zenoh session (`open_session(bus)`: connect to the run's listening endpoints, or let the
-run connect to this one's). The subscriber callbacks only keep the newest payload bytes of each
-topic (no decoding, no lock, so the run's publishers never wait on the viewer); the draw thread
-decodes at `DRAW_RATE_HZ` what is newest, drops and counts what fails `decode` or goes back in
-tick, and draws. A closed tab or a slow browser only slows the draw thread.
+run connect to this one's). The subscriber callbacks keep the newest payload bytes of each topic
+that carries the run's tag (app/bus/auth.py; the others are counted as `foreign`), with no
+decoding and no lock, so the run's publishers never wait on the viewer; the draw thread decodes
+at `DRAW_RATE_HZ` what is newest, drops and counts what fails `decode` or goes back in tick, and
+draws. A closed tab or a slow browser only slows the draw thread.
 
-Controls publish `messages.Control` on `rms/<run>/control`: pause and resume always; start, stop
-and emergency stop only with `allow_controls=True` (DESIGN.md safety rules).
+Controls publish `messages.Control` on `rms/<run>/control`, tagged with the run key: pause and
+resume always; start, stop and emergency stop only with `allow_controls=True` (DESIGN.md safety
+rules).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import time
 
 import viser
 
+from app.bus.auth import RunKey, Signer
 from app.bus.config import BusConfig
 from app.bus.session import open_session
 from app.messages import (
@@ -39,7 +42,7 @@ LIVE_TYPES = (Cue, Reference, Command, PlantState)
 class LiveViewer:
     """A viser server at `url` drawing run `bus.run` live; `close()` ends it."""
 
-    def __init__(self, bus: BusConfig, host: str = "127.0.0.1", port: int = 8080,
+    def __init__(self, bus: BusConfig, run_key: RunKey, host: str = "127.0.0.1", port: int = 8080,
                  allow_controls: bool = False, robot=None):  # fmt: skip
         if robot is None:
             from app.robot import load_robot
@@ -50,26 +53,39 @@ class LiveViewer:
                                         verbose=False)  # fmt: skip
         self.url = f"http://{host}:{self.server.get_port()}"
         self.core = ViewerCore(self.server, robot)
-        self.core.extra_status = lambda: f"dropped messages: {self.dropped}" if self.dropped else ""
+        self.core.extra_status = self._refusals
         self.dropped = 0
+        self.foreign = 0
         self.controls_sent: list[ControlAction] = []
         self._raw: dict[type, bytes] = {}
         self._guards = {cls: TickGuard() for cls in LIVE_TYPES}
         self.session = open_session(bus)
         self._subscribers = [
-            self.session.declare_subscriber(key(bus.run, cls.topic), self._keeper(cls))
+            self.session.declare_subscriber(
+                key(bus.run, cls.topic), self._keeper(cls, run_key.signer(key(bus.run, cls.topic)))
+            )
             for cls in LIVE_TYPES
         ]
+        self._control_signer = run_key.signer(key(bus.run, Control.topic))
         self._control = self.session.declare_publisher(key(bus.run, Control.topic))
         self._add_controls(allow_controls)
         self.loop = DrawLoop(self._step)
         print(f"viewer: {self.url}", flush=True)
 
-    def _keeper(self, cls: type):
-        def keep(sample) -> None:  # Zenoh's thread: copy the bytes, nothing else
-            self._raw[cls] = sample.payload.to_bytes()
+    def _keeper(self, cls: type, signer: Signer):
+        def keep(sample) -> None:  # Zenoh's thread: check the tag, copy the bytes, nothing else
+            payload, tag = sample.payload.to_bytes(), sample.attachment
+            if signer.genuine(payload, tag.to_bytes() if tag else b""):
+                self._raw[cls] = payload
+            else:
+                self.foreign += 1
 
         return keep
+
+    def _refusals(self) -> str:
+        said = [f"{name} messages: {n}" for name, n in (("dropped", self.dropped),
+                ("foreign", self.foreign)) if n]  # fmt: skip
+        return ", ".join(said)
 
     def _step(self) -> None:
         for cls in LIVE_TYPES:
@@ -107,7 +123,8 @@ class LiveViewer:
             action=action,
             source="viewer",
         )
-        self._control.put(encode(msg))
+        payload = encode(msg)
+        self._control.put(payload, attachment=self._control_signer.tag(payload))
         self.controls_sent.append(action)
         return msg
 
@@ -120,7 +137,7 @@ class LiveViewer:
         self.server.stop()
 
 
-def start_live_viewer(bus: BusConfig, host: str = "127.0.0.1", port: int = 8080,
+def start_live_viewer(bus: BusConfig, key: RunKey, host: str = "127.0.0.1", port: int = 8080,
                       allow_controls: bool = False) -> LiveViewer:  # fmt: skip
     """Start the live viewer of run `bus.run` (non-blocking); its URL is `.url`."""
-    return LiveViewer(bus, host=host, port=port, allow_controls=allow_controls)
+    return LiveViewer(bus, key, host=host, port=port, allow_controls=allow_controls)
