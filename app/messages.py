@@ -3,8 +3,9 @@
 Each topic's payload is a `msgspec.Struct`, encoded as msgpack on the bus and as JSON (with a JSON
 Schema from the same struct) in recordings. Decoding checks the shape (fixed-length tuples), the
 types, finiteness and bounded magnitudes (`Num`: in msgspec's decoder, as it decodes), and
-unit-norm quaternions; `TickGuard` checks that ticks go forward. Anything that fails raises
-`InvalidMessage` and is dropped by the caller.
+unit-norm quaternions; `TickGuard` checks that ticks go forward, `StampGuard` that each sender's
+control and stats stamps do. Anything that fails raises `InvalidMessage` and is dropped by the
+caller.
 
 Frames and units (DESIGN.md): SI; W world (z up), H head (FLU), A aircraft head (FLU), L local level
 (x north, y west, z up). Quaternions `[w, x, y, z]`, Hamilton, `q_XY` maps Y coordinates into X.
@@ -162,9 +163,12 @@ class ServiceStats(Header, frozen=True, kw_only=True):
     received: int
     """Valid input messages handled."""
     dropped: int
-    """Input messages missing (tick gaps) or refused (invalid, out of order)."""
+    """Input ticks that went missing: gaps in a topic's tick sequence, nothing else."""
     invalid: int
-    """Of `dropped`: refused as malformed, non-finite, implausible or out of order."""
+    """Genuine samples refused: malformed, non-finite, out of bounds, out of order (a replay),
+    or with an implausible tick."""
+    implausible: int = 0
+    """Of `invalid`: ticks further ahead than the run's pacing allows (app/bus/clock.py)."""
     foreign: int = 0
     """Samples refused as not from this run's own services: their tag was missing or wrong
     (app/bus/auth.py). Never decoded, never in `dropped` or `invalid`."""
@@ -308,4 +312,24 @@ class TickGuard:
                 f"{type(msg).__name__}.tick = {msg.tick}: not after the last tick {self.last_tick}"
             )
         self.last_tick = msg.tick
+        return msg
+
+
+class StampGuard:
+    """Drops control and stats messages whose publish stamp does not go forward for their sender
+    (`Control.source`, `ServiceStats.service`): a genuine message replayed later, such as an old
+    `resume` after the operator's `pause`, or old counters over the final ones."""
+
+    def __init__(self) -> None:
+        self.last_ns: dict[str, int] = {}
+
+    def check(self, msg: Control | ServiceStats) -> Header:
+        sender = msg.source if isinstance(msg, Control) else msg.service
+        last = self.last_ns.get(sender, -1)
+        if msg.stamp_ns <= last:
+            raise InvalidMessage(
+                f"{type(msg).__name__} from {sender}: stamp_ns = {msg.stamp_ns} not after the "
+                f"last one {last} (a replay)"
+            )
+        self.last_ns[sender] = msg.stamp_ns
         return msg

@@ -169,3 +169,23 @@ def test_tick_guard_refuses_ticks_going_back() -> None:
         guard.check(cue(tick=3))
     with pytest.raises(m.InvalidMessage, match="not after"):
         guard.check(cue(tick=2))
+
+
+def _control(stamp_ns: int, source: str, action=m.ControlAction.PAUSE) -> m.Control:
+    return m.Control(tick=0, t_s=0.0, stamp_ns=stamp_ns, action=action, source=source)
+
+
+def test_stamp_guard_refuses_a_replay_per_sender_and_lets_other_senders_through() -> None:
+    guard = m.StampGuard()
+    resume = _control(200, "viewer", m.ControlAction.RESUME)
+    guard.check(resume)
+    guard.check(_control(300, "viewer"))  # the operator's pause
+    with pytest.raises(m.InvalidMessage, match="Control from viewer: stamp_ns = 200 not after"):
+        guard.check(resume)  # the old resume, replayed
+    guard.check(_control(250, "launcher"))  # another sender's stamps go their own way
+    stats = m.ServiceStats(tick=5, t_s=0.02, stamp_ns=100, service="plant", received=5,
+                           dropped=0, invalid=0, deadline_misses=0, latency_us_median=1.0,
+                           latency_us_p99=2.0)  # fmt: skip
+    guard.check(stats)
+    with pytest.raises(m.InvalidMessage, match="ServiceStats from plant"):
+        guard.check(stats)

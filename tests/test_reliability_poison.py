@@ -2,10 +2,11 @@
 
 A poisoner session holding the run key (an insider: a faulty service of the run, so the tags
 pass and the checks behind them are what is tried) publishes every hostile variant
-(app.bus.faults.POISON_KINDS) of a valid message on the cue, reference, command and state keys
-once the run is under way; each receiving service refuses every one (`invalid`, `dropped`),
-none reaches a core or the recording, and the run completes within the limits. Outside peers,
-whose samples are foreign, are tests/test_security.py's.
+(app.bus.faults.POISON_KINDS) of a valid message, and the same message with a tick far ahead, on
+the cue, reference, command and state keys once the run is under way; each receiving service
+refuses every one (`invalid`; the far tick also `implausible`), none moves a tick guard (no
+tick counted as `dropped`), reaches a core or the recording, and the run completes within the
+limits. Outside peers, whose samples are foreign, are tests/test_security.py's.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from app import messages as m
-from app.bus.faults import POISON_KINDS, poisoned_payloads
+from app.bus.faults import POISON_KINDS, hostile_messages, poisoned_payloads
 from tests.reliability_helpers import ZERO_VIOLATIONS, faulted_run, poisoner_and_overrides
 
 POISON_AT_S = 2.0
@@ -57,6 +58,7 @@ def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
                           omega_WH=(0.0, 0.0, 0.0), f_H=(0.0, 0.0, 9.81))  # fmt: skip
         for template in (latest[m.Cue], ref, latest[m.Command], latest[m.PlantState]):
             sent[type(template)] = poisoner.poison(template)
+            poisoner.publish(hostile_messages(template)["far_future"])
         poisoner.put("aircraft/cue", b"")  # an empty sample too
 
     try:
@@ -68,9 +70,12 @@ def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
     assert run.result.completed and not run.result.failures, run.result.failures
     stats = run.data.stats
     for cls, service in RECEIVERS.items():
-        assert stats[service].invalid == sent[cls], (service, stats[service])
-        assert stats[service].dropped == sent[cls], (service, stats[service])
-        assert stats[service].foreign == 0, (service, stats[service])
+        assert stats[service].invalid == sent[cls] + 1, (service, stats[service])
+        assert stats[service].implausible == 1, (service, stats[service])
+        assert stats[service].dropped == 0 and stats[service].foreign == 0, stats[service]
+    recorder = stats["recorder"]
+    assert recorder.invalid == sum(sent.values()) + len(RECEIVERS), recorder
+    assert (recorder.implausible, recorder.dropped, recorder.foreign) == (len(RECEIVERS), 0, 0)
     # nothing hostile reached the recording or the cores' outputs
     for series in (run.data.cue, run.data.reference, run.data.command, run.data.state):
         assert np.all(np.diff(series.tick) == 1)

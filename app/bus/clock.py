@@ -3,7 +3,8 @@
 Headless: the flight service may run at most `window_ticks` ahead of the plant's last state
 (credit-based flow control) and nothing depends on wall time, so runs are deterministic.
 Real time: the flight service publishes tick k at t0 + k·ΔT of the wall clock; lateness beyond
-one period is a deadline miss.
+one period is a deadline miss. Either pacing bounds how far ahead a genuine tick can be
+(`TickExpectation`).
 """
 
 from __future__ import annotations
@@ -11,12 +12,17 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from app import messages as m
+
 HEADLESS_WATCHDOG_S = 2.0
 """Headless runs wait on their inputs this long (wall time) before they call an input dead.
 
 In lockstep a slow upstream is not a fault (the machine may be busy), so the planner's real-time
 watchdog (planner.watchdog_s) applies only in real-time mode; a vanished liveliness token is
 noticed at once in both modes."""
+REALTIME_SLACK_TICKS = 4
+"""Real time: how many ticks a sample may lead the schedule a receiver infers (one early tick of
+a safe stop's braking, arrival jitter); 16 ms at ΔT = 4 ms."""
 
 
 @dataclass(frozen=True)
@@ -54,3 +60,71 @@ class Pacer:
     def until_due(self, tick: int) -> float:
         """Seconds until tick `tick` is due; negative: it is late by that much."""
         return self.t0 + tick * self.dt - time.monotonic()
+
+
+class ImplausibleTick(m.InvalidMessage):
+    """A tick further ahead than the run's pacing allows: refused, it moves nothing forward."""
+
+
+class TickExpectation:
+    """The highest tick a receiver can believe, for its pipeline inputs (docs/security.md).
+
+    - Lockstep: the flight publishes tick k only once the plant's state of k − W has come, and
+      every service handles its ticks in order, so no genuine sample is more than W ticks ahead
+      of the newest tick this receiver has accepted on any pipeline topic.
+    - Real time: the flight starts its schedule t0 once it has the run's `start`, so t0 is no
+      earlier than the stamp the launcher put on `start` when it published it; it publishes tick
+      k at t0 + k·ΔT or later, and every other pipeline message follows a cue (the plant's held
+      ticks and the planner's braking go on at ΔT from there, at most one tick early). So a
+      sample arriving at T has k ≤ (T − t_start)/ΔT, with t_start the stamp of `start`: however
+      late the receiver itself gets `start` or the samples (a stalled process), and whatever
+      was lost on the way, a genuine tick never exceeds that bound plus `REALTIME_SLACK_TICKS`.
+      Before `start` the bound counts from the receiver's creation (earlier still). A `resume`
+      after a `pause` moves the start on: the flight re-anchors its schedule so that the tick
+      after the newest is due when it gets `resume`, which is after its stamp. Stamps are wall
+      clock: services on several machines need clocks that agree to better than the slack.
+
+    Times are monotonic ns (`time.monotonic_ns`): arrivals as stamped by the subscription
+    callback, publish stamps converted by the caller.
+    """
+
+    def __init__(self, clock: RunClock, now_ns: int) -> None:
+        self._realtime = clock.realtime
+        self._window = clock.window_ticks
+        self._dt_ns = clock.dt * 1e9
+        self.newest = 0
+        """The newest tick accepted on any pipeline topic."""
+        self._start_ns = float(now_ns)
+        """No genuine schedule starts earlier than this."""
+        self._paused = False
+
+    def limit(self, arrival_ns: int) -> int:
+        """The highest plausible tick of a sample arriving at `arrival_ns`."""
+        if not self._realtime:
+            return self.newest + self._window
+        return REALTIME_SLACK_TICKS + int((arrival_ns - self._start_ns) / self._dt_ns)
+
+    def check(self, msg: m.Header, arrival_ns: int) -> None:
+        limit = self.limit(arrival_ns)
+        if msg.tick > limit:
+            pacing = f"credit window {self._window}" if not self._realtime else "the wall clock"
+            raise ImplausibleTick(
+                f"{type(msg).__name__}.tick = {msg.tick}: beyond {limit}, the furthest "
+                f"{pacing} allows"
+            )
+
+    def accepted(self, tick: int) -> None:
+        self.newest = max(self.newest, tick)
+
+    def control(self, msg: m.Control, published_ns: int) -> None:
+        """What a genuine control message published at `published_ns` says about the schedule:
+        the run's `start` (no tick yet) begins it; a `resume` after a `pause` re-anchors it so
+        that the tick after the newest is due then (without a pause the flight keeps it)."""
+        action = msg.action
+        if action is m.ControlAction.START and self.newest == 0:
+            self._start_ns = max(self._start_ns, float(published_ns))
+        elif action is m.ControlAction.PAUSE:
+            self._paused = True
+        elif action is m.ControlAction.RESUME and self._paused:
+            self._paused = False
+            self._start_ns = max(self._start_ns, published_ns - (self.newest + 1) * self._dt_ns)

@@ -13,7 +13,9 @@ Two pieces:
   outside peer, and everything it publishes is foreign to the run (app/bus/auth.py).
 
 `poisoned_payloads(msg)` builds the hostile variants of one valid message; each must be refused
-by `app.messages.decode` or by the receiver's `TickGuard`.
+by `app.messages.decode` or by the receiver's `TickGuard`. `hostile_messages(msg)` builds
+well-formed ones that would mislead a receiver that took them: a tick far ahead, and the next
+tick with its first vector moved.
 """
 
 from __future__ import annotations
@@ -37,6 +39,12 @@ POISON_KINDS = (
     "nan", "inf", "minus_inf", "huge", "non_unit_quaternion", "tick_backwards", "wrong_type",
     "random_bytes", "truncated",
 )  # fmt: skip
+HOSTILE_KINDS = ("far_future", "next_tick")
+FAR_AHEAD_TICKS = 1_000_000
+"""How far ahead `hostile_messages`' far-future tick is (an hour at ΔT = 4 ms)."""
+MOVED_BY = 0.5
+"""What `hostile_messages` adds to each entry of the first vector of its next-tick message (m,
+rad, m/s² … as the field goes): well within the decoders' bounds, far from any genuine step."""
 
 
 @dataclass
@@ -116,6 +124,21 @@ def poisoned_payloads(msg: m.Header) -> dict[str, bytes]:
 def _first_vector(msg: m.Header) -> str:
     return next(n for n in msg.__struct_fields__ if isinstance(getattr(msg, n), tuple)
                 and isinstance(getattr(msg, n)[0], float))  # fmt: skip
+
+
+def hostile_messages(msg: m.Header) -> dict[str, m.Header]:
+    """Well-formed variants of the pipeline message `msg`, by kind (HOSTILE_KINDS): its tick
+    `FAR_AHEAD_TICKS` ahead, and the next tick with `MOVED_BY` added to its first vector."""
+    dt = msg.t_s / msg.tick if msg.tick else 0.0
+    vec = _first_vector(msg)
+    moved = tuple(v + MOVED_BY for v in getattr(msg, vec))
+    far = msg.tick + FAR_AHEAD_TICKS
+    return {
+        "far_future": msgspec.structs.replace(msg, tick=far, t_s=far * dt),
+        "next_tick": msgspec.structs.replace(
+            msg, tick=msg.tick + 1, t_s=(msg.tick + 1) * dt, **{vec: moved}
+        ),
+    }
 
 
 class Poisoner:

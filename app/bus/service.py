@@ -7,11 +7,13 @@ decides how it is counted; nothing that fails a check reaches the core:
 
 1. its tag (app/bus/auth.py): a sample not from this run's own services is `foreign`;
 2. decoding and validation (app.messages): a malformed or implausible value is `invalid`;
-3. its tick (pipeline topics): not after the topic's last tick is `invalid`.
+3. its tick (pipeline topics): beyond what the run's pacing allows (`clock.TickExpectation`) is
+   `implausible` (and `invalid`), not after the topic's last tick (a replay) is `invalid`;
+   its publish stamp (control, stats): not after its sender's last one (a replay) is `invalid`.
 
-Refused genuine samples and the ticks a gap skips are `dropped`. A run's `[bus.faults]` table
-(app/bus/faults.py) may lose or hold samples before those checks, as a faulty network would.
-Everything published carries its tag.
+Only an accepted tick moves the topic's guard, and only the ticks it skips are `dropped`. A
+run's `[bus.faults]` table (app/bus/faults.py) may lose or hold samples before those checks, as
+a faulty network would. Everything published carries its tag.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import zenoh
 
 from app import messages as m
 from app.bus.auth import RunKey, Signer
-from app.bus.clock import RunClock
+from app.bus.clock import ImplausibleTick, RunClock, TickExpectation
 from app.bus.config import BusConfig
 from app.bus.faults import ReceiveFaults
 from app.bus.mailbox import Mailbox
@@ -53,6 +55,7 @@ class Counters:
     received: int = 0
     dropped: int = 0
     invalid: int = 0
+    implausible: int = 0
     foreign: int = 0
     deadline_misses: int = 0
     busy_s: float = 0.0
@@ -79,7 +82,7 @@ class ServiceShell:
         session: The Zenoh session it uses.
         bus: The run's bus configuration.
         key: The run's key: what it publishes is tagged with it, what it receives checked.
-        clock: The run's pacing.
+        clock: The run's pacing, which bounds how far ahead a tick can be.
         queue: Where its subscriptions put what arrives, tagged with this shell. Its own by
             default; the services of a `driver.Cooperative` group share the group's.
     """
@@ -98,7 +101,7 @@ class ServiceShell:
         self.bus = bus
         self._key = key
         self._signers: dict[str, Signer] = {}
-        self.clock = clock
+        self.expectation = TickExpectation(clock, time.monotonic_ns())
         self._wall_minus_monotonic_ns = time.time_ns() - time.monotonic_ns()
         """For hop latencies: publish stamps are wall clock, arrival times monotonic."""
         self.counters = Counters()
@@ -109,7 +112,7 @@ class ServiceShell:
         self._held: _Arrival | None = None
         self._pending: collections.deque[m.Header] = collections.deque()
         self._release_at = 0.0
-        self._guards: dict[type[m.Header], m.TickGuard] = {}
+        self._guards: dict[type[m.Header], m.TickGuard | m.StampGuard] = {}
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._subscribers: list[zenoh.Subscriber] = []
         self._latency_us = np.zeros(LATENCY_WINDOW)
@@ -136,8 +139,7 @@ class ServiceShell:
             tag = sample.attachment
             put((shell, cls, sample.payload.to_bytes(), tag.to_bytes() if tag else b"", clock()))
 
-        if cls in m.PIPELINE_TYPES:
-            self._guards[cls] = m.TickGuard()
+        self._guards[cls] = m.TickGuard() if cls in m.PIPELINE_TYPES else m.StampGuard()
         key = m.key(self.bus.run, cls.topic)
         self._signer(cls.topic)
         self._subscribers.append(
@@ -235,23 +237,31 @@ class ServiceShell:
         if not self._signers[cls.topic].genuine(payload, tag):
             c.foreign += 1
             return None
-        guard = self._guards.get(cls)
-        before = guard.last_tick if guard else -1
+        guard = self._guards[cls]
+        ticked = isinstance(guard, m.TickGuard)
+        before = guard.last_tick if ticked else -1
         try:
             msg = m.decode(cls, payload)
-            if guard:
-                guard.check(msg)
+            if ticked:
+                self.expectation.check(msg, received_ns)
+            guard.check(msg)  # type: ignore[arg-type]
+        except ImplausibleTick:
+            c.invalid += 1
+            c.implausible += 1
+            return None
         except m.InvalidMessage:
             c.invalid += 1
-            c.dropped += 1
             return None
-        if guard:
+        if ticked:
+            self.expectation.accepted(msg.tick)
             if before >= 0:
                 c.dropped += msg.tick - before - 1
             c.received += 1
             latency_ns = received_ns + self._wall_minus_monotonic_ns - msg.stamp_ns
             self._latency_us[self._latency_n % LATENCY_WINDOW] = latency_ns / 1e3
             self._latency_n += 1
+        elif isinstance(msg, m.Control):
+            self.expectation.control(msg, msg.stamp_ns - self._wall_minus_monotonic_ns)
         return msg
 
     def _signer(self, topic: str) -> Signer:
@@ -294,6 +304,7 @@ class ServiceShell:
             received=c.received,
             dropped=c.dropped,
             invalid=c.invalid,
+            implausible=c.implausible,
             foreign=c.foreign,
             deadline_misses=c.deadline_misses,
             latency_us_median=float(np.median(lat)) if n else 0.0,

@@ -241,10 +241,10 @@ def _solver(run: RunData) -> dict:
 
 
 def _bus(run: RunData) -> dict:
-    """Drops, refusals (invalid; foreign: not from the run's own services) and deadline misses
-    summed over services; hop latency: the median of the services' medians and the largest of
-    their p99s (receive wall clock − publish stamp); each service's busy time (its own steps, not
-    its waits) per tick it handled."""
+    """Missing ticks (`dropped`), refusals (`invalid`, of which `implausible` ticks; `foreign`:
+    not from the run's own services) and deadline misses summed over services; hop latency: the
+    median of the services' medians and the largest of their p99s (receive wall clock − publish
+    stamp); each service's busy time (its own steps, not its waits) per tick it handled."""
     stats = list(run.stats.values())
     hops = [s for s in stats if s.received > 0]
     flight = run.stats.get("flight")
@@ -256,6 +256,7 @@ def _bus(run: RunData) -> dict:
     return {
         "dropped_messages": int(sum(s.dropped for s in stats)),
         "invalid_messages": int(sum(s.invalid for s in stats)),
+        "implausible_ticks": int(sum(s.implausible for s in stats)),
         "foreign_messages": int(sum(s.foreign for s in stats)),
         "deadline_misses": int(sum(s.deadline_misses for s in stats)),
         "latency_us": {
