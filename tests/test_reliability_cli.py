@@ -27,6 +27,10 @@ OVERHEAD = "scenarios/overhead.toml"
             "--only 'flight,pilot': unknown service pilot",
         ),
         (["run", OVERHEAD, "--layout", "cloud"], "--layout"),
+        (
+            ["run", OVERHEAD, "--headless", "--only", "flight,washout"],
+            "rms run: services that run elsewhere (--only, rms service) must share the run key",
+        ),
     ],
 )
 def test_misuse_exits_2_with_one_line(argv, names):
