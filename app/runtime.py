@@ -40,6 +40,7 @@ from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.bus.clock import RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
+from app.bus.progress import Failure, RunProgress
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.scenario import Scenario
@@ -86,10 +87,15 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """The plant reported the run's last tick."""
+    """Every pipeline service handled the run's last tick and reported it (`failure` is None)."""
     safe_stop: bool
     wall_time_s: float
     failures: list[str]
+    """What went wrong with the services' processes and threads, one line each."""
+    steps: int = 0
+    """The ticks the run was meant to have."""
+    failure: Failure | None = None
+    """Why the run did not complete (app/bus/progress.py)."""
 
 
 def freeze_heap() -> None:
@@ -186,7 +192,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus, key, clock)
-    watch = _Watch()
+    watch = _Watch(RunProgress(clock.steps))
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus, key, clock)
@@ -219,22 +225,31 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = [f for w in workers for f in w.failures()]
-    return RunResult(recording, completed, safe_stop, wall, failures)
+    deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
+              for w in workers if w.failures()}  # fmt: skip
+    failure = watch.progress.verdict(deaths)
+    if failure is None and not completed:
+        failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
+    return RunResult(recording, failure is None, safe_stop, wall, failures, clock.steps, failure)
 
 
 class _Watch:
-    """The newest cue, command and plant state the recorder wrote, and whether the planner
-    reported a safe stop (written by the recorder's thread, read by the launcher's)."""
+    """The newest cue, command and plant state the recorder wrote, whether the planner reported
+    a safe stop, and how far every service got (written by the recorder's thread, read by the
+    launcher's)."""
 
-    def __init__(self) -> None:
+    def __init__(self, progress: RunProgress) -> None:
         self.latest: dict[type[m.Header], m.Header] = {}
-        self.safe_stop = False
+        self.progress = progress
 
     def __call__(self, msg: m.Header) -> None:
+        self.progress.observe(msg)
         if isinstance(msg, (m.Cue, m.Command, m.PlantState)):
             self.latest[type(msg)] = msg
-        if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-            self.safe_stop = True
+
+    @property
+    def safe_stop(self) -> bool:
+        return self.progress.safe_stop_tick is not None
 
     def news(self, seen: dict[type[m.Header], m.Header]) -> dict[type[m.Header], m.Header]:
         """What changed since `seen` (updated in place)."""
@@ -253,13 +268,15 @@ def _supervise(
     """Watch the run until it is over; return (completed, safe_stop).
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
-    service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
+    service that has hung (`RunProgress.stalled`) ends the run as failed."""
     kill = dict(options.kill)
     first_death: float | None = None
     seen: dict[type[m.Header], m.Header] = {}
     while True:
         time.sleep(MONITOR_PERIOD_S)
+        if watch.progress.stalled(time.monotonic()) is not None:
+            return False, watch.safe_stop
         latest = watch.news(seen)
         safe_stop = watch.safe_stop
         for msg in latest.values():

@@ -1,0 +1,159 @@
+"""How far each service of a run got, told by its own messages: stalls, and whether it completed.
+
+The recorder shows the launcher every message it records, that is every message that passed the
+checks of app/bus/service.py (genuine, valid, plausible tick), so nothing an outside peer sends
+can move this view. `RunProgress` keeps, for each pipeline service, the newest tick of the topic
+it publishes (flight: cue, washout: reference, planner: command, plant: state) and its stats,
+and judges (docs/runtime.md#completion):
+
+- `stalled`: the least advanced of those four ticks has not moved for `STALL_S` (the run is not
+  paused, not braking after a safe stop, not at its end): the service furthest behind, upstream
+  first among equals, has hung. In lockstep a hung planner or plant stops the whole pipeline and
+  no watchdog of theirs can notice it; in real time the plant holds and its ticks go on, while
+  the planner's commands do not.
+- `verdict`, at the end: the run completed only if every pipeline service published its output
+  of the last tick and, after `stop`, its final stats saying it handled the last tick; otherwise
+  the first failure among a stall, a service that died, a safe stop, a stop by someone else
+  than the launcher, and those end checks, as a `Failure` (service, tick, why).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from app import messages as m
+from app.bus.clock import HEADLESS_WATCHDOG_S
+
+OUTPUTS: dict[str, type[m.Header]] = {
+    "flight": m.Cue,
+    "washout": m.Reference,
+    "planner": m.Command,
+    "plant": m.PlantState,
+}
+"""Each pipeline service and the topic it publishes, upstream first."""
+_OWNER = {cls: name for name, cls in OUTPUTS.items()}
+STALL_S = 2 * HEADLESS_WATCHDOG_S
+"""Longer than the planner's own watchdog, so that a stalled upstream is the planner's to answer
+(a safe stop) before the launcher calls the run stalled."""
+SAFE_STOP_REASON = "safe_stop_reason_"
+"""Prefix of the planner's counter that names why it safe-stopped."""
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why a run did not complete: which service, at which tick (its newest output), why."""
+
+    service: str
+    tick: int
+    why: str
+
+    def as_dict(self) -> dict[str, str | int]:
+        return {"service": self.service, "tick": self.tick, "why": self.why}
+
+    def __str__(self) -> str:
+        return f"{self.service} at tick {self.tick}: {self.why}"
+
+
+class RunProgress:
+    """The launcher's view of how far a run of `steps` ticks got (see the module docstring).
+
+    `observe` is called from the recorder's thread, the rest from the launcher's."""
+
+    def __init__(self, steps: int) -> None:
+        self.steps = steps
+        self.newest: dict[str, int] = dict.fromkeys(OUTPUTS, 0)
+        """The newest tick of each pipeline service's output topic."""
+        self.stats: dict[str, m.ServiceStats] = {}
+        """The newest stats of each service."""
+        self.final: set[str] = set()
+        """Services whose stats came after `stop`."""
+        self.stopped_by: str | None = None
+        self.safe_stop_tick: int | None = None
+        self.stall: Failure | None = None
+        self._paused = False
+        self._least = 0
+        self._moved_at: float | None = None
+        """When the least advanced output last moved (monotonic s); None before `start`."""
+
+    def observe(self, msg: m.Header) -> None:
+        if isinstance(msg, m.Control):
+            self._control(msg)
+        elif isinstance(msg, m.ServiceStats):
+            self.stats[msg.service] = msg
+            if self.stopped_by is not None:
+                self.final.add(msg.service)
+        else:
+            owner = _OWNER[type(msg)]
+            self.newest[owner] = max(self.newest[owner], msg.tick)
+            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
+                self.safe_stop_tick = self.safe_stop_tick or msg.tick
+            least = min(self.newest.values())
+            if least > self._least:
+                self._least, self._moved_at = least, time.monotonic()
+
+    def _control(self, msg: m.Control) -> None:
+        action = msg.action
+        if action is m.ControlAction.START and self._moved_at is None:
+            self._moved_at = time.monotonic()
+        elif action is m.ControlAction.PAUSE:
+            self._paused = True
+        elif action is m.ControlAction.RESUME and self._paused:
+            self._paused, self._moved_at = False, time.monotonic()
+        elif action is m.ControlAction.STOP and self.stopped_by is None:
+            self.stopped_by = msg.source
+
+    def stalled(self, now: float) -> Failure | None:
+        """The hung service, once the least advanced output has not moved for STALL_S (kept in
+        `stall`)."""
+        quiet = (
+            self._moved_at is None
+            or self._paused
+            or self.safe_stop_tick is not None
+            or self._least >= self.steps
+            or now - self._moved_at < STALL_S
+        )
+        if quiet:
+            return None
+        service = min(OUTPUTS, key=lambda name: self.newest[name])
+        tick = self.newest[service]
+        self.stall = Failure(
+            service,
+            tick,
+            f"no {OUTPUTS[service].topic} after tick {tick} for {now - self._moved_at:.1f} s "
+            f"(hung: stopped or blocked)",
+        )
+        return self.stall
+
+    def verdict(self, deaths: dict[str, str]) -> Failure | None:
+        """None if the run completed, else its first failure (module docstring). `deaths`: the
+        services that died or failed during the run, and how."""
+        if self.stall is not None:
+            return self.stall
+        for service, how in deaths.items():
+            return Failure(service, self.newest.get(service, self._least), how)
+        if self.safe_stop_tick is not None:
+            planner = self.stats.get("planner")
+            reasons = [k.removeprefix(SAFE_STOP_REASON) for k in (planner.counters if planner
+                       else {}) if k.startswith(SAFE_STOP_REASON)]  # fmt: skip
+            why = f"safe stop ({', '.join(reasons) or 'reason not reported'})"
+            return Failure("planner", self.safe_stop_tick, why)
+        if self.stopped_by not in (None, "launcher"):
+            tick = self.newest["plant"]
+            return Failure(self.stopped_by, tick, f"stopped the run at tick {tick}")
+        return self._end_checks()
+
+    def _end_checks(self) -> Failure | None:
+        for service, cls in OUTPUTS.items():
+            tick = self.newest[service]
+            if tick < self.steps:
+                why = f"its last {cls.topic} was tick {tick} of {self.steps}"
+                return Failure(service, tick, why)
+            stats = self.stats.get(service)
+            if service not in self.final or stats is None:
+                return Failure(service, tick, "sent no final stats after stop (hung or dead)")
+            if stats.tick < self.steps:
+                return Failure(
+                    service, stats.tick, f"handled ticks up to {stats.tick} of {self.steps}"
+                )
+        return None
