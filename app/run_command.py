@@ -142,9 +142,15 @@ def run_metrics(
     """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
     already loaded it), plus how it was made and how it ended."""
     run = load_run(result.recording) if run is None else run
-    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
+    metrics = compute_metrics(
+        run, load_robot().limits, scenario, result.wall_time_s, steps=result.steps
+    )
     metrics.update(run_labels(scenario, overrides))
-    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    metrics.update(
+        completed=result.completed,
+        safe_stop=result.safe_stop,
+        failure=result.failure.as_dict() if result.failure else None,
+    )
     return metrics
 
 
@@ -214,7 +220,7 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
     rows = [
         (
             "simulated / wall time",
-            f"{metrics['steps'] * metrics['sample_time_s']:.1f} s / "
+            f"{metrics['coverage']['covered_s']:.1f} s / "
             f"{metrics['wall_time_s']:.1f} s (×{metrics['speed_factor']:.1f})",
         ),
         ("limit violations planner", _counts(lv["planner"])),
@@ -257,6 +263,13 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
         ),
         ("recording", str(result.recording)),
     ]
+    if result.failure is not None:
+        covered = metrics["coverage"]
+        rows[:0] = [
+            ("failure", str(result.failure)),
+            ("covered", f"{covered['covered_s']:.1f} s of {covered['duration_s']:.1f} s"
+                        f" ({covered['share']:.0%})"),
+        ]  # fmt: skip
     for row in rows:
         table.add_row(*row)
     console.print(table)

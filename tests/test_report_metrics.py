@@ -91,3 +91,30 @@ def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> Non
     )
     assert strict["fidelity"]["f_y"]["false_cues"]["count"] == 0
     assert strict["fidelity"]["thresholds"]["force_mps2"] == 100.0
+
+
+def _until(s: Series, tick: int) -> Series:
+    keep = s.tick <= tick
+    index = np.flatnonzero(keep)
+    return Series(s.tick[keep], {k: v[keep] for k, v in s.fields.items()},
+                  {k: [v[i] for i in index] for k, v in s.text.items()})  # fmt: skip
+
+
+def test_coverage_says_how_much_of_the_intended_run_the_recording_holds(headless_run) -> None:
+    from app.report.run_data import load_run
+
+    run = load_run(headless_run("lateral_step"))
+    steps = int(run.state.tick[-1])
+    whole = compute_metrics(run, load_robot().limits, "lateral_step", 1.0, steps=steps)
+    assert whole["steps"] == steps and whole["coverage"]["share"] == 1.0
+    assert set(whole["coverage"]["topics"].values()) == {1.0}
+    cut = steps // 4  # the run ended a quarter of the way in
+    part = RunData(*(_until(s, cut) for s in (run.cue, run.reference, run.command, run.state)),
+                   stats=run.stats)  # fmt: skip
+    metrics = compute_metrics(part, load_robot().limits, "lateral_step", 1.0, steps=steps)
+    covered = metrics["coverage"]
+    assert metrics["steps"] == steps
+    assert covered["share"] == pytest.approx(cut / steps)
+    assert covered["covered_s"] == pytest.approx(cut * run.sample_time_s)
+    assert covered["duration_s"] == pytest.approx(steps * run.sample_time_s)
+    assert metrics["speed_factor"] == pytest.approx(covered["covered_s"])  # over 1 s of wall

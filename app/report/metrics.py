@@ -8,6 +8,11 @@ M, N, G of the previous tick, may exceed by up to `PLANNER_TORQUE_TOLERANCE`; th
 acceleration is the finite difference of measured speeds, which carries the PD controller's
 transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`.
 
+Coverage (`coverage` block): `steps` is the number of ticks the run was meant to have, and
+`coverage` says how much of it the recording holds (`share` and `covered_s`: the plant states
+of ticks 1 … steps; `topics`: the share of each pipeline topic), so that a run that ended early
+is never read as a whole one. Every other metric is computed over what was recorded.
+
 Cueing fidelity (`fidelity` block, docs/fidelity.md), per channel `f_x, f_y, f_z` (specific force
 in A against the head IMU's in H, m/s²) and `omega_x, omega_y, omega_z` (rad/s), over the ticks
 both the cue and the plant state have, with a the aircraft cue and d the delivered one:
@@ -47,19 +52,25 @@ def compute_metrics(
     scenario: str,
     wall_time_s: float,
     *,
+    steps: int | None = None,
     force_threshold_mps2: float = FORCE_THRESHOLD_MPS2,
     rate_threshold_rad_s: float = RATE_THRESHOLD_RAD_S,
     min_duration_s: float = FALSE_CUE_MIN_DURATION_S,
 ) -> dict:
-    """Every metric of a run (DESIGN.md keys plus `fidelity`); the keyword arguments are the
-    false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted (s)."""
+    """Every metric of a run (DESIGN.md keys plus `fidelity` and `coverage`); `steps`: the ticks
+    the run was meant to have (None: as many as the recording has plant states); the other
+    keyword arguments are the false-cue perception thresholds (m/s², rad/s) and the shortest
+    false cue counted (s)."""
     dt = run.sample_time_s
+    steps = int(len(run.state)) if steps is None else steps
+    covered = _coverage(run, steps, dt)
     return {
         "scenario": scenario,
-        "steps": int(len(run.state)),
+        "steps": steps,
         "sample_time_s": dt,
         "wall_time_s": wall_time_s,
-        "speed_factor": (len(run.state) * dt / wall_time_s) if wall_time_s > 0 else 0.0,
+        "speed_factor": (covered["covered_s"] / wall_time_s) if wall_time_s > 0 else 0.0,
+        "coverage": covered,
         "limit_violations": {
             "planner": _violations(run.command, limits, dt, PLANNER_TORQUE_TOLERANCE, 0.0),
             "plant": _violations(
@@ -75,6 +86,23 @@ def compute_metrics(
         "aircraft": _aircraft(run.cue, dt),
         "planner_status_ticks": _status_counts(run.command),
         "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
+    }
+
+
+def _coverage(run: RunData, steps: int, dt: float) -> dict:
+    """How much of the intended run (ticks 1 … steps) the recording holds: per topic, and the
+    plant states (what the robot did) in s and as a share."""
+    topics = {"cue": run.cue, "reference": run.reference, "command": run.command,
+              "state": run.state}  # fmt: skip
+    share = {
+        name: float(np.count_nonzero((s.tick >= 1) & (s.tick <= steps)) / steps) if steps else 0.0
+        for name, s in topics.items()
+    }
+    return {
+        "duration_s": steps * dt,
+        "covered_s": share["state"] * steps * dt,
+        "share": share["state"],
+        "topics": share,
     }
 
 
