@@ -1,6 +1,6 @@
 """What a service shell lets through, over a real Zenoh session, check by check in their order:
 the tag (foreign), decoding, the tick (implausible, a replay), the stamp (a replayed control),
-and which of them count as what (app/bus/service.py)."""
+and which of them count as what; and which vanished tokens it believes (app/bus/service.py)."""
 
 from __future__ import annotations
 
@@ -14,8 +14,10 @@ from app import messages as m
 from app.bus.auth import RunKey
 from app.bus.clock import RunClock
 from app.bus.config import BusConfig
+from app.bus.faults import Poisoner
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
+from app.runtime import free_port
 
 CLOCK = RunClock(dt=0.004, steps=1000, realtime=False, window_ticks=4)
 
@@ -100,3 +102,36 @@ def test_a_genuine_control_replayed_later_is_refused(bus):
     assert put("control", *_signed(key, run, pause)).action is m.ControlAction.PAUSE
     assert put("control", *replay) is None
     assert (receiver.counters.invalid, receiver.counters.foreign) == (1, 0)
+
+
+def test_a_dropped_copy_of_a_token_is_no_death_and_a_dropped_token_is_one():
+    """An outside peer declares a copy of the planner's token, held in the plant's own session,
+    and drops it: Zenoh reports the token's DELETE to that session, the plant's shell asks and
+    finds the planner's token still there. When the planner's goes, it has vanished."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    bus = BusConfig(run=f"alive{uuid.uuid4().hex[:8]}", listen=[endpoint])
+    session = open_session(bus)
+    key = RunKey.generate()
+    planner = ServiceShell("planner", session, bus, key, CLOCK)
+    plant = ServiceShell("plant", session, bus, key, CLOCK)
+    plant.wake_on = frozenset({"planner"})
+    outsider = Poisoner(bus.model_copy(update={"listen": [], "connect": [endpoint]}))
+    try:
+        planner.ready()
+        outsider.pretend_alive("planner")
+        time.sleep(0.3)
+        outsider.pretend_death()
+        deadline = time.monotonic() + 5.0
+        while not plant.counters.extra.get("forged_vanishings") and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert plant.counters.extra.get("forged_vanishings") == 1.0
+        assert plant.vanished == set() and plant.queue.empty()  # no wake-up either
+        planner.close()
+        t0 = time.monotonic()
+        assert plant.receive(5.0) is None
+        assert time.monotonic() - t0 < 4.0  # woken by the planner's vanishing, not the timeout
+        assert plant.vanished == {"planner"}
+    finally:
+        outsider.close()
+        plant.close()
+        session.close()

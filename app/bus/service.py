@@ -19,6 +19,7 @@ a faulty network would. Everything published carries its tag.
 from __future__ import annotations
 
 import collections
+import threading
 import time
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
@@ -38,6 +39,9 @@ STATS_PERIOD_S = 1.0
 STOP_RACE_S = 0.05
 """How long a service waits for a `stop` message after a peer's token vanished (see
 ServiceShell.stop_arrives) before it treats the peer as lost."""
+LIVELINESS_CHECK_S = 0.5
+"""How long a shell asks around for a token whose vanishing it was told of (see
+ServiceShell._confirm_vanished); a query every live peer answers ends sooner."""
 LATENCY_WINDOW = 20000
 """Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
 
@@ -320,11 +324,30 @@ class ServiceShell:
         )
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
-        if sample.kind == zenoh.SampleKind.DELETE:
-            name = str(sample.key_expr).rsplit("/", 1)[-1]
-            self.vanished.add(name)
-            if name in self.wake_on:
-                self.queue.put((self, None, b"", b"", 0))
+        if sample.kind == zenoh.SampleKind.DELETE:  # confirmed away from Zenoh's thread
+            key_expr = str(sample.key_expr)
+            threading.Thread(target=self._confirm_vanished, args=(key_expr,), daemon=True).start()
+
+    def _confirm_vanished(self, key_expr: str) -> None:
+        """A service has vanished only if no token of its name answers any more.
+
+        Zenoh reports a token's DELETE to this session also when a copy of a token held in this
+        very session is dropped elsewhere: an outside peer could fake any co-located service's
+        death that way. So the shell asks whether the token is still there before it believes
+        the news; a fake one is counted (`forged_vanishings`) and changes nothing."""
+        try:
+            replies = self.session.liveliness().get(key_expr, timeout=LIVELINESS_CHECK_S)
+            alive = any(r.ok is not None for r in replies)
+        except zenoh.ZError:  # the session closed meanwhile: the run is over
+            return
+        if alive:
+            extra = self.counters.extra
+            extra["forged_vanishings"] = extra.get("forged_vanishings", 0.0) + 1.0
+            return
+        name = key_expr.rsplit("/", 1)[-1]
+        self.vanished.add(name)
+        if name in self.wake_on:
+            self.queue.put((self, None, b"", b"", 0))
 
     def close(self) -> None:
         for sub in self._subscribers:
