@@ -12,6 +12,12 @@ Messages are sent one at a time (the next after the previous arrived), so the fi
 unloaded hop; the first `WARMUP` hops (routing, publisher set-up) are left out. Targets: p99
 ≤ 50 µs in one process, ≤ 300 µs over TCP loopback.
 
+The hop includes the checks that make a run trust only its own services (docs/security.md):
+the publisher tags the payload, the receiver checks the tag and the tick's plausibility. Those
+checks are also timed alone, per message, on the same Command (mean of batches of `BATCH`):
+`tag` (the publisher's), `tag check` (the receiver's), `tick plausibility`, and `decode` for
+scale; every hop costs one tag and, per receiver, one tag check and one plausibility check.
+
     .venv/bin/python benchmarks/bus_hop.py [--hops N] [--quick]
 """
 
@@ -25,13 +31,14 @@ from _common import figure, header, parser, percentiles
 
 from app import messages as m
 from app.bus.auth import RunKey
-from app.bus.clock import RunClock
+from app.bus.clock import RunClock, TickExpectation
 from app.bus.config import BusConfig
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.runtime import free_port
 
 WARMUP = 100
+BATCH = 1000
 RECEIVE_TIMEOUT_S = 2.0
 CONNECT_TIMEOUT_S = 10.0
 
@@ -120,6 +127,36 @@ def tcp_loopback(n: int) -> np.ndarray:
         a.close()
 
 
+def checks_us(n: int) -> dict[str, np.ndarray]:
+    """µs per message of each check alone, one value per batch of BATCH messages, n batches."""
+    key = RunKey.generate()
+    signer = key.signer("rms/bench/planner/command")
+    msg = command(1)
+    payload = m.encode(msg)
+    tag = signer.tag(payload)
+    expectation = TickExpectation(
+        RunClock(dt=0.004, steps=1 << 40, realtime=True, window_ticks=4), now_ns=0
+    )
+    arrival_ns = 10**9
+    steps = {
+        "tag": lambda: signer.tag(payload),
+        "tag check": lambda: signer.genuine(payload, tag),
+        "tick plausibility": lambda: expectation.check(msg, arrival_ns),
+        "decode": lambda: m.decode(m.Command, payload),
+    }
+    clock = time.perf_counter_ns
+    out = {}
+    for name, step in steps.items():
+        batches = np.empty(n)
+        for b in range(n):
+            start = clock()
+            for _ in range(BATCH):
+                step()
+            batches[b] = (clock() - start) * 1e-3 / BATCH
+        out[name] = batches
+    return out
+
+
 def main() -> None:
     p = parser(__doc__)
     p.add_argument("--hops", type=int, default=10_000)
@@ -129,6 +166,11 @@ def main() -> None:
     percentiles("bus hop in-process", in_process(n))
     percentiles("bus hop TCP loopback", tcp_loopback(n))
     figure("bus hop Command size", len(m.encode(command(1))), "bytes", fmt=".0f")
+    checks = checks_us(5 if args.quick else 200)
+    for name, per_message in checks.items():
+        figure(f"bus {name} median", float(np.median(per_message)), "µs", fmt=".2f")
+    added = sum(float(np.median(checks[k])) for k in ("tag", "tag check", "tick plausibility"))
+    figure("bus checks added per hop median", added, "µs", fmt=".2f")
 
 
 if __name__ == "__main__":

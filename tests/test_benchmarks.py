@@ -34,6 +34,10 @@ FIGURES = {
         "bus hop in-process p99",
         "bus hop TCP loopback median",
         "bus hop TCP loopback p99",
+        "bus tag median",
+        "bus tag check median",
+        "bus tick plausibility median",
+        "bus checks added per hop median",
     ],
     "speed_factor": [
         "speed factor overhead inline",
