@@ -51,6 +51,8 @@ UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
 """Sessions of other processes: their tokens reach the launcher through its own links while the
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
+JOIN_S = 10.0
+"""How long the launcher waits for each service to end after the stop before it kills it."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
@@ -219,8 +221,9 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
-        for w in workers:
-            w.join(timeout=10.0)
+        hung = watch.progress.stall.service if watch.progress.stall else None
+        for w in workers:  # a hung service will not answer the stop: no use waiting for it
+            w.join(timeout=0.0 if hung in w.names else JOIN_S)
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
