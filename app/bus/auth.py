@@ -11,7 +11,8 @@ Every sample a shell publishes carries a tag as its Zenoh attachment:
     tag     = BLAKE2b(key = k_topic, payload)                     (TAG_BYTES, every sample)
 
 BLAKE2b in keyed mode is a MAC (RFC 7693 §2.9; Python's `hashlib` documents it as a faster
-replacement for HMAC: 0.8 µs against 1.8 µs for HMAC-SHA256 here, 384-byte command). A receiver
+replacement for HMAC): on a 384-byte command it takes half the time of HMAC-SHA256 here (1.2–1.5
+against 2.5–3.2 µs, both from a prepared keyed state, measured side by side under load). A receiver
 recomputes the tag and compares in constant time (`hmac.compare_digest`); a sample whose tag
 differs or is missing is foreign: counted, never decoded. The key never travels on the bus, so
 a peer that can only listen learns the payloads (they are not secret) and their tags, and still
@@ -44,13 +45,17 @@ class RunKeyError(ValueError):
 class Signer:
     """Tags and checks the samples of one key expression (see the module docstring)."""
 
-    __slots__ = ("_key",)
+    __slots__ = ("_keyed",)
 
     def __init__(self, topic_key: bytes) -> None:
-        self._key = topic_key
+        self._keyed = hashlib.blake2b(key=topic_key, digest_size=TAG_BYTES)
+        """The MAC with its key block absorbed: each tag copies it (a fifth cheaper than
+        keying anew)."""
 
     def tag(self, payload: bytes) -> bytes:
-        return hashlib.blake2b(payload, key=self._key, digest_size=TAG_BYTES).digest()
+        mac = self._keyed.copy()
+        mac.update(payload)
+        return mac.digest()
 
     def genuine(self, payload: bytes, tag: bytes) -> bool:
         """Whether `tag` is this key expression's tag of `payload` (constant-time compare)."""

@@ -6,7 +6,7 @@ with a timeout (watchdogs). What arrives is checked in this order, and the first
 decides how it is counted; nothing that fails a check reaches the core:
 
 1. its tag (app/bus/auth.py): a sample not from this run's own services is `foreign`;
-2. decoding and validation (app.messages): a malformed or implausible value is `invalid`;
+2. decoding and validation (app.messages): a malformed or out-of-bounds value is `invalid`;
 3. its tick (pipeline topics): beyond what the run's pacing allows (`clock.TickExpectation`) is
    `implausible` (and `invalid`), not after the topic's last tick (a replay) is `invalid`;
    its publish stamp (control, stats): not after its sender's last one (a replay) is `invalid`.
