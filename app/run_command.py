@@ -78,6 +78,8 @@ def run_command(args: argparse.Namespace) -> int:
             pass
     _stop(viewer)
     if result.failures or not result.completed:
+        if result.failure is not None:
+            print(f"rms: {args.scenario}: not completed: {result.failure}", file=sys.stderr)
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
         return EXIT_FAILED

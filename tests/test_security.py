@@ -258,4 +258,6 @@ def test_a_run_whose_planner_is_stopped_mid_way_fails_with_exit_status_1(tmp_pat
     assert stopped_at <= failure["tick"] <= stopped_at + 2 * window, (stopped_at, failure)
     assert "hung" in failure["why"], failure
     assert metrics["steps"] == 1000 and metrics["coverage"]["share"] < 0.5, metrics["coverage"]
-    assert f"planner at tick {failure['tick']}" in summary
+    assert f"planner at tick {failure['tick']}" in summary  # the table
+    assert f"rms: scenarios/overhead.toml: not completed: planner at tick {failure['tick']}: " \
+        f"{failure['why']}" in summary.splitlines()  # fmt: skip
