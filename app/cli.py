@@ -18,6 +18,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from app.bus.auth import RunKeyError, service_key
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
 from app.errors import EXIT_FAILED, EXIT_OK, RmsError, UsageError
 from app.scenario import REPO, load, summary
@@ -282,12 +283,16 @@ def cmd_service(args: argparse.Namespace) -> int:
     given = [f"bus.{key}={json.dumps(value)}" for key, value in bus_options.items() if value]
     scenario = load(args.scenario, [*args.overrides, *given])  # checked like the file's values
     bus = scenario.bus
+    try:
+        key = service_key(bus.key_file)
+    except RunKeyError as err:
+        raise UsageError(f"rms service: {err}") from None
     if names is None:
         from app.viewer.service import run_viewer_service
 
-        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.launcher_pipe)
+        run_viewer_service(bus, key, args.host, args.port, args.allow_controls, args.launcher_pipe)
         return EXIT_OK
-    run_service(names, scenario, bus, args.realtime)
+    run_service(names, scenario, bus, args.realtime, key)
     return EXIT_OK
 
 

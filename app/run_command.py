@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import queue
 import signal
 import subprocess
@@ -17,6 +18,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
+from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
 from app.report.metrics import run_metrics
 from app.runtime import (
@@ -34,8 +36,12 @@ from app.scenario import Scenario, load
 def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
+    try:
+        key = launcher_key(scenario.bus.key_file, elsewhere=local != SERVICES)
+    except RunKeyError as err:
+        raise UsageError(f"rms run: {err}") from None
     console = Console(stderr=True)
-    viewer = None if args.headless else ViewerProcess(args)
+    viewer = None if args.headless else ViewerProcess(args, key)
     try:
         if viewer is not None:
             bus = scenario.bus.model_copy(
@@ -50,6 +56,7 @@ def run_command(args: argparse.Namespace) -> int:
             overrides=tuple(args.overrides),
             scenario_path=Path(args.scenario),
             local=local,
+            key=key,
         )
         try:
             with ProgressMonitor(console, scenario) as monitor:
@@ -63,6 +70,8 @@ def run_command(args: argparse.Namespace) -> int:
             _write_figures(args.out)
         _print_summary(console, scenario, result, metrics)
         failed = bool(result.failures) or not result.completed
+        if result.failure is not None:
+            print(f"rms: {args.scenario}: not completed: {result.failure}", file=sys.stderr)
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
         if viewer is not None and not args.exit:
@@ -86,7 +95,7 @@ class ViewerProcess:
 
     START_TIMEOUT_S = 60.0
 
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, key: RunKey) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
         cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
                self.endpoint, "--port", str(args.port), "--launcher-pipe",
@@ -94,7 +103,8 @@ class ViewerProcess:
         if args.allow_controls:
             cmd.append("--allow-controls")
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
+                                     stderr=subprocess.STDOUT, text=True,
+                                     env={**os.environ, **key.environment()})  # fmt: skip
         self._lines: queue.Queue[str | None] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
         said = self._said("viewer: ", self.START_TIMEOUT_S)
@@ -223,7 +233,7 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
     rows = [
         (
             "simulated / wall time",
-            f"{metrics['steps'] * metrics['sample_time_s']:.1f} s / "
+            f"{metrics['coverage']['covered_s']:.1f} s / "
             f"{metrics['wall_time_s']:.1f} s (×{metrics['speed_factor']:.1f})",
         ),
         ("limit violations planner", _counts(lv["planner"])),
@@ -257,11 +267,22 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             f"{bus['dropped_messages']} / {bus['deadline_misses']}",
         ),
         (
+            "refused: foreign / invalid messages",
+            f"{bus['foreign_messages']} / {bus['invalid_messages']}",
+        ),
+        (
             "bus hop median / p99",
             f"{bus['latency_us']['median']:.0f} / {bus['latency_us']['p99']:.0f} µs",
         ),
         ("recording", str(result.recording)),
     ]
+    if result.failure is not None:
+        covered = metrics["coverage"]
+        rows[:0] = [
+            ("failure", str(result.failure)),
+            ("covered", f"{covered['covered_s']:.1f} s of {covered['duration_s']:.1f} s"
+                        f" ({covered['share']:.0%})"),
+        ]  # fmt: skip
     for row in rows:
         table.add_row(*row)
     console.print(table)

@@ -36,9 +36,11 @@ import zenoh
 
 from app import messages as m
 from app.bus import recorder
+from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.bus.clock import RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
+from app.bus.progress import Failure, RunProgress
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
@@ -50,6 +52,8 @@ UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
 """Sessions of other processes: their tokens reach the launcher through its own links while the
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
+JOIN_S = 10.0
+"""How long the launcher waits for each service to end after the stop before it kills it."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
@@ -66,6 +70,8 @@ class RunOptions:
     local: tuple[str, ...] = SERVICES
     """The services this launcher starts; the others run elsewhere (`rms service NAME`) and the
     run waits for their liveliness tokens."""
+    key: RunKey | None = None
+    """The run key; None: the one this process was given (`bus.key_file`), else a fresh one."""
     kill: dict[str, float] = field(default_factory=dict)
     """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
 
@@ -74,10 +80,15 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """The plant reported the run's last tick."""
+    """Every pipeline service handled the run's last tick and reported it (`failure` is None)."""
     safe_stop: bool
     wall_time_s: float
     failures: list[str]
+    """What went wrong with the services' processes and threads, one line each."""
+    steps: int = 0
+    """The ticks the run was meant to have."""
+    failure: Failure | None = None
+    """Why the run did not complete (app/bus/progress.py)."""
 
 
 class RunMonitor:
@@ -94,8 +105,9 @@ class RunMonitor:
         """The run is over (called once, after the recording is closed)."""
 
 
-WATCHED = (m.Cue, m.Command, m.PlantState, m.Control)
-"""What the launcher's shell subscribes to: progress, phase, planner status, completion."""
+WATCHED = (m.Cue, m.Reference, m.Command, m.PlantState, m.Control, m.ServiceStats)
+"""What the launcher's shell subscribes to: progress, phase, planner status, and how far each
+service got (app/bus/progress.py: completion, stalls)."""
 
 
 def freeze_heap() -> None:
@@ -140,7 +152,9 @@ def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
     )
 
 
-def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+def run_service(
+    names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool, key: RunKey
+) -> None:
     """Services alone in this process (`rms service NAME[,NAME…]`), until the run is stopped:
     one blocks its thread on its own queue; several share one session and take turns in one
     thread, as in layout `inline` (e.g. planner and plant together on the robot's machine)."""
@@ -150,11 +164,11 @@ def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, real
     session = open_session(bus)
     if len(names) == 1:
         name = names[0]
-        shells = [ServiceShell(name, session, bus)]
+        shells = [ServiceShell(name, session, bus, key, clock)]
         loop = service_module(name).run(shells[0], cores[name], scenario, clock)
         run: Callable[[], None] = functools.partial(run_alone, shells[0], loop)
     else:
-        group, shells = cooperative_group(scenario, clock, session, bus, cores)
+        group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
         run = group.run
     try:
         run()
@@ -175,13 +189,14 @@ def cooperative_group(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     cores: dict[str, Any],
 ) -> tuple[Cooperative, list[ServiceShell]]:
     """The services of `cores` taking turns in one thread (driver.Cooperative), on `session`."""
     group = Cooperative()
     shells = []
     for name, core in cores.items():
-        shell = ServiceShell(name, session, bus, queue=group.queue)
+        shell = ServiceShell(name, session, bus, key, clock, queue=group.queue)
         group.add(shell, service_module(name).run(shell, core, scenario, clock))
         shells.append(shell)
     return group, shells
@@ -204,13 +219,18 @@ def run_scenario(
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    try:
+        key = options.key or launcher_key(bus.key_file, elsewhere=options.local != SERVICES)
+    except RunKeyError as err:
+        raise StartupError(str(err)) from None
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus)
+    launcher = ServiceShell("launcher", session, bus, key, clock)
     for cls in WATCHED:
         launcher.subscribe(cls)
+    progress = RunProgress(clock.steps)
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus)
+        rec_shell = ServiceShell("recorder", session, bus, key, clock)
         workers.append(
             _ThreadWorker(
                 "recorder",
@@ -219,9 +239,9 @@ def run_scenario(
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in options.local]
         else:
-            workers.append(_inline_worker(scenario, clock, session, bus, options.local))
+            workers.append(_inline_worker(scenario, clock, session, bus, key, options.local))
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
         if layout == "processes" or len(options.local) < len(SERVICES):
@@ -229,24 +249,33 @@ def run_scenario(
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, clock, workers, options, monitor)
+        completed, safe_stop = _supervise(launcher, progress, clock, workers, options, monitor)
         wall = time.perf_counter() - t0
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
-        for w in workers:
-            w.join(timeout=10.0)
+        hung = progress.stall.service if progress.stall else None
+        for w in workers:  # a hung service will not answer the stop: no use waiting for it
+            w.join(timeout=0.0 if hung in w.names else JOIN_S)
+        for msg in launcher.drain():  # the services' final stats, after the stop
+            progress.observe(msg)
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = [f for w in workers for f in w.failures()]
-    result = RunResult(recording, completed, safe_stop, wall, failures)
+    deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
+              for w in workers if w.failures()}  # fmt: skip
+    failure = progress.verdict(deaths)
+    if failure is None and not completed:
+        failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
+    result = RunResult(recording, failure is None, safe_stop, wall, failures, clock.steps, failure)
     monitor.finished(result)
     return result
 
 
 def _supervise(
     launcher: ServiceShell,
+    progress: RunProgress,
     clock: RunClock,
     workers: list[_Worker],
     options: RunOptions,
@@ -256,25 +285,26 @@ def _supervise(
     safe_stop).
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
-    service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
+    service that has hung (`RunProgress.stalled`) ends the run as failed."""
     kill = dict(options.kill)
     first_death: float | None = None
-    safe_stop = False
     while True:
         time.sleep(MONITOR_PERIOD_S)
         t0 = time.perf_counter()
         latest: dict[type[m.Header], m.Header] = {}
         for msg in launcher.drain():
+            progress.observe(msg)
             if isinstance(msg, m.Control):
                 monitor.seen(msg)
-                continue
-            latest[type(msg)] = msg
-            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-                safe_stop = True
+            elif not isinstance(msg, m.ServiceStats):
+                latest[type(msg)] = msg
         for msg in latest.values():
             monitor.seen(msg)
         launcher.counters.busy_s += time.perf_counter() - t0
+        safe_stop = progress.safe_stop_tick is not None
+        if progress.stalled(time.monotonic()) is not None:
+            return False, safe_stop
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick
@@ -379,11 +409,12 @@ def _inline_worker(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     names: tuple[str, ...],
 ) -> _Worker:
     """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
     cores = build_cores(scenario, clock, names)
-    group, shells = cooperative_group(scenario, clock, session, bus, cores)
+    group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
     return _ThreadWorker("+".join(names), group.run, shells)
 
 
@@ -412,7 +443,9 @@ class _RemoteWorker(_Worker):
 
 
 class _ProcessWorker(_Worker):
-    def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
+    def __init__(
+        self, name: str, options: RunOptions, bus: BusConfig, key: RunKey, port: int
+    ) -> None:
         self.name = name
         self.names = (name,)
         if options.scenario_path is None:
@@ -440,7 +473,7 @@ class _ProcessWorker(_Worker):
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env=dict(os.environ),
+            env={**os.environ, **key.environment()},  # not on the command line: `ps` shows it
         )
 
     def alive(self) -> bool:

@@ -25,7 +25,8 @@ def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
         STOP_AT_S, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s)
     )
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press)
+        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press,
+                          key=poisoner.key)  # fmt: skip
     finally:
         poisoner.close()
     assert run.result.safe_stop and not run.result.completed and not run.result.failures
