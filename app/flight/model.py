@@ -18,13 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.constants import FT
+
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
-
-FT = 0.3048
-"""m per ft."""
-KT = 1852.0 / 3600.0
-"""m/s per kt."""
 
 
 class TrimError(RuntimeError):
