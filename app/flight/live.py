@@ -1,0 +1,170 @@
+"""The cue of a live FGNetFDM packet stream (cue_source 'fgnetfdm'), at any tick of the run.
+
+No I/O: each datagram comes with its arrival time (the kernel's receive stamp on the run's
+monotonic clock, app/flight/udp.py), and the cue is asked for at a time.
+
+Per datagram (`receive`):
+
+1. `fgnetfdm.decode`: length, version, finite and plausible fields.
+2. The stream: the first valid packet's sender is the stream's; packets from another address
+   are refused (`other_sender`), so are packets less than 1 ms after the stream's previous one
+   (`flood`: a sender beyond 1 kHz) and packets whose attitude turned faster than
+   `OMEGA_MAX_RAD_S` since the previous one (`implausible`: a reset or a jump, not a flight).
+3. Its samples, on the arrival time axis t_i, with S = diag(1, −1, −1) (FRD ↔ FLU):
+   - at t_i: f_A = S · A_{X,Y,Z}_pilot · 0.3048 (ft/s² → m/s²), q_LA from φ, θ, ψ
+     (app/flight/cue.py), the altitude, true airspeed from vcas (kt) at that altitude in the
+     standard atmosphere (app/flight/atmosphere.py), load factor n = f_z / g (at the pilot's
+     station: the packet has no centre-of-gravity acceleration);
+   - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / (t_i − t_{i−1}), the body-frame turn
+     between two attitudes (exact for a constant rate, second-order at the midpoint; the packet's
+     Euler-rate fields are not read: they are singular at ±90° pitch);
+   - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over their interval.
+4. Each group is a `Resampler` (app/flight/resample.py): continuous, no steps, holds on an
+   underrun. `cue_at(t)` reads all three at the same t; q_LA is renormalised, the Euler angles
+   come from it (ψ in [0, 2π), as JSBSim and FlightGear send it), their rates from ω_A.
+
+The service reads the cue of tick k at t = t₀ + k·ΔT, t₀ the first packet's arrival, at the wall
+time t + D (`[fgnetfdm] delay_s`): by then every channel has the samples around t as long as D
+covers two sender periods and the arrival jitter (ω̇ at t needs the packet after next). The run
+follows the sender D behind; `duration_s` counts from the first packet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.constants import G0
+from app.flight.atmosphere import true_airspeed
+from app.flight.cue import CueSample, quaternion_la
+from app.flight.fgnetfdm import Packet, Refusal, decode
+from app.flight.resample import Resampler
+from app.flight.synthetic import euler_from_quaternion_la, euler_rates
+from app.washout import quaternion as quat
+
+PHASE = "fgnetfdm"
+"""The cue's phase name."""
+MIN_INTERVAL_S = 1e-3
+"""Packets closer than this to the stream's previous one are a flood (beyond 1 kHz), s."""
+OMEGA_MAX_RAD_S = 20.0
+"""An attitude change between two packets faster than this (1146°/s) is implausible, rad/s."""
+PITCH_MAX_FOR_RATES_RAD = 0.5 * math.pi - 1e-4
+"""The Euler rates divide by cos θ: within 1e-4 rad of ±90° pitch they are taken at this pitch,
+so they stay finite (at most 10⁴·|ω|); the washout limits them further."""
+_S = np.array([1.0, -1.0, -1.0])
+
+
+class LiveCueSource:
+    """Packets in (`receive`), the cue at any time out (`cue_at`); see the module docstring."""
+
+    def __init__(self) -> None:
+        self.refused = {reason: 0 for reason in Refusal}
+        self.packets = 0
+        """Valid packets taken into the stream."""
+        self.underrun_ticks = 0
+        """Cues read past the newest sample of a channel (the playout delay was too short)."""
+        self.sender: object | None = None
+        self.first_arrival_s: float | None = None
+        self.last_arrival_s: float | None = None
+        self._q: tuple[float, float, float, float] | None = None
+        self._omega: tuple[float, np.ndarray] | None = None
+        self._state = Resampler()
+        """f_A (3), q_LA (4), altitude, true airspeed, load factor."""
+        self._rate = Resampler()
+        self._acceleration = Resampler()
+
+    def receive(self, datagram: bytes, sender: object, arrival_s: float) -> Refusal | None:
+        """Take one datagram that arrived at `arrival_s` (monotonic s) from `sender`; the
+        reason it was refused, or None. Never raises."""
+        packet = decode(datagram)
+        if isinstance(packet, Refusal):
+            return self._refuse(packet)
+        if self.sender is not None and sender != self.sender:
+            return self._refuse(Refusal.OTHER_SENDER)
+        last = self.last_arrival_s
+        if last is not None and arrival_s - last < MIN_INTERVAL_S:
+            return self._refuse(Refusal.FLOOD)
+        q = quaternion_la(*packet.euler_rad)
+        omega = None
+        if self._q is not None and last is not None:
+            q = np.array(quat.same_hemisphere(q, self._q))
+            omega = np.array(quat.log(quat.multiply(quat.conjugate(self._q), q)))
+            omega /= arrival_s - last
+            if float(np.linalg.norm(omega)) > OMEGA_MAX_RAD_S:
+                return self._refuse(Refusal.IMPLAUSIBLE)
+        self._take(packet, q, omega, arrival_s, sender)
+        return None
+
+    def cue_at(self, t_s: float) -> CueSample:
+        """The cue at `t_s` (monotonic s, never earlier than the previous call's); needs at least
+        one packet."""
+        state = self._state.at(t_s)
+        if state is None:
+            raise RuntimeError("no packet yet: the cue needs the stream's first packet")
+        omega = self._rate.at(t_s)
+        omega_dot = self._acceleration.at(t_s)
+        omega = np.zeros(3) if omega is None else omega
+        omega_dot = np.zeros(3) if omega_dot is None else omega_dot
+        if self._state.held or self._rate.held or self._acceleration.held:
+            self.underrun_ticks += 1
+        q_LA = state[3:7] / np.linalg.norm(state[3:7])
+        euler = euler_from_quaternion_la(q_LA)
+        euler[2] %= 2.0 * math.pi
+        pitch = min(max(euler[1], -PITCH_MAX_FOR_RATES_RAD), PITCH_MAX_FOR_RATES_RAD)
+        return CueSample(
+            f_A=state[:3],
+            omega_A=omega,
+            omega_dot_A=omega_dot,
+            q_LA=q_LA,
+            euler_rad=euler,
+            euler_rate_rad_s=euler_rates(np.array([euler[0], pitch, euler[2]]), omega * _S),
+            altitude_m=float(state[7]),
+            airspeed_mps=float(state[8]),
+            load_factor=float(state[9]),
+            phase=PHASE,
+        )
+
+    def stats(self) -> dict[str, float]:
+        """Counters for the flight service's stats (`fgnetfdm_*`)."""
+        span = (self.last_arrival_s or 0.0) - (self.first_arrival_s or 0.0)
+        rate = (self.packets - 1) / span if span > 0.0 else 0.0
+        return {
+            "fgnetfdm_packets": float(self.packets),
+            "fgnetfdm_refused": float(sum(self.refused.values())),
+            **{f"fgnetfdm_refused_{r.value}": float(n) for r, n in self.refused.items()},
+            "fgnetfdm_rate_hz": rate,
+            "fgnetfdm_underrun_ticks": float(self.underrun_ticks),
+        }
+
+    def _refuse(self, reason: Refusal) -> Refusal:
+        self.refused[reason] += 1
+        return reason
+
+    def _take(
+        self,
+        packet: Packet,
+        q: np.ndarray,
+        omega: np.ndarray | None,
+        arrival_s: float,
+        sender: object,
+    ) -> None:
+        f_A = np.array(packet.a_pilot_frd_mps2) * _S
+        airspeed = true_airspeed(packet.vcas_mps, packet.altitude_m)
+        self._state.push(
+            arrival_s, np.concatenate((f_A, q, (packet.altitude_m, airspeed, f_A[2] / G0)))
+        )
+        if omega is not None and self.last_arrival_s is not None:
+            midpoint = 0.5 * (self.last_arrival_s + arrival_s)
+            self._rate.push(midpoint, omega)
+            if self._omega is not None:
+                t_before, omega_before = self._omega
+                self._acceleration.push(
+                    0.5 * (t_before + midpoint), (omega - omega_before) / (midpoint - t_before)
+                )
+            self._omega = (midpoint, omega)
+        self._q = tuple(float(c) for c in q)  # type: ignore[assignment]
+        self.sender = sender
+        self.first_arrival_s = arrival_s if self.first_arrival_s is None else self.first_arrival_s
+        self.last_arrival_s = arrival_s
+        self.packets += 1

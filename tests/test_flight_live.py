@@ -1,0 +1,174 @@
+"""The cue of a live FGNetFDM stream, without any network: datagrams with arrival times in, the
+cue at the run's ticks out. Frames and units, angular rates from attitudes (also through ±90°
+pitch, where the Euler rates are singular), the refusals that need the stream, resampling
+without steps."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fgnetfdm_packets import packet
+
+from app.constants import FT, G0, KT
+from app.flight.atmosphere import true_airspeed
+from app.flight.cue import quaternion_la
+from app.flight.fgnetfdm import Refusal
+from app.flight.live import LiveCueSource
+from app.flight.synthetic import euler_from_quaternion_la
+from app.washout import quaternion as quat
+
+PERIOD_S = 1.0 / 60.0
+TICK_S = 0.004
+SENDER = ("127.0.0.1", 40000)
+
+
+def stream(fields_at, seconds: float, arrivals: np.ndarray | None = None) -> LiveCueSource:
+    """A source fed one packet per sender period (or at `arrivals`), fields from
+    `fields_at(t)`; every packet must be taken."""
+    source = LiveCueSource()
+    times = np.arange(0.0, seconds, PERIOD_S) if arrivals is None else arrivals
+    for t in times:
+        assert source.receive(packet(**fields_at(t)), SENDER, float(t)) is None, t
+    return source
+
+
+def cues(source: LiveCueSource, t0: float, t1: float) -> list:
+    return [source.cue_at(t) for t in np.arange(t0, t1, TICK_S)]
+
+
+def test_level_flight_in_the_project_frames() -> None:
+    source = stream(lambda t: {}, 0.5)
+    cue = source.cue_at(0.25)
+    np.testing.assert_allclose(cue.f_A, np.array([1.9, 0.0, 32.1]) * FT, rtol=1e-6)  # FLU
+    assert cue.load_factor == pytest.approx(32.1 * FT / G0, rel=1e-6)
+    np.testing.assert_allclose(cue.omega_A, 0.0, atol=1e-9)
+    np.testing.assert_allclose(cue.omega_dot_A, 0.0, atol=1e-9)
+    np.testing.assert_allclose(cue.q_LA, quaternion_la(0.1, 0.06, 6.0), atol=1e-6)
+    np.testing.assert_allclose(cue.euler_rad, (0.1, 0.06, 6.0), atol=1e-6)  # ψ in [0, 2π)
+    assert cue.altitude_m == 3048.0
+    assert cue.airspeed_mps == pytest.approx(true_airspeed(350.0 * KT, 3048.0), rel=1e-6)
+    assert cue.airspeed_mps > 350.0 * KT  # true above calibrated at 10,000 ft
+    assert cue.phase == "fgnetfdm"
+    assert source.packets == 30 and not any(source.refused.values())
+
+
+def test_steady_roll_rate_comes_from_the_attitudes() -> None:
+    """φ = p·t at constant pitch: the body rates are exactly (p, 0, 0), ω_A = (p, −q, −r)."""
+    p = 2.0
+    source = stream(lambda t: {"phi": math.remainder(p * t, 2 * math.pi)}, 2.0)
+    for cue in cues(source, 0.1, 1.9):
+        np.testing.assert_allclose(cue.omega_A, (p, 0.0, 0.0), atol=2e-4)
+        np.testing.assert_allclose(cue.omega_dot_A, 0.0, atol=0.05)
+        np.testing.assert_allclose(cue.euler_rate_rad_s, (p, 0.0, 0.0), atol=2e-4)
+
+
+def test_a_loop_through_the_vertical_has_a_smooth_pitch_rate() -> None:
+    """A pull at q = 1 rad/s from level flight up through 90° pitch: the packet's Euler angles
+    jump there (φ and ψ by 180°), the attitude does not, and neither does ω_A = (0, −1, 0)."""
+    q_rate = 1.0
+
+    def fields(t: float) -> dict:
+        q_LA = quat.exp((0.0, -q_rate * t, 0.0))  # body pitch up: about −y of FLU
+        phi, theta, psi = euler_from_quaternion_la(np.array(q_LA))
+        return {"phi": phi, "theta": theta, "psi": psi % (2 * math.pi)}
+
+    source = stream(fields, 3.0)
+    pitch = []
+    for cue in cues(source, 0.1, 2.9):
+        np.testing.assert_allclose(cue.omega_A, (0.0, -q_rate, 0.0), atol=1e-3)
+        assert np.all(np.isfinite(cue.euler_rate_rad_s)) and np.all(
+            np.abs(cue.euler_rate_rad_s) < 1e5
+        )
+        pitch.append(cue.euler_rad[1])
+    assert max(pitch) > math.radians(89.0)  # it did go through the vertical
+
+
+def test_angular_acceleration_by_differencing() -> None:
+    """Roll rate ramping at 3 rad/s² (φ = 1.5 t²): ω̇_A = (3, 0, 0), ω_A = (3t, 0, 0)."""
+    source = stream(lambda t: {"phi": math.remainder(1.5 * t * t, 2 * math.pi)}, 2.0)
+    for t, cue in zip(np.arange(0.2, 1.8, TICK_S), cues(source, 0.2, 1.8), strict=True):
+        assert cue.omega_dot_A[0] == pytest.approx(3.0, abs=0.05)
+        assert cue.omega_A[0] == pytest.approx(3.0 * t, abs=2e-3)
+
+
+def test_cue_at_time_t_is_the_sender_state_at_t() -> None:
+    """A specific force ramping in time reads back as the ramp, on the arrival time axis."""
+    source = stream(lambda t: {"A_X_pilot": 10.0 * t}, 1.0)
+    for t, cue in zip(np.arange(0.0, 0.95, TICK_S), cues(source, 0.0, 0.95), strict=True):
+        assert cue.f_A[0] == pytest.approx(10.0 * t * FT, abs=1e-5)
+
+
+def test_jittered_arrivals_still_follow() -> None:
+    rng = np.random.default_rng(7)
+    arrivals = np.arange(0.0, 2.0, PERIOD_S) + rng.uniform(0.0, 0.002, 120)
+    source = stream(lambda t: {"A_Z_pilot": -32.0 - 5.0 * t}, 2.0, arrivals)
+    got = np.array([c.f_A[2] for c in cues(source, 0.1, 1.9)])
+    np.testing.assert_allclose(got, (32.0 + 5.0 * np.arange(0.1, 1.9, TICK_S)) * FT, atol=0.01)
+
+
+def test_refusals_that_need_the_stream() -> None:
+    source = LiveCueSource()
+    assert source.receive(packet(), SENDER, 0.0) is None
+    assert source.receive(packet(), ("127.0.0.1", 40001), 0.02) is Refusal.OTHER_SENDER
+    assert source.receive(packet(), SENDER, 0.0005) is Refusal.FLOOD  # 2 kHz
+    assert source.receive(packet(phi=1.2), SENDER, 0.0166) is Refusal.IMPLAUSIBLE  # 66 rad/s
+    assert source.receive(packet(), SENDER, 0.0166) is None
+    assert source.receive(packet(version=25, size=552), SENDER, 0.04) is Refusal.VERSION_25
+    assert source.receive(b"garbage", SENDER, 0.05) is Refusal.LENGTH
+    assert source.packets == 2
+    assert source.refused == {
+        Refusal.OTHER_SENDER: 1, Refusal.FLOOD: 1, Refusal.IMPLAUSIBLE: 1,
+        Refusal.VERSION_25: 1, Refusal.LENGTH: 1, Refusal.VERSION: 0, Refusal.NON_FINITE: 0,
+    }  # fmt: skip
+    stats = source.stats()
+    assert stats["fgnetfdm_refused"] == 5 and stats["fgnetfdm_refused_flood"] == 1
+
+
+def test_a_flood_beyond_one_kilohertz_is_thinned_to_it() -> None:
+    source = LiveCueSource()
+    for i in range(2000):  # 0.49 s at 4096 Hz (exact binary times)
+        source.receive(packet(), SENDER, i * 2.0**-12)
+    assert source.packets == 400  # every 5th: 4 intervals are 0.98 ms, 5 are 1.22 ms
+    assert source.refused[Refusal.FLOOD] == 1600
+
+
+def test_refused_datagrams_change_nothing() -> None:
+    """The same stream with garbage in between gives the same cue, tick for tick."""
+    fields = lambda t: {"phi": 0.5 * t, "A_Z_pilot": -32.0 - 3.0 * t}  # noqa: E731
+    clean = stream(fields, 1.0)
+    dirty = LiveCueSource()
+    for t in np.arange(0.0, 1.0, PERIOD_S):
+        for junk in (b"x", packet(version=23), packet(phi=math.nan), packet(altitude=1e7),
+                     packet(version=25, size=552)):  # fmt: skip
+            assert dirty.receive(junk, SENDER, t + 0.003) is not None
+        assert dirty.receive(packet(**fields(t)), SENDER, t) is None
+    for a, b in zip(cues(clean, 0.0, 0.95), cues(dirty, 0.0, 0.95), strict=True):
+        np.testing.assert_array_equal(a.f_A, b.f_A)
+        np.testing.assert_array_equal(a.q_LA, b.q_LA)
+        np.testing.assert_array_equal(a.omega_A, b.omega_A)
+
+
+def test_a_late_packet_is_held_then_ramped_to_not_stepped() -> None:
+    """A 100 ms gap in the stream, read 40 ms behind: the cue holds, counts underrun ticks, and
+    moves on along a ramp."""
+    source = LiveCueSource()
+    times = [t for t in np.arange(0.0, 1.0, PERIOD_S) if not 0.4 < t < 0.5]
+    out = []
+    pending = list(times)
+    for t in np.arange(0.0, 1.0, TICK_S):  # the run's wall clock
+        while pending and pending[0] <= t:
+            ts = pending.pop(0)
+            source.receive(packet(A_X_pilot=10.0 * ts), SENDER, ts)
+        if t >= 0.04:
+            out.append(source.cue_at(t - 0.04).f_A[0])
+    assert source.underrun_ticks > 0
+    # the steepest ramp: from the hold back to the line, over at least the delay
+    steps = np.abs(np.diff(out))
+    assert steps.max() < 10.0 * FT * 0.1 / 0.04 * TICK_S * 1.01, steps.max()
+
+
+def test_the_cue_needs_a_first_packet() -> None:
+    with pytest.raises(RuntimeError, match="first packet"):
+        LiveCueSource().cue_at(0.0)
