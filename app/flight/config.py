@@ -1,6 +1,7 @@
 """Flight parameters: the aircraft, its initial condition and the maneuver segments (scenario
 `[aircraft]` table and `[[segments]]` array), a synthetic cue (`[synthetic]`), and the aircraft
-file `aircraft/<model>.toml` (JSBSim model name, limits and autopilot gains).
+file `aircraft/<model>.toml` (JSBSim model name, limits and autopilot gains), and the live
+input of an external flight simulator (`[fgnetfdm]`, app/flight/live.py).
 
 A segment is one target the maneuver autopilot (app/flight/autopilot.py) holds, for
 `duration_s` or until its `until` condition is met (then `duration_s` is the longest it may
@@ -17,6 +18,7 @@ last). Kinds:
 - `pitch`: fly to and hold the pitch attitude `pitch_deg` (wings level, for climbs and dives).
 """
 
+import ipaddress
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
@@ -147,3 +149,57 @@ def load_aircraft(model: str, directory: Path) -> AircraftFile:
 
     path = directory / f"{model}.toml"
     return AircraftFile.model_validate(tomllib.loads(path.read_text(encoding="utf-8")))
+
+
+class FGNetFDMConfig(Config):
+    """Live cues from an external flight simulator speaking FlightGear's native FDM protocol
+    (FGNetFDM version 24) over UDP: `[fgnetfdm]`, for cue_source 'fgnetfdm' (docs/flight.md)."""
+
+    listen: str = "127.0.0.1:5550"
+    """UDP address the packets arrive on, HOST:PORT with HOST an IP address of this machine
+    (loopback by default; `[::1]:5550` for IPv6, `0.0.0.0:5550` for every interface)."""
+    timeout_s: float = Field(0.5, ge=0.05, le=10.0)
+    """No valid packet for this long ends the cue stream: the planner brakes the robot to rest
+    and the run ends with exit status 1, s."""
+    wait_s: float = Field(30.0, gt=0.0, le=3600.0)
+    """How long the run waits for the first packet after its start, s (then exit status 1)."""
+    delay_s: float = Field(0.04, ge=0.005, le=0.5)
+    """Playout delay: the cue of run time t is the sender's state interpolated at t − delay_s.
+    It must cover two sender periods plus their arrival jitter (the angular acceleration needs
+    the packet after next): 40 ms suits 60 Hz; a 30 Hz sender needs about 75 ms, s."""
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """(host, port) of `listen`."""
+        return udp_address(self.listen)
+
+    @field_validator("listen")
+    @classmethod
+    def _host_and_port(cls, listen: str) -> str:
+        udp_address(listen)
+        return listen
+
+    @field_validator("delay_s")
+    @classmethod
+    def _delay_within_timeout(cls, delay_s: float, info: ValidationInfo) -> float:
+        timeout_s = info.data.get("timeout_s")
+        if timeout_s is not None and delay_s >= timeout_s:
+            raise ValueError(f"must be shorter than fgnetfdm.timeout_s = {timeout_s:g}")
+        return delay_s
+
+
+def udp_address(listen: str) -> tuple[str, int]:
+    """(host, port) of a HOST:PORT text (`[v6]:PORT` for IPv6), or ValueError saying what is
+    expected."""
+    host, sep, port = listen.rpartition(":")
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    expected = "expected HOST:PORT with an IP address and a port 1-65535, e.g. 127.0.0.1:5550"
+    try:
+        address = ipaddress.ip_address(host)
+    except ValueError:
+        raise ValueError(expected) from None
+    number = int(port) if port.isdigit() else 0
+    if not sep or not 1 <= number <= 65535 or (address.version == 6) != listen.startswith("["):
+        raise ValueError(expected)
+    return str(address), number
