@@ -17,7 +17,7 @@ from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from app.bus.config import BusConfig
 from app.config import Config
-from app.flight.config import AircraftConfig, Segment, SyntheticConfig
+from app.flight.config import AircraftConfig, FGNetFDMConfig, Segment, SyntheticConfig
 from app.planner.config import PlannerConfig
 from app.plant.config import PlantConfig
 from app.washout.config import WashoutConfig
@@ -34,13 +34,17 @@ class Scenario(Config):
     """Simulated time of the run, s."""
     sample_time_s: float = Field(0.004, ge=0.001, le=0.02)
     """Base period ΔT of every service, s (DESIGN.md "Time"; 4 ms = 250 Hz)."""
-    cue_source: Literal["jsbsim", "synthetic"] = "jsbsim"
-    """Where the cue comes from: JSBSim flying the segments, or a synthetic signal."""
+    cue_source: Literal["jsbsim", "synthetic", "fgnetfdm"] = "jsbsim"
+    """Where the cue comes from: JSBSim flying the segments, a synthetic signal, or an external
+    flight simulator over UDP (FlightGear's native FDM protocol; the run is then real time and
+    `duration_s` counts from its first packet)."""
     aircraft: AircraftConfig = AircraftConfig()
     segments: list[Segment] = []
     """Maneuver segments the autopilot flies in order (cue_source 'jsbsim')."""
     synthetic: SyntheticConfig | None = None
     """Synthetic cue signals (cue_source 'synthetic')."""
+    fgnetfdm: FGNetFDMConfig = FGNetFDMConfig()
+    """The live stream's address and timeouts (cue_source 'fgnetfdm')."""
     washout: WashoutConfig = WashoutConfig()
     planner: PlannerConfig = PlannerConfig()
     plant: PlantConfig = PlantConfig()
@@ -57,7 +61,7 @@ class Scenario(Config):
                     f"aircraft.model = {self.aircraft.model!r}: no aircraft/"
                     f"{self.aircraft.model}.toml (allowed: {', '.join(known) or 'none'})"
                 )
-        elif self.synthetic is None:
+        elif self.cue_source == "synthetic" and self.synthetic is None:
             raise ValueError("cue_source 'synthetic' needs a [synthetic] table")
         ratio = self.sample_time_s / self.plant.timestep_s
         if abs(ratio - round(ratio)) > 1e-9:
@@ -66,6 +70,11 @@ class Scenario(Config):
                 f"{self.sample_time_s} into whole substeps"
             )
         return self
+
+    @property
+    def live(self) -> bool:
+        """The cue comes from outside the run, as it happens: the run is real time."""
+        return self.cue_source == "fgnetfdm"
 
     @property
     def steps(self) -> int:
@@ -268,6 +277,16 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
         for seg in scenario.segments:
             rows.append((f"  {t:6.1f} s", f"{seg.name} ({seg.kind}, {seg.duration_s:g} s)"))
             t += seg.duration_s
+    elif scenario.live:
+        live = scenario.fgnetfdm
+        rows.append(
+            (
+                "live input",
+                f"FlightGear native FDM (v24) on udp {live.listen}, real time; first packet "
+                f"within {live.wait_s:g} s, ends {live.timeout_s:g} s after the last, "
+                f"{live.delay_s * 1000:g} ms behind the sender",
+            )
+        )
     else:
         assert scenario.synthetic is not None
         for sig in scenario.synthetic.signals:

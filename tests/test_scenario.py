@@ -22,6 +22,8 @@ kind = "level"
 duration_s = 10
 """
 
+LIVE = 'name = "live"\nduration_s = 10\ncue_source = "fgnetfdm"\n'
+
 
 def test_every_shipped_scenario_is_valid() -> None:
     assert SCENARIOS, "no scenario files under scenarios/"
@@ -68,7 +70,7 @@ def test_every_shipped_scenario_is_valid() -> None:
         (
             'cue_source = "xplane"\n' + GOOD,
             [],
-            "F: cue_source = 'xplane': allowed: 'jsbsim' or 'synthetic'",
+            "F: cue_source = 'xplane': allowed: 'jsbsim', 'synthetic' or 'fgnetfdm'",
         ),
         # 9. synthetic without its table
         (
@@ -154,6 +156,24 @@ def test_every_shipped_scenario_is_valid() -> None:
             [],
             "F: washout.tilt_method = 'quat': allowed: 'quaternion' or 'euler'",
         ),
+        # 26.–30. live input: the UDP address, its timeouts
+        *(
+            (
+                LIVE + f'[fgnetfdm]\nlisten = "{listen}"\n',
+                [],
+                f"F: fgnetfdm.listen = '{listen}': expected HOST:PORT with an IP address and a "
+                "port 1-65535, e.g. 127.0.0.1:5550",
+            )
+            for listen in ("127.0.0.1", "localhost:5550", "127.0.0.1:0", "::1:5550", "1.2.3:99")
+        ),
+        (LIVE, ["fgnetfdm.listen=127.0.0.1:65536"], "F: fgnetfdm.listen = '127.0.0.1:65536'"),
+        (LIVE, ["fgnetfdm.timeout_s=0"], "F: fgnetfdm.timeout_s = 0: must be >= 0.05"),
+        (
+            LIVE,
+            ["fgnetfdm.timeout_s=0.1", "fgnetfdm.delay_s=0.2"],
+            "F: fgnetfdm.delay_s = 0.2: must be shorter than fgnetfdm.timeout_s = 0.1",
+        ),
+        (LIVE, ["fgnetfdm.wait_s=-1"], "F: fgnetfdm.wait_s = -1: must be > 0.0"),
     ],
 )
 def test_malformed_scenario_gets_its_error(
@@ -210,3 +230,26 @@ def test_cli_check_prints_a_summary() -> None:
     )
     assert done.returncode == 0, done.stderr
     assert "valid" in done.stdout and "washout" in done.stdout
+
+
+def test_live_scenario_needs_no_segments_and_is_summarised() -> None:
+    scenario = sc.validate({"name": "live", "duration_s": 10, "cue_source": "fgnetfdm"})
+    assert scenario.live and not scenario.segments
+    assert scenario.fgnetfdm.address == ("127.0.0.1", 5550)
+    assert sc.validate({"name": "v6", "duration_s": 1, "fgnetfdm": {"listen": "[::1]:7"},
+                        "cue_source": "fgnetfdm"}).fgnetfdm.address == ("::1", 7)  # fmt: skip
+    rows = dict(sc.summary(scenario))
+    assert rows["live input"].startswith("FlightGear native FDM (v24) on udp 127.0.0.1:5550")
+
+
+def test_bad_listen_address_exits_2_with_one_line() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "app", "run", "scenarios/fgnetfdm.toml", "--headless",
+         "--set", "fgnetfdm.listen=127.0.0.1:http"],
+        cwd=REPO, capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 2, done
+    assert done.stderr == (
+        "rms: scenarios/fgnetfdm.toml: fgnetfdm.listen = '127.0.0.1:http': expected HOST:PORT "
+        "with an IP address and a port 1-65535, e.g. 127.0.0.1:5550\n"
+    )
