@@ -2,7 +2,9 @@
 
 `make_cue_source(scenario)` returns a `JSBSimCueSource` (JSBSim + maneuver autopilot + cue) or a
 `SyntheticCueSource` (app/flight/synthetic.py); both give a `CueSample` at each new tick. No I/O
-besides reading the aircraft file, no bus: the service shell (service.py) wraps it.
+besides reading the aircraft file, no bus: the service shell (service.py) wraps it. A live stream
+(cue_source 'fgnetfdm') is a `FGNetFDMFeed` instead: its socket, bound here, and the pure
+`LiveCueSource` that gives the cue at any time (app/flight/live.py, live_service.py).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pydantic import ValidationError
 from app.flight.autopilot import ManeuverAutopilot
 from app.flight.config import AircraftFile, load_aircraft
 from app.flight.cue import CueSample, cue_from_state
+from app.flight.live_service import FGNetFDMFeed
 from app.flight.model import FlightModel, TrimError
 from app.flight.synthetic import SyntheticCueSource
 from app.scenario import AIRCRAFT_DIR, Scenario, ScenarioError
@@ -63,8 +66,21 @@ class JSBSimCueSource:
         return cue_from_state(self.model.step(controls), self.autopilot.phase)
 
 
-def make_cue_source(scenario: Scenario) -> CueSource:
-    """The scenario's cue source: JSBSim or synthetic (`scenario.cue_source`)."""
+def make_cue_source(scenario: Scenario) -> CueSource | FGNetFDMFeed:
+    """The scenario's cue source: JSBSim, synthetic or a live stream (`scenario.cue_source`).
+
+    Raises:
+        ScenarioError: the aircraft does not trim, or the live stream's address cannot be bound.
+    """
+    if scenario.cue_source == "fgnetfdm":
+        listen = scenario.fgnetfdm.listen
+        try:
+            return FGNetFDMFeed(scenario.fgnetfdm)
+        except OSError as err:
+            raise ScenarioError(
+                f"{scenario.name}: fgnetfdm.listen = {listen!r}: cannot receive on udp {listen}: "
+                f"{err.strerror or err}"
+            ) from None
     if scenario.cue_source == "synthetic":
         assert scenario.synthetic is not None  # the scenario schema requires it
         return SyntheticCueSource(scenario.synthetic, scenario.sample_time_s)
