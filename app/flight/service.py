@@ -1,7 +1,9 @@
 """Flight service shell: paces the run and publishes the aircraft cue (DESIGN.md pipeline).
 
 Headless: tick k is published once the plant's state of tick k − W has arrived (credit window W).
-Real time: tick k is published at t0 + k·ΔT; lateness and deadline misses are counted.
+Real time: tick k is published at t0 + k·ΔT; lateness and deadline misses are counted. A live
+cue stream (cue_source 'fgnetfdm') is always real time, from its first packet on
+(app/flight/live_service.py).
 """
 
 from __future__ import annotations
@@ -11,22 +13,30 @@ import numpy as np
 from app import messages as m
 from app.bus.clock import HEADLESS_WATCHDOG_S, Pacer, RunClock
 from app.bus.service import Inputs, ServiceShell
+from app.flight import live_service
 from app.flight.core import CueSource, make_cue_source
 from app.scenario import Scenario
 
 
-def make_core(scenario: Scenario, clock: RunClock) -> CueSource:
+def make_core(scenario: Scenario, clock: RunClock) -> CueSource | live_service.FGNetFDMFeed:
     return make_cue_source(scenario)
 
 
-def run(shell: ServiceShell, source: CueSource, scenario: Scenario, clock: RunClock) -> Inputs:
+def run(
+    shell: ServiceShell,
+    source: CueSource | live_service.FGNetFDMFeed,
+    scenario: Scenario,
+    clock: RunClock,
+) -> Inputs:
     shell.subscribe(m.PlantState)
     shell.subscribe(m.Control)
     shell.ready()
     control = _Control()
     while not (control.started or control.stopped):
         control.handle((yield None))
-    if control.started:
+    if control.started and isinstance(source, live_service.FGNetFDMFeed):
+        yield from live_service.fly(shell, source, clock, control)
+    elif control.started:
         yield from _fly(shell, source, clock, control)
     while not control.stopped:  # stay alive (a vanished flight means a fault) until the run stops
         control.handle((yield None))
@@ -38,7 +48,7 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
     pacer = Pacer(clock.dt)
     lateness = np.zeros(clock.steps)
     if clock.realtime:
-        shell.extra_stats = lambda: _lateness_figures(lateness[: max(1, tick)])
+        shell.extra_stats = lambda: lateness_figures(lateness[: max(1, tick)])
     for tick in range(1, clock.steps + 1):
         while True:  # inputs: credits from the plant, control; wait while paused or out of credit
             blocked = control.paused or (
@@ -74,7 +84,7 @@ def _fly(shell: ServiceShell, source: CueSource, clock: RunClock, control: _Cont
         shell.maybe_publish_stats(tick, clock.t_s(tick))
 
 
-def _lateness_figures(lateness_s: np.ndarray) -> dict[str, float]:
+def lateness_figures(lateness_s: np.ndarray) -> dict[str, float]:
     us = lateness_s * 1e6
     return {
         "lateness_us_p50": float(np.percentile(us, 50)),

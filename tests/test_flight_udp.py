@@ -1,0 +1,73 @@
+"""The UDP receiver on real loopback sockets: kernel arrival stamps on the monotonic clock,
+bounded reads, long datagrams cut, and a start refused on an address that cannot be bound."""
+
+from __future__ import annotations
+
+import socket
+import sys
+import time
+
+import pytest
+
+from app.flight.core import make_cue_source
+from app.flight.udp import MAX_DATAGRAM, MAX_PER_READ, UdpReceiver
+from app.runtime import free_port
+from app.scenario import REPO, ScenarioError, load
+
+
+@pytest.fixture
+def pair():
+    rx = UdpReceiver("127.0.0.1", free_port())
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx.connect(("127.0.0.1", rx._sock.getsockname()[1]))
+    yield rx, tx
+    tx.close()
+    rx.close()
+
+
+def test_arrival_is_stamped_when_the_datagram_came_not_when_it_was_read(pair) -> None:
+    rx, tx = pair
+    before = time.monotonic()
+    tx.send(b"a" * 408)
+    after = time.monotonic()
+    time.sleep(0.05)  # read 50 ms later
+    [(data, sender, arrival)] = rx.read()
+    assert data == b"a" * 408 and sender == tx.getsockname()
+    if sys.platform == "linux":
+        assert rx.kernel_stamps
+        assert before - 1e-3 <= arrival <= after + 1e-3, (before, arrival, after)
+
+
+def test_a_read_takes_at_most_its_limit_and_long_datagrams_are_cut(pair) -> None:
+    rx, tx = pair
+    tx.send(b"b" * 4000)
+    for _ in range(MAX_PER_READ + 9):
+        tx.send(b"c" * 408)
+    time.sleep(0.05)
+    first = rx.read()
+    assert len(first) == MAX_PER_READ
+    assert len(first[0][0]) == MAX_DATAGRAM  # cut: refused for its length later
+    assert rx.discard() == 10
+    assert rx.read() == []
+
+
+def test_an_address_in_use_refuses_the_start() -> None:
+    port = free_port()
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    holder.bind(("127.0.0.1", port))
+    try:
+        scenario = load(REPO / "scenarios" / "fgnetfdm.toml", [f"fgnetfdm.listen=127.0.0.1:{port}"])
+        with pytest.raises(ScenarioError) as err:
+            make_cue_source(scenario)
+    finally:
+        holder.close()
+    assert str(err.value) == (
+        f"fgnetfdm: fgnetfdm.listen = '127.0.0.1:{port}': cannot receive on udp "
+        f"127.0.0.1:{port}: Address already in use"
+    )
+
+
+def test_an_address_of_another_machine_refuses_the_start() -> None:
+    scenario = load(REPO / "scenarios" / "fgnetfdm.toml", ["fgnetfdm.listen=192.0.2.1:5550"])
+    with pytest.raises(ScenarioError, match="cannot receive on udp 192.0.2.1:5550: Cannot assign"):
+        make_cue_source(scenario)
