@@ -41,6 +41,8 @@ from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
+from app.flight.config import FGNetFDMConfig
+from app.flight.live_service import end_reason
 from app.scenario import Scenario
 
 SERVICES = ("flight", "washout", "planner", "plant")
@@ -106,10 +108,11 @@ def service_module(name: str) -> Any:
 
 
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
+    """The run's clock; a live cue stream is real time whatever was asked."""
     return RunClock(
         dt=scenario.sample_time_s,
         steps=scenario.steps,
-        realtime=realtime,
+        realtime=realtime or scenario.live,
         window_ticks=scenario.bus.window_ticks,
     )
 
@@ -176,7 +179,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus)
-    watch = _Watch()
+    watch = _Watch(scenario.fgnetfdm)
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus)
@@ -209,22 +212,32 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = [f for w in workers for f in w.failures()]
-    return RunResult(recording, completed, safe_stop, wall, failures)
+    ended = watch.cue_stream_end()
+    return RunResult(recording, completed, safe_stop, wall, failures + ([ended] if ended else []))
 
 
 class _Watch:
-    """The newest cue, command and plant state the recorder wrote, and whether the planner
-    reported a safe stop (written by the recorder's thread, read by the launcher's)."""
+    """The newest cue, command and plant state the recorder wrote, the flight's newest counters,
+    and whether the planner reported a safe stop (written by the recorder's thread, read by the
+    launcher's)."""
 
-    def __init__(self) -> None:
+    def __init__(self, live: FGNetFDMConfig) -> None:
         self.latest: dict[type[m.Header], m.Header] = {}
         self.safe_stop = False
+        self.flight_counters: dict[str, float] = {}
+        self._live = live
 
     def __call__(self, msg: m.Header) -> None:
         if isinstance(msg, (m.Cue, m.Command, m.PlantState)):
             self.latest[type(msg)] = msg
+        if isinstance(msg, m.ServiceStats) and msg.service == "flight":
+            self.flight_counters = msg.counters
         if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
             self.safe_stop = True
+
+    def cue_stream_end(self) -> str | None:
+        """Why the flight's live cue stream ended, if it did (app/flight/live_service.py)."""
+        return end_reason(self._live, self.flight_counters)
 
     def news(self, seen: dict[type[m.Header], m.Header]) -> dict[type[m.Header], m.Header]:
         """What changed since `seen` (updated in place)."""
@@ -244,7 +257,8 @@ def _supervise(
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
     service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    run as failed. So does a live cue stream that ended before the robot had moved (an ended
+    stream after that is a safe stop: the planner's watchdog brakes)."""
     kill = dict(options.kill)
     first_death: float | None = None
     seen: dict[type[m.Header], m.Header] = {}
@@ -263,6 +277,8 @@ def _supervise(
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
+        if m.Command not in watch.latest and watch.cue_stream_end():
+            return False, False
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
