@@ -62,7 +62,8 @@ def run_command(args: argparse.Namespace) -> int:
     metrics = run_metrics(result, scenario.name, args.overrides)
     if args.out is not None:
         (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        _write_figures(args.out)
+        if metrics["steps"]:  # a live stream that never started has nothing to draw
+            _write_figures(args.out)
     _print_summary(console, scenario, result, metrics)
     if viewer is not None and sys.stdin.isatty():
         console.print(f"the viewer stays at [bold]{url}[/bold]; Ctrl-C to quit")
@@ -226,7 +227,9 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             "cell max roll / pitch / tilt",
             "{max_abs_roll_deg:.0f}° / {max_abs_pitch_deg:.0f}° / {max_tilt_deg:.0f}°".format(
                 **metrics["cell"]
-            ),
+            )
+            if metrics["cell"]
+            else "no plant state",
         ),
         (
             "solve time median / p99",
