@@ -75,6 +75,7 @@ def compute_metrics(
         "aircraft": _aircraft(run.cue, dt),
         "planner_status_ticks": _status_counts(run.command),
         "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
+        "fgnetfdm": _live_stream(run),
     }
 
 
@@ -268,6 +269,15 @@ def _bus(run: RunData) -> dict:
         },
         "services_reporting": sorted(run.stats),
     }
+
+
+def _live_stream(run: RunData) -> dict:
+    """The flight's counters of a live FGNetFDM stream (packets, refusals by reason, rate,
+    underruns, how it ended: app/flight/live.py, live_service.py); empty for other sources."""
+    flight = run.stats.get("flight")
+    counters = flight.counters if flight else {}
+    prefix = "fgnetfdm_"
+    return {k.removeprefix(prefix): v for k, v in counters.items() if k.startswith(prefix)}
 
 
 def _aircraft(cue: Series, dt: float) -> dict:
