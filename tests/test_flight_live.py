@@ -15,7 +15,7 @@ from app.constants import FT, G0, KT
 from app.flight.atmosphere import true_airspeed
 from app.flight.cue import quaternion_la
 from app.flight.fgnetfdm import Refusal
-from app.flight.live import LiveCueSource
+from app.flight.live import FLOOD_BURST, FLOOD_RATE_HZ, LiveCueSource
 from app.flight.synthetic import euler_from_quaternion_la
 from app.washout import quaternion as quat
 
@@ -110,28 +110,38 @@ def test_jittered_arrivals_still_follow() -> None:
 
 def test_refusals_that_need_the_stream() -> None:
     source = LiveCueSource()
-    assert source.receive(packet(), SENDER, 0.0) is None
-    assert source.receive(packet(), ("127.0.0.1", 40001), 0.02) is Refusal.OTHER_SENDER
-    assert source.receive(packet(), SENDER, 0.0005) is Refusal.FLOOD  # 2 kHz
-    assert source.receive(packet(phi=1.2), SENDER, 0.0166) is Refusal.IMPLAUSIBLE  # 66 rad/s
-    assert source.receive(packet(), SENDER, 0.0166) is None
-    assert source.receive(packet(version=25, size=552), SENDER, 0.04) is Refusal.VERSION_25
-    assert source.receive(b"garbage", SENDER, 0.05) is Refusal.LENGTH
-    assert source.packets == 2
-    assert source.refused == {
-        Refusal.OTHER_SENDER: 1, Refusal.FLOOD: 1, Refusal.IMPLAUSIBLE: 1,
-        Refusal.VERSION_25: 1, Refusal.LENGTH: 1, Refusal.VERSION: 0, Refusal.NON_FINITE: 0,
+    for k in range(4):
+        assert source.receive(packet(), SENDER, k * PERIOD_S) is None
+    t = 3 * PERIOD_S
+    assert source.receive(packet(), ("127.0.0.1", 40001), t + 0.01) is Refusal.OTHER_SENDER
+    assert source.receive(packet(), SENDER, t + 0.002) is Refusal.BURST  # catching up
+    assert source.receive(packet(phi=1.2), SENDER, t + PERIOD_S) is Refusal.IMPLAUSIBLE  # 66/s
+    assert source.receive(packet(), SENDER, t + PERIOD_S + 0.001) is None
+    assert source.receive(packet(version=25, size=552), SENDER, 0.1) is Refusal.VERSION_25
+    assert source.receive(b"garbage", SENDER, 0.11) is Refusal.LENGTH
+    assert source.packets == 5
+    assert {r: n for r, n in source.refused.items() if n} == {
+        Refusal.OTHER_SENDER: 1, Refusal.BURST: 1, Refusal.IMPLAUSIBLE: 1,
+        Refusal.VERSION_25: 1, Refusal.LENGTH: 1,
     }  # fmt: skip
     stats = source.stats()
-    assert stats["fgnetfdm_refused"] == 5 and stats["fgnetfdm_refused_flood"] == 1
+    assert stats["fgnetfdm_refused"] == 5 and stats["fgnetfdm_refused_burst"] == 1
 
 
 def test_a_flood_beyond_one_kilohertz_is_thinned_to_it() -> None:
+    """4 kHz for half a second: the gate lets a burst of 16 through, then 1 kHz."""
     source = LiveCueSource()
-    for i in range(2000):  # 0.49 s at 4096 Hz (exact binary times)
-        source.receive(packet(), SENDER, i * 2.0**-12)
-    assert source.packets == 400  # every 5th: 4 intervals are 0.98 ms, 5 are 1.22 ms
-    assert source.refused[Refusal.FLOOD] == 1600
+    taken = []
+    for i in range(2000):
+        t = i * 2.0**-12  # 4096 Hz, exact binary times
+        if source.receive(packet(), SENDER, t) is None:
+            taken.append(t)
+    duration = 1999 * 2.0**-12
+    assert len(taken) <= FLOOD_BURST + duration * FLOOD_RATE_HZ
+    late = np.array([t for t in taken if t > 0.1])  # the bucket long empty: 1 kHz
+    assert (len(late) - 1) / (late[-1] - late[0]) <= FLOOD_RATE_HZ * 1.001
+    assert source.refused[Refusal.FLOOD] >= 2000 - len(taken) - source.refused[Refusal.BURST]
+    assert source.refused[Refusal.FLOOD] > 1400
 
 
 def test_refused_datagrams_change_nothing() -> None:

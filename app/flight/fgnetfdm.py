@@ -124,7 +124,10 @@ class Refusal(StrEnum):
     OTHER_SENDER = "other_sender"
     """From another address than the stream's first valid packet."""
     FLOOD = "flood"
-    """Less than 1 ms after the stream's previous packet (a sender beyond 1 kHz)."""
+    """Beyond 1 kHz from the stream's sender, sustained (after a burst of 16)."""
+    BURST = "burst"
+    """Less than half the stream's period after its previous packet: a sender catching up on a
+    stall sends its late packets back to back; their arrival times are not their times."""
 
 
 @dataclass(frozen=True)

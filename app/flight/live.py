@@ -7,18 +7,27 @@ Per datagram (`receive`):
 
 1. `fgnetfdm.decode`: length, version, finite and plausible fields.
 2. The stream: the first valid packet's sender is the stream's; packets from another address
-   are refused (`other_sender`), so are packets less than 1 ms after the stream's previous one
-   (`flood`: a sender beyond 1 kHz) and packets whose attitude turned faster than
-   `OMEGA_MAX_RAD_S` since the previous one (`implausible`: a reset or a jump, not a flight).
+   are refused (`other_sender`), so are packets beyond 1 kHz (`flood`, a token bucket of 16),
+   packets less than a quarter of the stream's period after its previous one (`burst`: a
+   sender catching up on a stall; their arrival times are not their times, and the turn between
+   two of them is no angular rate), and packets whose attitude
+   turned faster than `OMEGA_MAX_RAD_S` since the previous one (`implausible`: a reset or a
+   jump, not a flight; a stream that jumped for good ends by its timeout).
 3. Its samples, on the arrival time axis t_i, with S = diag(1, −1, −1) (FRD ↔ FLU):
    - at t_i: f_A = S · A_{X,Y,Z}_pilot · 0.3048 (ft/s² → m/s²), q_LA from φ, θ, ψ
      (app/flight/cue.py), the altitude, true airspeed from vcas (kt) at that altitude in the
      standard atmosphere (app/flight/atmosphere.py), load factor n = f_z / g (at the pilot's
      station: the packet has no centre-of-gravity acceleration);
-   - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / (t_i − t_{i−1}), the body-frame turn
-     between two attitudes (exact for a constant rate, second-order at the midpoint; the packet's
-     Euler-rate fields are not read: they are singular at ±90° pitch);
-   - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over their interval.
+   - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / Δ, the body-frame turn between two
+     attitudes (exact for a constant rate, second-order at the midpoint; the packet's Euler-rate
+     fields are not read: they are singular at ±90° pitch). Δ is the sender's time between the
+     two: its period T times the whole number of periods nearest to t_i − t_{i−1} (more than
+     one after a lost packet), T the arrival time over the last `PERIOD_WINDOW` packets divided
+     by the periods counted so. A sender keeps its period in its own time while its packets
+     arrive with the jitter of its wake-ups and of the network: a packet 4 ms late in a 16 ms
+     period would read 25 % off as a rate, the period over 64 packets is off by 0.1 %;
+   - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over the sender's
+     time between them, taken the same way.
 4. Each group is a `Resampler` (app/flight/resample.py): continuous, no steps, holds on an
    underrun. `cue_at(t)` reads all three at the same t; q_LA is renormalised, the Euler angles
    come from it (ψ in [0, 2π), as JSBSim and FlightGear send it), their rates from ω_A.
@@ -31,6 +40,7 @@ follows the sender D behind; `duration_s` counts from the first packet.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -45,8 +55,14 @@ from app.washout import quaternion as quat
 
 PHASE = "fgnetfdm"
 """The cue's phase name."""
-MIN_INTERVAL_S = 1e-3
-"""Packets closer than this to the stream's previous one are a flood (beyond 1 kHz), s."""
+FLOOD_RATE_HZ = 1000.0
+"""The stream's packets beyond this rate, sustained, are a flood, 1/s."""
+FLOOD_BURST = 16
+"""Packets the flood gate lets through at once (a sender catching up after a stall)."""
+PERIOD_WINDOW = 64
+"""The stream's period is measured over its last this many packets (known from 4 on); a packet
+closer than `BURST_SHARE` of it to the previous one is a burst."""
+BURST_SHARE = 0.25
 OMEGA_MAX_RAD_S = 20.0
 """An attitude change between two packets faster than this (1146°/s) is implausible, rad/s."""
 PITCH_MAX_FOR_RATES_RAD = 0.5 * math.pi - 1e-4
@@ -68,6 +84,12 @@ class LiveCueSource:
         self.first_arrival_s: float | None = None
         self.last_arrival_s: float | None = None
         self._q: tuple[float, float, float, float] | None = None
+        self._periods: collections.deque[tuple[float, int]] = collections.deque(
+            maxlen=PERIOD_WINDOW
+        )
+        """(arrival, periods counted since the first packet) of the last packets."""
+        self._tokens = float(FLOOD_BURST)
+        self._gate_s: float | None = None
         self._omega: tuple[float, np.ndarray] | None = None
         self._state = Resampler()
         """f_A (3), q_LA (4), altitude, true airspeed, load factor."""
@@ -82,15 +104,20 @@ class LiveCueSource:
             return self._refuse(packet)
         if self.sender is not None and sender != self.sender:
             return self._refuse(Refusal.OTHER_SENDER)
-        last = self.last_arrival_s
-        if last is not None and arrival_s - last < MIN_INTERVAL_S:
+        if not self._flood_gate(arrival_s):
             return self._refuse(Refusal.FLOOD)
+        last = self.last_arrival_s
+        period = self.period_s()
+        if last is not None and (
+            arrival_s <= last or period is not None and arrival_s - last < BURST_SHARE * period
+        ):
+            return self._refuse(Refusal.BURST)
         q = quaternion_la(*packet.euler_rad)
         omega = None
         if self._q is not None and last is not None:
             q = np.array(quat.same_hemisphere(q, self._q))
             omega = np.array(quat.log(quat.multiply(quat.conjugate(self._q), q)))
-            omega /= arrival_s - last
+            omega /= self._sender_time(arrival_s - last)
             if float(np.linalg.norm(omega)) > OMEGA_MAX_RAD_S:
                 return self._refuse(Refusal.IMPLAUSIBLE)
         self._take(packet, q, omega, arrival_s, sender)
@@ -137,6 +164,36 @@ class LiveCueSource:
             "fgnetfdm_underrun_ticks": float(self.underrun_ticks),
         }
 
+    def period_s(self) -> float | None:
+        """The stream's period (None before 4 packets), s."""
+        if len(self._periods) < 4:
+            return None
+        (t0, n0), (t1, n1) = self._periods[0], self._periods[-1]
+        return (t1 - t0) / (n1 - n0)
+
+    def _whole_periods(self, arrival_interval_s: float) -> int:
+        period = self.period_s()
+        return 1 if period is None else max(1, round(arrival_interval_s / period))
+
+    def _sender_time(self, arrival_interval_s: float) -> float:
+        """The sender's time over an arrival interval: whole periods (see the module docstring),
+        or the interval itself while the period is not known yet, s."""
+        period = self.period_s()
+        if period is None:
+            return arrival_interval_s
+        return period * self._whole_periods(arrival_interval_s)
+
+    def _flood_gate(self, arrival_s: float) -> bool:
+        """Token bucket: FLOOD_RATE_HZ sustained, FLOOD_BURST at once."""
+        if self._gate_s is not None:
+            refill = max(0.0, arrival_s - self._gate_s) * FLOOD_RATE_HZ
+            self._tokens = min(float(FLOOD_BURST), self._tokens + refill)
+        self._gate_s = arrival_s
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
+
     def _refuse(self, reason: Refusal) -> Refusal:
         self.refused[reason] += 1
         return reason
@@ -154,13 +211,18 @@ class LiveCueSource:
         self._state.push(
             arrival_s, np.concatenate((f_A, q, (packet.altitude_m, airspeed, f_A[2] / G0)))
         )
+        count = 0
+        if self.last_arrival_s is not None:
+            count = self._periods[-1][1] + self._whole_periods(arrival_s - self.last_arrival_s)
+        self._periods.append((arrival_s, count))
         if omega is not None and self.last_arrival_s is not None:
             midpoint = 0.5 * (self.last_arrival_s + arrival_s)
             self._rate.push(midpoint, omega)
             if self._omega is not None:
                 t_before, omega_before = self._omega
                 self._acceleration.push(
-                    0.5 * (t_before + midpoint), (omega - omega_before) / (midpoint - t_before)
+                    0.5 * (t_before + midpoint),
+                    (omega - omega_before) / self._sender_time(midpoint - t_before),
                 )
             self._omega = (midpoint, omega)
         self._q = tuple(float(c) for c in q)  # type: ignore[assignment]
