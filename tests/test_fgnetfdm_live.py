@@ -1,0 +1,363 @@
+"""Live cues from a real FGNetFDM sender (issue 21): JSBSim in another process, a T-38 trimmed
+at 350 kt, paced to real time, with JSBSim's own FLIGHTGEAR output to 127.0.0.1
+(tests/fgnetfdm_sender.py). Every run is real time and a few seconds long.
+
+- The run follows a roll and a pull: its recorded cue is the sender's own properties (pilot
+  station accelerations, attitude, altitude) as the packets carried them (float32) and
+  interpolated between packets, with zero limit violations; garbage and wrong-version datagrams
+  sent meanwhile are counted by kind and change nothing else.
+- A sender that stops mid-run: the cue stream ends, the planner brakes the robot to rest, the run
+  fails with its reason.
+- No sender: exit status 1 with the reason after `wait_s`; Ctrl-C: a clean end, the recording
+  closed.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fgnetfdm_packets import packet
+from reliability_helpers import ZERO_VIOLATIONS, assert_braked_to_rest
+
+from app import messages as m
+from app.flight.cue import quaternion_la
+from app.report.run_data import load_run
+from app.robot import load_robot
+from app.run_command import run_metrics
+from app.runtime import RunOptions, free_port, run_scenario
+from app.scenario import REPO, load
+
+SCENARIO = REPO / "scenarios" / "fgnetfdm.toml"
+F32 = 2.0**-23
+"""Relative rounding of a float32."""
+_S = np.array([1.0, -1.0, -1.0])
+PERIOD_S = 4 * 0.004
+"""The sender's packet period: JSBSim sends every 4th step of 4 ms for rate="60" (62.5 Hz)."""
+
+
+class Sender:
+    """tests/fgnetfdm_sender.py in its own process, sending to 127.0.0.1:`port`."""
+
+    def __init__(self, port: int, log: Path) -> None:
+        self.log = log
+        self.proc = subprocess.Popen(
+            [sys.executable, str(REPO / "tests" / "fgnetfdm_sender.py"), str(port), str(log)],
+            cwd=REPO, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        assert self.proc.stdout.readline().strip() == "ready"
+
+    def say(self, line: str) -> None:
+        if self.proc.poll() is None:
+            self.proc.stdin.write(line + "\n")
+            self.proc.stdin.flush()
+
+    def stop(self) -> np.ndarray:
+        self.say("stop")
+        assert self.proc.wait(timeout=30) == 0
+        return np.load(self.log)
+
+    def __enter__(self) -> Sender:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def overrides(port: int, *more: str) -> tuple[str, ...]:
+    return (f"fgnetfdm.listen=127.0.0.1:{port}", "fgnetfdm.wait_s=30", *more)
+
+
+def fly_live(out: Path, port: int, sender: Sender, more: tuple[str, ...], on_first_cue) -> object:
+    """A live run of scenarios/fgnetfdm.toml in this process; `on_first_cue()` once it flies."""
+    said: list[bool] = []
+
+    def on_progress(msg: m.Header) -> None:
+        if isinstance(msg, m.Cue) and not said:
+            said.append(True)
+            on_first_cue()
+
+    ov = overrides(port, *more)
+    return run_scenario(
+        load(SCENARIO, ov),
+        RunOptions(out_dir=out, overrides=ov, scenario_path=SCENARIO, on_progress=on_progress),
+    )
+
+
+class Garbage(threading.Thread):
+    """Datagrams of every refused kind to the run's port, from a socket of its own."""
+
+    KINDS = {
+        "length": (b"x" * 10, packet(size=1000)),
+        "version": (packet(version=23),),
+        "version_25": (packet(version=25, size=552),),
+        "non_finite": (packet(phi=math.nan), packet(A_Z_pilot=math.inf)),
+        "implausible": (packet(altitude=1e6),),
+        "other_sender": (packet(),),  # well formed, but not from the stream's sender
+    }
+
+    def __init__(self, port: int, rounds: int = 20) -> None:
+        super().__init__(daemon=True)
+        self.port, self.rounds = port, rounds
+        self.sent = {kind: 0 for kind in self.KINDS}
+
+    def run(self) -> None:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+            for _ in range(self.rounds):
+                for kind, datagrams in self.KINDS.items():
+                    for datagram in datagrams:
+                        tx.sendto(datagram, ("127.0.0.1", self.port))
+                        self.sent[kind] += 1
+                time.sleep(0.1)
+
+
+def expected_cue(log: np.ndarray, t0_wall: float, t_s: np.ndarray) -> dict[str, np.ndarray]:
+    """What the cue should be at run times `t_s`: the sender's sent packets (float32) on its
+    wall clock, interpolated (q_LA by normalised linear interpolation, as the receiver does)."""
+    sent = log[log[:, 3] == 1.0]
+    wall = sent[:, 1]
+    f = (sent[:, 4:7].astype(np.float32).astype(float)) * _S
+    q = np.array([quaternion_la(*row) for row in sent[:, 7:10].astype(np.float32)])
+    for i in range(1, len(q)):
+        q[i] *= np.sign(q[i] @ q[i - 1]) or 1.0
+    w = t0_wall + t_s
+    f_at = np.stack([np.interp(w, wall, f[:, j]) for j in range(3)], axis=1)
+    q_at = np.stack([np.interp(w, wall, q[:, j]) for j in range(4)], axis=1)
+    return {
+        "f_A": f_at,
+        "q_LA": q_at / np.linalg.norm(q_at, axis=1)[:, None],
+        "altitude_m": np.interp(w, wall, sent[:, 13]),
+    }
+
+
+def clean_ticks(log: np.ndarray, t0_wall: float, t_s: np.ndarray, delay_s: float) -> np.ndarray:
+    """Ticks whose packets (from two periods before to the playout delay after) came as a
+    punctual sender sends them: each send under 1 ms and one period after the previous (within
+    a quarter period; the receiver drops as a burst what comes within half its median period).
+    There the arrival time is the packet's time; a stalled sender's bursts and
+    gaps are dropped and held over by the receiver, tested on their own
+    (tests/test_flight_live.py)."""
+    sent = log[log[:, 3] == 1.0]
+    wall = sent[:, 1]
+    gap = np.diff(wall, prepend=wall[0] - PERIOD_S)
+    irregular = (sent[:, 1] - sent[:, 0] > 1e-3) | (np.abs(gap - PERIOD_S) > 0.25 * PERIOD_S)
+    begin, end = (wall - gap)[irregular], wall[irregular]
+    w = t0_wall + t_s
+    return np.array([not np.any((end > wi - 2 * PERIOD_S) & (begin < wi + delay_s)) for wi in w])
+
+
+def test_a_jsbsim_flight_is_followed_live_and_garbage_changes_nothing(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    port = free_port()
+    garbage = Garbage(port)
+    caplog.set_level(logging.WARNING, logger="rms.flight")
+    with Sender(port, tmp_path / "sender.npy") as sender:
+
+        def start() -> None:
+            sender.say("go")
+            garbage.start()
+
+        result = fly_live(tmp_path, port, sender, ("duration_s=4.0",), start)
+        log = sender.stop()
+    garbage.join()
+    data = load_run(tmp_path)
+    metrics = run_metrics(result, "fgnetfdm", (), data)
+    assert result.completed and not result.safe_stop and not result.failures, result
+    assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert metrics["steps"] == 1000  # 4 s from the first packet
+
+    # garbage is counted by kind, and said once for version 25
+    live = metrics["fgnetfdm"]
+    for kind, n in garbage.sent.items():
+        assert live[f"refused_{kind}"] == n, (kind, live)
+    assert sum("version 25" in r.getMessage() for r in caplog.records) == 1
+
+    # it was a roll and a pull
+    cue = data.cue
+    assert np.max(np.abs(cue["euler_rad"][:, 0])) > math.radians(150.0)
+    assert cue["load_factor"].max() > 3.0
+
+    # the cue is the sender's own properties: where the sender was punctual, as its packets
+    # carried them and interpolated, and its angular rates within the interpolation error
+    delay_s = load(SCENARIO).fgnetfdm.delay_s
+    t0 = first_packet_wall(log, cue)
+    ok = clean_ticks(log, t0, cue["t_s"], delay_s)
+    roll = ok & (np.abs(cue["omega_A"][:, 0]) > 1.0)
+    pull = ok & (cue["load_factor"] > 2.0)
+    assert roll.sum() * 0.004 > 0.3 and pull.sum() * 0.004 > 0.3, "no punctual sender (load?)"
+    assert_cue_is_the_packets(log, cue, t0, ok)
+    assert_rates_are_the_senders(log, cue, t0, ok)
+
+
+def first_packet_wall(log: np.ndarray, cue) -> float:
+    """The sender's wall clock at run time 0: the sent packet the run started with (the one
+    that makes the cue the packets' interpolation; its neighbours are a period off)."""
+    sent_wall = log[log[:, 3] == 1.0, 1]
+    t = cue["t_s"]
+
+    def error(t0: float) -> float:
+        return float(np.median(np.abs(expected_cue(log, t0, t)["f_A"] - cue["f_A"])))
+
+    return min(sent_wall[sent_wall < sent_wall[-1] - t[-1]], key=error)
+
+
+def assert_cue_is_the_packets(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
+    """Float32 rounding, plus the slope times the timing: each arrival stamp lies within its
+    send step (under 1 ms on clean ticks), so does the first packet's, and 50 µs of loopback."""
+    want = expected_cue(log, t0, cue["t_s"])
+    slack_s = 2 * 1e-3 + 5e-5
+    tick = 0.004
+
+    def local_slope(x: np.ndarray) -> np.ndarray:
+        d = np.abs(np.diff(x, axis=0)) / tick
+        return np.maximum(np.vstack([d[:1], d]), np.vstack([d, d[-1:]]))
+
+    f_error = np.abs(cue["f_A"] - want["f_A"])
+    f_bound = F32 * np.abs(want["f_A"]) * 2 + local_slope(want["f_A"]) * slack_s + 1e-9
+    worst = np.max((f_error / f_bound)[ok])
+    assert worst <= 1.0, f"f_A off by {worst:.2f} of its bound"
+    angle = 2.0 * np.arccos(np.clip(np.abs(np.sum(cue["q_LA"] * want["q_LA"], axis=1)), 0, 1))
+    rate = np.linalg.norm(cue["omega_A"], axis=1)
+    worst = np.max((angle / (4 * F32 * 2 * math.pi + rate * slack_s + 1e-6))[ok])
+    assert worst <= 1.0, f"q_LA off by {worst:.2f} of its bound"
+    climb = local_slope(want["altitude_m"][:, None])[:, 0]
+    worst = np.max((np.abs(cue["altitude_m"] - want["altitude_m"]) / (climb * slack_s + 1e-6))[ok])
+    assert worst <= 1.0, f"altitude off by {worst:.2f} of its bound"
+
+
+def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
+    """ω_A against JSBSim's inertial body rates S·(p, q, r), within what the method allows:
+    linear interpolation between midpoint means (T²/6·|ω̈|), the sender's wall clock running
+    ahead of or behind its own time (|ω̇|·(that offset + the timing slack)), its period measured
+    over 64 packets while that offset drifts (|ω|·drift), and the local frame's turn (Earth and
+    transport rate, 2e-4 rad/s)."""
+    wall, period = log[:, 1], PERIOD_S
+    w = t0 + cue["t_s"]
+    omega = log[:, 10:13] * _S
+    k = round(period / 0.004)
+    d1, d2 = np.zeros_like(omega), np.zeros_like(omega)
+    d1[k:-k] = (omega[2 * k :] - omega[: -2 * k]) / (2 * period)
+    d2[k:-k] = (omega[2 * k :] - 2 * omega[k:-k] + omega[: -2 * k]) / period**2
+    lag = log[:, 1] - log[:, 2]
+    lag -= np.median(lag)
+
+    def around(x: np.ndarray, before: float, after: float) -> np.ndarray:
+        return np.array([np.max(x[(wall > wi - before) & (wall < wi + after)], initial=0.0)
+                         for wi in w])  # fmt: skip
+
+    window = 64 * period
+    bound = (
+        period**2 / 6 * around(np.linalg.norm(d2, axis=1), 2 * period, 2 * period)
+        + around(np.linalg.norm(d1, axis=1), 2 * period, 2 * period)
+        * (around(np.abs(lag), 2 * period, 2 * period) + 2e-3)
+        + np.linalg.norm(cue["omega_A"], axis=1)
+        * (around(lag, window, 0.1) + around(-lag, window, 0.1))
+        / window
+        + 2e-4
+    )
+    truth = np.stack([np.interp(w, wall, omega[:, j]) for j in range(3)], axis=1)
+    error = np.linalg.norm(cue["omega_A"] - truth, axis=1)
+    worst = np.max((error / bound)[ok])
+    assert worst <= 1.0, f"ω_A off by {worst:.2f} of its bound"
+
+
+def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest(tmp_path: Path) -> None:
+    port = free_port()
+    with Sender(port, tmp_path / "sender.npy") as sender:
+
+        def start() -> None:
+            sender.say("go")
+            threading.Timer(1.2, sender.say, ("stop",)).start()  # in the roll
+
+        result = fly_live(tmp_path, port, sender, ("duration_s=10.0",), start)
+    assert not result.completed and result.safe_stop, result
+    [reason] = result.failures
+    ended = re.fullmatch(
+        rf"no valid FlightGear native-FDM packet on udp 127\.0\.0\.1:{port} for 0\.5 s at "
+        r"t = (\d+\.\d\d) s: the cue stream ended",
+        reason,
+    )
+    assert ended, reason
+    data = load_run(tmp_path)
+    last_cue = data.cue["t_s"][-1]
+    assert float(ended.group(1)) == pytest.approx(last_cue, abs=0.005)
+    assert 1.2 < last_cue < 1.2 + 0.5 + 0.5  # the stop, the timeout, start-up of the go
+    limits = load_robot().limits
+    assert_braked_to_rest(data, limits, load(SCENARIO).planner.brake_share)
+    moving = data.command["qd"][data.command.tick < data.cue.tick[-1]]
+    assert np.abs(moving[-1]).max() > 1e-3  # it was braked from motion, not from rest
+    metrics = run_metrics(result, "fgnetfdm", (), data)
+    assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert metrics["fgnetfdm"]["end"] == 2.0
+
+
+def test_no_sender_exits_1_with_the_reason(tmp_path: Path) -> None:
+    port = free_port()
+    done = subprocess.run(
+        [sys.executable, "-m", "app", "run", str(SCENARIO), "--headless", "--out", str(tmp_path),
+         "--set", f"fgnetfdm.listen=127.0.0.1:{port}", "--set", "fgnetfdm.wait_s=1"],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    assert done.stderr.splitlines()[-1] == (
+        f"rms: no FlightGear native-FDM packets on udp 127.0.0.1:{port} in 1 s"
+    )
+    assert load_run(tmp_path).stats["flight"].counters["fgnetfdm_end"] == 1.0
+
+
+def test_ctrl_c_ends_a_live_run_with_the_recording_closed(tmp_path: Path) -> None:
+    port = free_port()
+    with Sender(port, tmp_path / "sender.npy") as sender:
+        run = subprocess.Popen(
+            [sys.executable, "-m", "app", "run", str(SCENARIO), "--headless", "--out",
+             str(tmp_path / "run"), *(a for o in overrides(port) for a in ("--set", o))],
+            cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        try:
+            _wait_for_reader(port)  # the run has started and reads the stream
+            sender.say("go")
+            time.sleep(1.0)
+            run.send_signal(signal.SIGINT)
+            code = run.wait(timeout=30)
+        finally:
+            run.kill()
+        sender.stop()
+    said = run.stderr.read()
+    assert code == 1 and "Traceback" not in said, said
+    data = load_run(tmp_path / "run")  # a readable recording: closed
+    assert len(data.cue) > 0
+    assert [c.action for c in data.controls][-1] is m.ControlAction.STOP
+    assert {"flight", "washout", "planner", "plant"} <= set(data.stats)
+
+
+def _wait_for_reader(port: int, timeout_s: float = 60.0) -> None:
+    """Until the run reads udp 127.0.0.1:`port`: in /proc/net/udp its socket's receive queue
+    fills while the run builds its cores and empties once the flight reads it after the start
+    (binding the port to find out could take it from the run)."""
+    local = f"0100007F:{port:04X}"
+    filled = False
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[1] == local:
+                queued = int(fields[4].split(":")[1], 16)
+                if filled and queued == 0:
+                    return
+                filled = filled or queued > 0
+        time.sleep(0.01)
+    raise AssertionError(f"nobody read udp 127.0.0.1:{port}")
