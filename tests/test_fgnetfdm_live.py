@@ -143,16 +143,20 @@ def expected_cue(log: np.ndarray, t0_wall: float, t_s: np.ndarray) -> dict[str, 
 
 
 def clean_ticks(log: np.ndarray, t0_wall: float, t_s: np.ndarray, delay_s: float) -> np.ndarray:
-    """Ticks whose packets (from two periods before to the playout delay after) came as a
-    punctual sender sends them: each send under 1 ms and one period after the previous (within
-    a quarter period; the receiver drops as a burst what comes within half its median period).
-    There the arrival time is the packet's time; a stalled sender's bursts and
-    gaps are dropped and held over by the receiver, tested on their own
-    (tests/test_flight_live.py)."""
+    """Ticks whose packets (from two periods before to the playout delay after) the receiver
+    took as they came: each sent within 1 ms (its arrival stamp is its send time), none so soon
+    after the previous that it is a burst (a quarter of the period, here 0.3 for the period's
+    own jitter), none so late that a channel had to hold (ω̇ needs the packet after next within
+    the delay: a gap up to delay − period, 1.5 periods). A stalled sender's bursts and gaps are
+    tested on their own (tests/test_flight_live.py)."""
     sent = log[log[:, 3] == 1.0]
     wall = sent[:, 1]
     gap = np.diff(wall, prepend=wall[0] - PERIOD_S)
-    irregular = (sent[:, 1] - sent[:, 0] > 1e-3) | (np.abs(gap - PERIOD_S) > 0.25 * PERIOD_S)
+    irregular = (
+        (sent[:, 1] - sent[:, 0] > 1e-3)
+        | (gap < 0.3 * PERIOD_S)
+        | (gap > min(1.5 * PERIOD_S, delay_s - PERIOD_S))
+    )
     begin, end = (wall - gap)[irregular], wall[irregular]
     w = t0_wall + t_s
     return np.array([not np.any((end > wi - 2 * PERIOD_S) & (begin < wi + delay_s)) for wi in w])
@@ -240,10 +244,10 @@ def assert_cue_is_the_packets(log: np.ndarray, cue, t0: float, ok: np.ndarray) -
 
 def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
     """ω_A against JSBSim's inertial body rates S·(p, q, r), within what the method allows:
-    linear interpolation between midpoint means (T²/6·|ω̈|), the sender's wall clock running
-    ahead of or behind its own time (|ω̇|·(that offset + the timing slack)), its period measured
-    over 64 packets while that offset drifts (|ω|·drift), and the local frame's turn (Earth and
-    transport rate, 2e-4 rad/s)."""
+    linear interpolation between midpoint means (T²/6·|ω̈|), the sender's wall clock wavering
+    against its own time around the tick (|ω̇|·(the spread of that offset + the timing slack)),
+    its period measured over 64 packets while that offset drifts (|ω|·drift), and the local
+    frame's turn (Earth and transport rate, 2e-4 rad/s)."""
     wall, period = log[:, 1], PERIOD_S
     w = t0 + cue["t_s"]
     omega = log[:, 10:13] * _S
@@ -262,7 +266,7 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
     bound = (
         period**2 / 6 * around(np.linalg.norm(d2, axis=1), 2 * period, 2 * period)
         + around(np.linalg.norm(d1, axis=1), 2 * period, 2 * period)
-        * (around(np.abs(lag), 2 * period, 2 * period) + 2e-3)
+        * (around(lag, 2 * period, 2 * period) + around(-lag, 2 * period, 2 * period) + 2e-3)
         + np.linalg.norm(cue["omega_A"], axis=1)
         * (around(lag, window, 0.1) + around(-lag, window, 0.1))
         / window

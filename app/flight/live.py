@@ -21,11 +21,12 @@ Per datagram (`receive`):
    - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / Δ, the body-frame turn between two
      attitudes (exact for a constant rate, second-order at the midpoint; the packet's Euler-rate
      fields are not read: they are singular at ±90° pitch). Δ is the sender's time between the
-     two: its period T times the whole number of periods nearest to t_i − t_{i−1} (more than
-     one after a lost packet), T the arrival time over the last `PERIOD_WINDOW` packets divided
-     by the periods counted so. A sender keeps its period in its own time while its packets
-     arrive with the jitter of its wake-ups and of the network: a packet 4 ms late in a 16 ms
-     period would read 25 % off as a rate, the period over 64 packets is off by 0.1 %;
+     two: its period T times the whole number of periods in t_i − t_{i−1} (more than one after
+     a lost packet; a late packet, up to 0.75 T, is one), T the arrival time over the last
+     `PERIOD_WINDOW` packets divided by the periods counted so. A sender keeps its period in
+     its own time while its packets arrive with the jitter of its wake-ups and of the network:
+     a packet 4 ms late in a 16 ms period would read 25 % off as a rate, the period measured
+     over 64 packets is off by about 0.1 %;
    - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over the sender's
      time between them, taken the same way.
 4. Each group is a `Resampler` (app/flight/resample.py): continuous, no steps, holds on an
@@ -63,6 +64,9 @@ PERIOD_WINDOW = 64
 """The stream's period is measured over its last this many packets (known from 4 on); a packet
 closer than `BURST_SHARE` of it to the previous one is a burst."""
 BURST_SHARE = 0.25
+LATE_SHARE = 0.25
+"""An interval counts as n periods when within n − 0.25 … n + 0.75 of them: a late packet
+(more often than a lost one) is one period of the sender's time."""
 OMEGA_MAX_RAD_S = 20.0
 """An attitude change between two packets faster than this (1146°/s) is implausible, rad/s."""
 PITCH_MAX_FOR_RATES_RAD = 0.5 * math.pi - 1e-4
@@ -173,7 +177,9 @@ class LiveCueSource:
 
     def _whole_periods(self, arrival_interval_s: float) -> int:
         period = self.period_s()
-        return 1 if period is None else max(1, round(arrival_interval_s / period))
+        if period is None:
+            return 1
+        return max(1, round(arrival_interval_s / period - LATE_SHARE))
 
     def _sender_time(self, arrival_interval_s: float) -> float:
         """The sender's time over an arrival interval: whole periods (see the module docstring),
