@@ -26,6 +26,7 @@ from _common import FIGURE_LINE, REPO, machine, parser
 
 SCRIPTS = (
     "flight_tick",
+    "live_cue",
     "washout_step",
     "planner_tick",
     "plant_tick",
@@ -77,6 +78,7 @@ TARGETS = (
     Target("washout step p99", 50.0, "µs"),
     Target("plant tick p99", 150.0, "µs"),
     Target("flight tick p99", 100.0, "µs"),
+    Target("live cue tick p99", 100.0, "µs"),
     Target("bus hop in-process p99", 50.0, "µs"),
     Target("bus hop TCP loopback p99", 300.0, "µs"),
     Target("speed factor overhead inline", 20.0, "×", at_least=True),

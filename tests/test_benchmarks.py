@@ -17,6 +17,7 @@ from _common import FIGURE_LINE  # noqa: E402
 
 FIGURES = {
     "flight_tick": ["flight tick median", "flight tick p99", "flight tick max"],
+    "live_cue": ["live cue tick median", "live cue tick p99", "live cue packet median"],
     "washout_step": ["washout step median", "washout step p99"],
     "planner_tick": [
         "planner pinocchio terms p99",
