@@ -31,7 +31,7 @@ from app.scenario import AIRCRAFT_DIR
 DT_S = 0.004
 MANEUVER = [
     Segment(name="level", kind="level", duration_s=0.3),
-    Segment(name="roll", kind="roll", roll_deg=360.0, roll_rate_deg_s=300.0, duration_s=1.4),
+    Segment(name="roll", kind="roll", roll_deg=360.0, roll_rate_deg_s=240.0, duration_s=1.8),
     Segment(name="pull", kind="load_factor", load_factor=4.0, duration_s=30.0),
 ]
 COLUMNS = (
