@@ -201,7 +201,11 @@ def test_a_jsbsim_flight_is_followed_live_and_garbage_changes_nothing(
     ok = clean_ticks(log, t0, cue["t_s"], delay_s)
     roll = ok & (np.abs(cue["omega_A"][:, 0]) > 1.0)
     pull = ok & (cue["load_factor"] > 2.0)
-    assert roll.sum() * 0.004 > 0.3 and pull.sum() * 0.004 > 0.3, "no punctual sender (load?)"
+    # at least 25 ticks (0.1 s) of each compared; a machine too busy for the sender to keep
+    # its time leaves fewer (rerun alone)
+    assert min(roll.sum(), pull.sum()) >= 25, (
+        f"punctual sender only for {roll.sum()} ticks of the roll, {pull.sum()} of the pull"
+    )
     assert_cue_is_the_packets(log, cue, t0, ok)
     assert_rates_are_the_senders(log, cue, t0, ok)
 

@@ -20,6 +20,14 @@ def pair():
     rx = UdpReceiver("127.0.0.1", free_port())
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     tx.connect(("127.0.0.1", rx._sock.getsockname()[1]))
+    if rx.kernel_stamps:  # Linux switches stamping on a moment after the first socket asks
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:
+            tx.send(b"probe")
+            time.sleep(0.01)
+            [(_, _, arrival)] = rx.read()
+            if time.monotonic() - arrival > 0.005:
+                break
     yield rx, tx
     tx.close()
     rx.close()

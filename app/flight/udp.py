@@ -4,11 +4,14 @@ the kernel.
 Each datagram's arrival time is the kernel's receive stamp (SO_TIMESTAMPNS, Linux), not the
 moment the flight service gets round to reading it (up to a base period later, more when its
 process is busy): the interpolation of app/flight/live.py runs on these stamps. Without kernel
-stamps (other systems) the read time stands in.
+stamps (other systems) the read time stands in; so it does, in effect, for the first datagrams
+after a machine's first socket asks for stamps (Linux turns stamping on a moment later: the
+socket is bound when the run's cores are built, seconds before its first packet counts).
 """
 
 from __future__ import annotations
 
+import math
 import socket
 import struct
 import sys
@@ -50,7 +53,7 @@ class UdpReceiver:
         """What has arrived (at most `limit` datagrams): (payload, sender address, arrival time
         on time.monotonic's clock, s)."""
         out: list[tuple[bytes, object, float]] = []
-        wall_to_monotonic = time.monotonic() - time.time()
+        wall_to_monotonic = None
         for _ in range(limit):
             try:
                 data, ancillary, _flags, sender = self._sock.recvmsg(MAX_DATAGRAM, 64)
@@ -62,6 +65,8 @@ class UdpReceiver:
             for level, kind, stamp in ancillary:
                 if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS:
                     seconds, nanoseconds = _TIMESPEC.unpack(stamp[: _TIMESPEC.size])
+                    if wall_to_monotonic is None:
+                        wall_to_monotonic = _wall_to_monotonic()
                     arrival = seconds + nanoseconds * 1e-9 + wall_to_monotonic
             out.append((data, sender, arrival))
         return out
@@ -78,3 +83,19 @@ class UdpReceiver:
 
     def close(self) -> None:
         self._sock.close()
+
+
+def _wall_to_monotonic() -> float:
+    """time.monotonic() − time.time(), s: the kernel stamps are wall clock. The tightest of a few
+    readings (one read between two of the other clock): a preemption between two readings would
+    shift every stamp of the batch by its length."""
+    best_width, offset = math.inf, 0.0
+    for _ in range(5):
+        before = time.monotonic()
+        wall = time.time()
+        after = time.monotonic()
+        if after - before < best_width:
+            best_width, offset = after - before, 0.5 * (before + after) - wall
+        if best_width < 2e-5:
+            break
+    return offset
