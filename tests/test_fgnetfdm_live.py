@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import read_metrics
 from fgnetfdm_packets import packet
 from reliability_helpers import ZERO_VIOLATIONS, assert_braked_to_rest
 
@@ -282,34 +283,47 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
     assert worst <= 1.0, f"ω_A off by {worst:.2f} of its bound"
 
 
-def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest(tmp_path: Path) -> None:
+def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_path: Path) -> None:
     port = free_port()
     with Sender(port, tmp_path / "sender.npy") as sender:
-
-        def start() -> None:
+        run = rms_run(tmp_path / "run", port, "duration_s=10.0")
+        try:
+            _wait_for_reader(port)  # the run has started: its time 0 is about now
             sender.say("go")
-            threading.Timer(1.2, sender.say, ("stop",)).start()  # in the roll
-
-        result = fly_live(tmp_path, port, sender, ("duration_s=10.0",), start)
-    assert not result.completed and result.safe_stop, result
-    [reason] = result.failures
+            time.sleep(1.2)  # in the roll
+            sender.stop()
+            code = run.wait(timeout=60)
+        finally:
+            run.kill()
+    said = run.stderr.read()
+    assert code == 1 and "Traceback" not in said, said
     ended = re.fullmatch(
-        rf"no valid FlightGear native-FDM packet on udp 127\.0\.0\.1:{port} for 0\.5 s at "
+        rf"rms: no valid FlightGear native-FDM packet on udp 127\.0\.0\.1:{port} for 0\.5 s at "
         r"t = (\d+\.\d\d) s: the cue stream ended",
-        reason,
+        said.splitlines()[-1],
     )
-    assert ended, reason
-    data = load_run(tmp_path)
+    assert ended, said
+    data = load_run(tmp_path / "run")
     last_cue = data.cue["t_s"][-1]
     assert float(ended.group(1)) == pytest.approx(last_cue, abs=0.005)
-    assert 1.2 < last_cue < 1.2 + 0.5 + 0.5  # the stop, the timeout, start-up of the go
+    assert 1.2 < last_cue < 1.2 + 0.5 + 0.5  # the stop, the timeout, the go's own delay
     limits = load_robot().limits
     assert_braked_to_rest(data, limits, load(SCENARIO).planner.brake_share)
     moving = data.command["qd"][data.command.tick < data.cue.tick[-1]]
     assert np.abs(moving[-1]).max() > 1e-3  # it was braked from motion, not from rest
-    metrics = run_metrics(result, "fgnetfdm", (), data)
+    metrics = read_metrics(tmp_path / "run")
+    assert not metrics["completed"] and metrics["safe_stop"]
     assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
     assert metrics["fgnetfdm"]["end"] == 2.0
+
+
+def rms_run(out: Path, port: int, *more: str) -> subprocess.Popen:
+    """`rms run scenarios/fgnetfdm.toml --headless --out OUT` listening on `port`."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "app", "run", str(SCENARIO), "--headless", "--out", str(out),
+         *(a for o in overrides(port, *more) for a in ("--set", o))],
+        cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
 
 
 def test_no_sender_exits_1_with_the_reason(tmp_path: Path) -> None:
@@ -330,11 +344,7 @@ def test_no_sender_exits_1_with_the_reason(tmp_path: Path) -> None:
 def test_ctrl_c_ends_a_live_run_with_the_recording_closed(tmp_path: Path) -> None:
     port = free_port()
     with Sender(port, tmp_path / "sender.npy") as sender:
-        run = subprocess.Popen(
-            [sys.executable, "-m", "app", "run", str(SCENARIO), "--headless", "--out",
-             str(tmp_path / "run"), *(a for o in overrides(port) for a in ("--set", o))],
-            cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-        )  # fmt: skip
+        run = rms_run(tmp_path / "run", port)
         try:
             _wait_for_reader(port)  # the run has started and reads the stream
             sender.say("go")
