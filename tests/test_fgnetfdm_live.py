@@ -36,7 +36,7 @@ from app.flight.cue import quaternion_la
 from app.report.run_data import load_run
 from app.robot import load_robot
 from app.run_command import run_metrics
-from app.runtime import RunOptions, free_port, run_scenario
+from app.runtime import RunOptions, RunResult, free_port, run_scenario
 from app.scenario import REPO, load
 
 SCENARIO = REPO / "scenarios" / "fgnetfdm.toml"
@@ -81,7 +81,7 @@ def overrides(port: int, *more: str) -> tuple[str, ...]:
     return (f"fgnetfdm.listen=127.0.0.1:{port}", "fgnetfdm.wait_s=30", *more)
 
 
-def fly_live(out: Path, port: int, sender: Sender, more: tuple[str, ...], on_first_cue) -> object:
+def fly_live(out: Path, port: int, more: tuple[str, ...], on_first_cue) -> RunResult:
     """A live run of scenarios/fgnetfdm.toml in this process; `on_first_cue()` once it flies."""
     said: list[bool] = []
 
@@ -175,7 +175,7 @@ def test_a_jsbsim_flight_is_followed_live_and_garbage_changes_nothing(
             sender.say("go")
             garbage.start()
 
-        result = fly_live(tmp_path, port, sender, ("duration_s=4.0",), start)
+        result = fly_live(tmp_path, port, ("duration_s=4.0",), start)
         log = sender.stop()
     garbage.join()
     data = load_run(tmp_path)
