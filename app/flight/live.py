@@ -61,9 +61,9 @@ FLOOD_RATE_HZ = 1000.0
 FLOOD_BURST = 16
 """Packets the flood gate lets through at once (a sender catching up after a stall)."""
 PERIOD_WINDOW = 64
-"""The stream's period is measured over its last this many packets (known from 4 on); a packet
-closer than `BURST_SHARE` of it to the previous one is a burst."""
+"""The stream's period is measured over its last this many packets (known from 4 on)."""
 BURST_SHARE = 0.25
+"""A packet closer than this share of the period to the previous one is a burst."""
 LATE_SHARE = 0.25
 """An interval counts as n periods when within n − 0.25 … n + 0.75 of them: a late packet
 (more often than a lost one) is one period of the sender's time."""
