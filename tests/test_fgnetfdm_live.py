@@ -183,6 +183,7 @@ def test_a_jsbsim_flight_is_followed_live_and_garbage_changes_nothing(
     assert result.completed and not result.safe_stop and not result.failures, result
     assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
     assert metrics["steps"] == 1000  # 4 s from the first packet
+    assert metrics["wall_time_s"] >= 4.0  # paced by the wall clock, though headless
 
     # garbage is counted by kind, and said once for version 25
     live = metrics["fgnetfdm"]
@@ -311,6 +312,10 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     assert_braked_to_rest(data, limits, load(SCENARIO).planner.brake_share)
     moving = data.command["qd"][data.command.tick < data.cue.tick[-1]]
     assert np.abs(moving[-1]).max() > 1e-3  # it was braked from motion, not from rest
+    # by the real-time watchdog (25 ms after the last reference), not the headless one (2 s)
+    status = np.array(data.command.text["status"])
+    braking_from = data.command["stamp_ns"][np.flatnonzero(status == "safe_stop")[0]]
+    assert (braking_from - data.cue["stamp_ns"][-1]) * 1e-9 < 0.5
     metrics = read_metrics(tmp_path / "run")
     assert not metrics["completed"] and metrics["safe_stop"]
     assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
