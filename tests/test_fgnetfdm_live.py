@@ -252,8 +252,9 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
     """ω_A against JSBSim's inertial body rates S·(p, q, r), within what the method allows:
     linear interpolation between midpoint means (T²/6·|ω̈|), the sender's wall clock wavering
     against its own time around the tick (|ω̇|·(the spread of that offset + the timing slack)),
-    its period measured over 64 packets while that offset drifts (|ω|·drift), and the local
-    frame's turn (Earth and transport rate, 2e-4 rad/s)."""
+    its period measured as the median slope between packets half of 64 apart while that offset
+    drifts (|ω|·its spread over half that span), and the local frame's turn (Earth and
+    transport rate, 2e-4 rad/s)."""
     wall, period = log[:, 1], PERIOD_S
     w = t0 + cue["t_s"]
     omega = log[:, 10:13] * _S
@@ -275,7 +276,7 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
         * (around(lag, 2 * period, 2 * period) + around(-lag, 2 * period, 2 * period) + 2e-3)
         + np.linalg.norm(cue["omega_A"], axis=1)
         * (around(lag, window, 0.1) + around(-lag, window, 0.1))
-        / window
+        / (window / 2)
         + 2e-4
     )
     truth = np.stack([np.interp(w, wall, omega[:, j]) for j in range(3)], axis=1)

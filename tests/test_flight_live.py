@@ -100,6 +100,26 @@ def test_cue_at_time_t_is_the_sender_state_at_t() -> None:
         assert cue.f_A[0] == pytest.approx(10.0 * t * FT, abs=1e-5)
 
 
+def test_rates_keep_to_the_senders_time_through_jitter_and_a_stall() -> None:
+    """A steady roll at 2 rad/s sent on a 60 Hz grid of the sender's time, arriving up to 3 ms
+    late, with a 100 ms stall the sender catches up on by sending the frames it owes back to
+    back (dropped as a burst but still periods): the rate stays 2 rad/s."""
+    p = 2.0
+    rng = np.random.default_rng(3)
+    sim = np.arange(0.0, 3.0, PERIOD_S)
+    arrivals = sim + rng.uniform(0.0, 0.003, len(sim))
+    stalled = (sim > 1.0) & (sim < 1.1)
+    arrivals[stalled] = 1.09 + 1e-4 * np.arange(stalled.sum())  # all at once after the stall
+    source = LiveCueSource()
+    for t_sim, t_arrival in zip(sim, arrivals, strict=True):
+        source.receive(packet(phi=math.remainder(p * t_sim, 2 * math.pi)), SENDER, t_arrival)
+    assert source.refused[Refusal.BURST] == stalled.sum() - 1
+    # within 0.5 %: the period is measured over many packets (3 ms over 0.3 s or more); the
+    # arrival intervals would be up to 3 ms / 16.7 ms = 18 % off, the stall's far more
+    for cue in cues(source, 0.5, 2.9):
+        assert cue.omega_A[0] == pytest.approx(p, rel=5e-3)
+
+
 def test_jittered_arrivals_still_follow() -> None:
     rng = np.random.default_rng(7)
     arrivals = np.arange(0.0, 2.0, PERIOD_S) + rng.uniform(0.0, 0.002, 120)

@@ -20,13 +20,15 @@ Per datagram (`receive`):
      station: the packet has no centre-of-gravity acceleration);
    - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / Δ, the body-frame turn between two
      attitudes (exact for a constant rate, second-order at the midpoint; the packet's Euler-rate
-     fields are not read: they are singular at ±90° pitch). Δ is the sender's time between the
-     two: its period T times the whole number of periods in t_i − t_{i−1} (more than one after
-     a lost packet; a late packet, up to 0.75 T, is one), T the arrival time over the last
-     `PERIOD_WINDOW` packets divided by the periods counted so. A sender keeps its period in
-     its own time while its packets arrive with the jitter of its wake-ups and of the network:
-     a packet 4 ms late in a 16 ms period would read 25 % off as a rate, the period measured
-     over 64 packets is off by about 0.1 %;
+     fields are not read: they are singular at ±90° pitch). Δ is the sender's own time between
+     the two, not their arrival interval: each packet is one sender period T (so is each burst
+     packet dropped in between), T measured on the arrivals of the last `PERIOD_WINDOW` packets
+     (`period_s`). A sender sends on a fixed period of its own time (JSBSim always,
+     FlightGear at a steady frame rate) while its packets arrive with the jitter of its
+     wake-ups and of the network, and after a stall it catches up with the frames it owes: a
+     packet 4 ms late in a 16 ms period would read 25 % off as a rate; the period measured over
+     64 packets is off by about 0.1 %. A packet lost on the way counts for nothing: that one
+     interval reads twice the rate (there are no sequence numbers to tell);
    - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over the sender's
      time between them, taken the same way.
 4. Each group is a `Resampler` (app/flight/resample.py): continuous, no steps, holds on an
@@ -43,6 +45,7 @@ from __future__ import annotations
 
 import collections
 import math
+import statistics
 
 import numpy as np
 
@@ -64,9 +67,6 @@ PERIOD_WINDOW = 64
 """The stream's period is measured over its last this many packets (known from 4 on)."""
 BURST_SHARE = 0.25
 """A packet closer than this share of the period to the previous one is a burst."""
-LATE_SHARE = 0.25
-"""An interval counts as n periods when within n − 0.25 … n + 0.75 of them: a late packet
-(more often than a lost one) is one period of the sender's time."""
 OMEGA_MAX_RAD_S = 20.0
 """An attitude change between two packets faster than this (1146°/s) is implausible, rad/s."""
 PITCH_MAX_FOR_RATES_RAD = 0.5 * math.pi - 1e-4
@@ -91,10 +91,13 @@ class LiveCueSource:
         self._periods: collections.deque[tuple[float, int]] = collections.deque(
             maxlen=PERIOD_WINDOW
         )
-        """(arrival, periods counted since the first packet) of the last packets."""
+        """(arrival, periods since the first packet) of the last packets taken."""
+        self._dropped_periods = 0
+        """Burst packets dropped since the last packet taken: sender periods all the same."""
         self._tokens = float(FLOOD_BURST)
         self._gate_s: float | None = None
-        self._omega: tuple[float, np.ndarray] | None = None
+        self._omega: tuple[float, np.ndarray, int] | None = None
+        """The newest ω_A sample: (time, value, sender periods of its interval)."""
         self._state = Resampler()
         """f_A (3), q_LA (4), altitude, true airspeed, load factor."""
         self._rate = Resampler()
@@ -115,16 +118,18 @@ class LiveCueSource:
         if last is not None and (
             arrival_s <= last or period is not None and arrival_s - last < BURST_SHARE * period
         ):
+            self._dropped_periods += 1
             return self._refuse(Refusal.BURST)
+        periods = 1 + self._dropped_periods
         q = quaternion_la(*packet.euler_rad)
         omega = None
         if self._q is not None and last is not None:
             q = np.array(quat.same_hemisphere(q, self._q))
             omega = np.array(quat.log(quat.multiply(quat.conjugate(self._q), q)))
-            omega /= self._sender_time(arrival_s - last)
+            omega /= periods * period if period is not None else arrival_s - last
             if float(np.linalg.norm(omega)) > OMEGA_MAX_RAD_S:
                 return self._refuse(Refusal.IMPLAUSIBLE)
-        self._take(packet, q, omega, arrival_s, sender)
+        self._take(packet, q, omega, arrival_s, sender, periods)
         return None
 
     def cue_at(self, t_s: float) -> CueSample:
@@ -169,25 +174,18 @@ class LiveCueSource:
         }
 
     def period_s(self) -> float | None:
-        """The stream's period (None before 4 packets), s."""
-        if len(self._periods) < 4:
+        """The stream's period (None before 4 packets), s: the median of the slopes of arrival
+        time over sender periods between packets half the window apart, so that a few packets
+        that came late (a stall) or early do not tilt it as they would a fit or the ends."""
+        points = self._periods
+        if len(points) < 4:
             return None
-        (t0, n0), (t1, n1) = self._periods[0], self._periods[-1]
-        return (t1 - t0) / (n1 - n0)
-
-    def _whole_periods(self, arrival_interval_s: float) -> int:
-        period = self.period_s()
-        if period is None:
-            return 1
-        return max(1, round(arrival_interval_s / period - LATE_SHARE))
-
-    def _sender_time(self, arrival_interval_s: float) -> float:
-        """The sender's time over an arrival interval: whole periods (see the module docstring),
-        or the interval itself while the period is not known yet, s."""
-        period = self.period_s()
-        if period is None:
-            return arrival_interval_s
-        return period * self._whole_periods(arrival_interval_s)
+        half = len(points) // 2
+        slopes = [
+            (points[i + half][0] - points[i][0]) / (points[i + half][1] - points[i][1])
+            for i in range(len(points) - half)
+        ]
+        return statistics.median(slopes)
 
     def _flood_gate(self, arrival_s: float) -> bool:
         """Token bucket: FLOOD_RATE_HZ sustained, FLOOD_BURST at once."""
@@ -211,26 +209,31 @@ class LiveCueSource:
         omega: np.ndarray | None,
         arrival_s: float,
         sender: object,
+        periods: int,
     ) -> None:
         f_A = np.array(packet.a_pilot_frd_mps2) * _S
         airspeed = true_airspeed(packet.vcas_mps, packet.altitude_m)
         self._state.push(
             arrival_s, np.concatenate((f_A, q, (packet.altitude_m, airspeed, f_A[2] / G0)))
         )
-        count = 0
-        if self.last_arrival_s is not None:
-            count = self._periods[-1][1] + self._whole_periods(arrival_s - self.last_arrival_s)
+        count = self._periods[-1][1] + periods if self._periods else 0
         self._periods.append((arrival_s, count))
+        self._dropped_periods = 0
         if omega is not None and self.last_arrival_s is not None:
             midpoint = 0.5 * (self.last_arrival_s + arrival_s)
             self._rate.push(midpoint, omega)
             if self._omega is not None:
-                t_before, omega_before = self._omega
-                self._acceleration.push(
-                    0.5 * (t_before + midpoint),
-                    (omega - omega_before) / self._sender_time(midpoint - t_before),
+                t_before, omega_before, periods_before = self._omega
+                period = self.period_s()
+                between = (
+                    0.5 * (periods_before + periods) * period
+                    if period is not None
+                    else midpoint - t_before
                 )
-            self._omega = (midpoint, omega)
+                self._acceleration.push(
+                    0.5 * (t_before + midpoint), (omega - omega_before) / between
+                )
+            self._omega = (midpoint, omega, periods)
         self._q = tuple(float(c) for c in q)  # type: ignore[assignment]
         self.sender = sender
         self.first_arrival_s = arrival_s if self.first_arrival_s is None else self.first_arrival_s
