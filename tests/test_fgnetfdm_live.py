@@ -78,7 +78,17 @@ class Sender:
 
 
 def overrides(port: int, *more: str) -> tuple[str, ...]:
-    return (f"fgnetfdm.listen=127.0.0.1:{port}", "fgnetfdm.wait_s=30", *more)
+    """The run listening on `port`. The watchdogs are widened to 0.25 s (as in
+    tests/test_runtime.py's real-time run) so that the other tests loading both cores do not
+    safe-stop a run this one is about something else; they still trip in real time, not after
+    the 2 s of lockstep (checked when the sender stops)."""
+    return (
+        f"fgnetfdm.listen=127.0.0.1:{port}",
+        "fgnetfdm.wait_s=30",
+        "planner.watchdog_s=0.25",
+        "plant.command_timeout_s=0.25",
+        *more,
+    )
 
 
 def fly_live(out: Path, port: int, more: tuple[str, ...], on_first_cue) -> RunResult:
@@ -219,9 +229,9 @@ def first_packet_wall(log: np.ndarray, cue) -> float:
     t = cue["t_s"]
 
     def error(t0: float) -> float:
-        return float(np.median(np.abs(expected_cue(log, t0, t)["f_A"] - cue["f_A"])))
+        return float(np.mean(np.abs(expected_cue(log, t0, t)["f_A"] - cue["f_A"])))
 
-    return min(sent_wall[sent_wall < sent_wall[-1] - t[-1]], key=error)
+    return min(sent_wall, key=error)
 
 
 def assert_cue_is_the_packets(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
@@ -293,7 +303,7 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
             _wait_for_reader(port)  # the run has started: its time 0 is about now
             sender.say("go")
             time.sleep(1.2)  # in the roll
-            sender.stop()
+            log = sender.stop()
             code = run.wait(timeout=60)
         finally:
             run.kill()
@@ -308,12 +318,21 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     data = load_run(tmp_path / "run")
     last_cue = data.cue["t_s"][-1]
     assert float(ended.group(1)) == pytest.approx(last_cue, abs=0.005)
-    assert 1.2 < last_cue < 1.2 + 0.5 + 0.5  # the stop, the timeout, the go's own delay
+    # the end: the last packet before the sender fell silent for 0.5 s (its stop, or a stall of
+    # its process on a busy machine), plus the timeout, less the playout delay
+    config = load(SCENARIO).fgnetfdm
+    t0 = first_packet_wall(log, data.cue)
+    sent = log[(log[:, 3] == 1.0) & (log[:, 1] >= t0), 1]
+    silent = np.flatnonzero(np.diff(sent) > config.timeout_s)
+    last_packet = sent[silent[0]] if len(silent) else sent[-1]
+    expected = last_packet - t0 + config.timeout_s - config.delay_s
+    assert last_cue == pytest.approx(expected, abs=0.02), (last_cue, expected)
+    assert last_cue > 0.5  # well into the flight
     limits = load_robot().limits
     assert_braked_to_rest(data, limits, load(SCENARIO).planner.brake_share)
     moving = data.command["qd"][data.command.tick < data.cue.tick[-1]]
     assert np.abs(moving[-1]).max() > 1e-3  # it was braked from motion, not from rest
-    # by the real-time watchdog (25 ms after the last reference), not the headless one (2 s)
+    # by the real-time watchdog (0.25 s after the last reference), not the lockstep one (2 s)
     status = np.array(data.command.text["status"])
     braking_from = data.command["stamp_ns"][np.flatnonzero(status == "safe_stop")[0]]
     assert (braking_from - data.cue["stamp_ns"][-1]) * 1e-9 < 0.5
