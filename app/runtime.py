@@ -44,6 +44,8 @@ from app.bus.progress import Failure, RunProgress
 from app.bus.service import ServiceShell
 from app.bus.session import open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
+from app.flight.config import FGNetFDMConfig
+from app.flight.live_service import end_reason
 from app.scenario import Scenario
 
 SERVICES = ("flight", "washout", "planner", "plant")
@@ -144,10 +146,11 @@ def service_module(name: str) -> Any:
 
 
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
+    """The run's clock; a live cue stream is real time whatever was asked."""
     return RunClock(
         dt=scenario.sample_time_s,
         steps=scenario.steps,
-        realtime=realtime,
+        realtime=realtime or scenario.live,
         window_ticks=scenario.bus.window_ticks,
     )
 
@@ -249,7 +252,9 @@ def run_scenario(
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, progress, clock, workers, options, monitor)
+        completed, safe_stop = _supervise(
+            launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor
+        )
         wall = time.perf_counter() - t0
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
@@ -265,6 +270,8 @@ def run_scenario(
     failures = [f for w in workers for f in w.failures()]
     deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
               for w in workers if w.failures()}  # fmt: skip
+    ended = _cue_stream_end(scenario.fgnetfdm, progress)
+    failures += [ended] if ended else []
     failure = progress.verdict(deaths)
     if failure is None and not completed:
         failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
@@ -273,10 +280,17 @@ def run_scenario(
     return result
 
 
+def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
+    """Why the flight's live cue stream ended, if it did (app/flight/live_service.py)."""
+    stats = progress.stats.get("flight")
+    return end_reason(live, stats.counters) if stats is not None else None
+
+
 def _supervise(
     launcher: ServiceShell,
     progress: RunProgress,
     clock: RunClock,
+    live: FGNetFDMConfig,
     workers: list[_Worker],
     options: RunOptions,
     monitor: RunMonitor,
@@ -286,7 +300,9 @@ def _supervise(
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
     service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
-    service that has hung (`RunProgress.stalled`) ends the run as failed."""
+    service that has hung (`RunProgress.stalled`) ends the run as failed. So does a live cue
+    stream that ended before the robot had moved (an ended stream after that is a safe stop: the
+    planner's watchdog brakes)."""
     kill = dict(options.kill)
     first_death: float | None = None
     while True:
@@ -313,6 +329,8 @@ def _supervise(
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
+        if not progress.newest["planner"] and _cue_stream_end(live, progress):
+            return False, False
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it

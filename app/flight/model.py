@@ -8,7 +8,6 @@ pilot eye point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `N
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import tempfile
@@ -19,26 +18,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.constants import FT, KT
 from app.errors import ConfigError
+from app.flight.geodesy import LocalNED
 from app.flight.geometry import Vec
 
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
 
-FT = 0.3048
-"""m per ft."""
-KT = 1852.0 / 3600.0
-"""m/s per kt."""
 PSF = 47.880259
 """Pa per lbf/ft²."""
 SLUG_FT2 = 1.3558179
 """kg·m² per slug·ft²."""
 LBF_FT = 1.3558179
 """N·m per lbf·ft."""
-WGS84_A_M = 6378137.0
-"""WGS84 semi-major axis, m (JSBSim's default planet)."""
-WGS84_E2 = 6.69437999014e-3
-"""WGS84 first eccentricity squared."""
 
 
 @dataclass
@@ -187,12 +180,9 @@ class FlightModel:
             fdm["metrics/bw-ft"] * FT,
         )
         self._propagate = fdm.get_propagate()
-        lat0 = fdm["position/lat-geod-rad"]
-        w = math.sqrt(1.0 - WGS84_E2 * math.sin(lat0) ** 2)
-        self._start = (lat0, fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT)
-        self._radii_m = (WGS84_A_M * (1.0 - WGS84_E2) / w**3, WGS84_A_M / w)
-        """Meridian and normal radii of curvature at the start, m."""
-        self._cos_lat0 = math.cos(lat0)
+        self._local = LocalNED(
+            fdm["position/lat-geod-rad"], fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT
+        )
         self.state = FlightState()
         self._read()
 
@@ -239,12 +229,8 @@ class FlightModel:
             fdm["velocities/v-east-fps"] * FT,
             fdm["velocities/v-down-fps"] * FT,
         )
-        lat0, lon0, h0 = self._start
-        h = s.altitude_m
-        s.position_ned_m = (
-            (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h),
-            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0,
-            h0 - h,
+        s.position_ned_m = self._local.offset(
+            fdm["position/lat-geod-rad"], fdm["position/long-gc-rad"], s.altitude_m
         )
 
 

@@ -60,8 +60,10 @@ class RunData:
         return ticks
 
 
-def load_run(path: str | Path) -> RunData:
-    """Read a run directory (or its run.mcap) into arrays."""
+def load_run(path: str | Path, allow_empty: bool = False) -> RunData:
+    """Read a run directory (or its run.mcap) into arrays; RecordingError if it holds no
+    pipeline message, unless `allow_empty` (the metrics of a run that ended before its first
+    tick, e.g. a live stream whose sender never came)."""
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
@@ -72,7 +74,7 @@ def load_run(path: str | Path) -> RunData:
             controls.append(msg)
         else:
             rows[type(msg)].append(msg)
-    if not any(rows.values()):
+    if not any(rows.values()) and not allow_empty:
         raise RecordingError(f"{path}: no cue, reference, command or plant state recorded")
     return RunData(
         cue=_series(rows[m.Cue], m.Cue),
