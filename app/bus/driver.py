@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 from app.bus.service import EMPTY, Inputs, Queue, ServiceShell, deliver
@@ -41,7 +42,16 @@ class Cooperative:
     """Several service loops taking turns in one thread (round robin), in the order added.
 
     A loop is resumed when its shell has an input ready or its wait has run out; the group's
-    thread sleeps on the shared queue while no loop can go on."""
+    thread sleeps on the shared queue while no loop can go on. Inputs first: every loop with an
+    input goes on (in order, up to BURST turns each); only when none has, the first loop whose
+    wait has run out goes on, judged at one instant for all of them, then the inputs it made.
+
+    That order is what keeps a stall of the thread from looking like a lost input: the loops are
+    added upstream first (flight, washout, planner, plant), and an upstream's wait (the flight's
+    next tick, ΔT) ends before a downstream's watchdog (25 ms) does. Had each loop been judged at
+    the moment its turn came, a stall of the thread between the flight's turn (tick not yet due)
+    and the planner's (watchdog run out) would have tripped the planner's watchdog although the
+    flight was only late, as one real-time inline run did (tests/test_runtime.py)."""
 
     def __init__(self) -> None:
         self.queue: Queue = Queue()
@@ -60,12 +70,11 @@ class Cooperative:
         while running:
             deliver(self.queue)
             went_on = False
-            for turn in running:
-                for _ in range(BURST):
-                    if not turn.resume_if_ready():
-                        break
-                    went_on = True
-                    deliver(self.queue)
+            for turn in running:  # every loop that has an input
+                went_on |= _burst(turn, self.queue, first=-math.inf, then=-math.inf)
+            if not went_on:  # none: the first whose wait ran out, all judged at one instant
+                now = time.monotonic()
+                went_on = any(_burst(turn, self.queue, first=now, then=None) for turn in running)
             if went_on:
                 running = [t for t in running if not t.done]
                 continue
@@ -74,6 +83,20 @@ class Cooperative:
                 default=None,
             )
             deliver(self.queue, wait_s=None if wake is None else max(0.0, wake - time.monotonic()))
+
+
+def _burst(turn: _Turn, queue: Queue, first: float, then: float | None) -> bool:
+    """Resume `turn` while it can go on, up to BURST times: its wait judged at the instant
+    `first` for the first resumption and `then` for the others (−inf: inputs only; None: the
+    clock's time)."""
+    went_on = False
+    for _ in range(BURST):
+        now = first if not went_on else time.monotonic() if then is None else then
+        if not turn.resume_if_ready(now):
+            break
+        went_on = True
+        deliver(queue)
+    return went_on
 
 
 class _Turn:
@@ -88,10 +111,11 @@ class _Turn:
     def start(self) -> None:
         self._go_on(None, first=True)
 
-    def resume_if_ready(self) -> bool:
+    def resume_if_ready(self, now: float) -> bool:
+        """Go on with the input that is ready, or with None if the wait has run out at `now`."""
         msg = self.shell.poll()
         if msg is EMPTY:
-            if self.deadline is None or time.monotonic() < self.deadline:
+            if self.deadline is None or now < self.deadline:
                 return False
             msg = None
         self._go_on(msg)
