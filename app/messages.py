@@ -112,6 +112,19 @@ class Command(Header, frozen=True, kw_only=True):
     solve_time_us: Num
     active_constraints: tuple[str, ...]
     """Names of the active constraint rows, e.g. "torque[2]", "stop[0]"."""
+    hold_epoch: Tick = 0
+    """The plant hold this command's trajectory continues from: the `hold_epoch` of the last
+    `PlantHold` the planner rejoined (0: none). The plant drops commands of an older hold as
+    stale (docs/runtime.md#the-plants-hold-and-the-rejoin)."""
+
+
+class PlantStatus(StrEnum):
+    FOLLOWING = "following"
+    """Following the planner's commands."""
+    BRAKING = "braking"
+    """Holding: braking to standstill within the acceleration limit, commands not followed."""
+    HOLDING = "holding"
+    """Holding: at rest, waiting for the planner to rejoin (`PlantHold`)."""
 
 
 class PlantState(Header, frozen=True, kw_only=True):
@@ -122,6 +135,9 @@ class PlantState(Header, frozen=True, kw_only=True):
     qd: Joints
     tau: Joints
     """Applied joint torques (after saturation), N and N·m."""
+    tau_demand: Joints = (0.0,) * 7
+    """Per joint, the largest |torque| its controller asked for in the tick's substeps, before
+    the motor saturates at ±τ_max, N and N·m: above τ_max the motor saturated that tick."""
     p_WH: Vec3
     q_WH: Quat
     f_H: Vec3
@@ -130,6 +146,24 @@ class PlantState(Header, frozen=True, kw_only=True):
     """Head gyro: angular velocity of H in H, rad/s."""
     refused_commands: int = 0
     """Commands the plant's own guard refused so far (outside the limits)."""
+    status: PlantStatus = PlantStatus.FOLLOWING
+    hold_epoch: Tick = 0
+    """Holds the plant has entered so far (its command timeout, a refused command, a vanished
+    planner)."""
+
+
+class PlantHold(Header, frozen=True, kw_only=True):
+    """`rms/<run>/plant/hold`, from plant, once per hold when it has come to rest: where the
+    planner rejoins. The planner restarts from rest at `q_track` and marks its commands with
+    `hold_epoch`."""
+
+    topic: ClassVar[str] = "plant/hold"
+    hold_epoch: Tick
+    """The hold (the plant's `hold_epoch`)."""
+    reason: str
+    """Why the plant held: "command_timeout", "refused_command" or "planner_vanished"."""
+    q_track: Joints
+    """The joint controllers' reference, at rest, where the plant holds: m, then rad."""
 
 
 class ControlAction(StrEnum):
@@ -178,6 +212,7 @@ MESSAGE_TYPES: tuple[type[Header], ...] = (
     Reference,
     Command,
     PlantState,
+    PlantHold,
     Control,
     ServiceStats,
 )

@@ -17,6 +17,8 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
+from app.bus.clock import Pauses
+from app.bus.session import free_port
 from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
 from app.report.metrics import run_metrics
 from app.runtime import (
@@ -24,7 +26,6 @@ from app.runtime import (
     RunMonitor,
     RunOptions,
     RunResult,
-    free_port,
     run_scenario,
     service_names,
 )
@@ -186,6 +187,7 @@ class ProgressMonitor(RunMonitor):
             scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0, phase="", status=""
         )
         self.duration_s = scenario.duration_s
+        self.pauses = Pauses()
         self._t0 = time.perf_counter()
         self._last = 0.0
 
@@ -198,13 +200,16 @@ class ProgressMonitor(RunMonitor):
 
     def seen(self, msg: m.Header) -> None:
         now = time.perf_counter()
-        if isinstance(msg, m.Cue):
+        if isinstance(msg, m.Control):
+            self.pauses.see(msg)
+            self.progress.update(self.task, status="paused" if self.pauses.paused else "")
+        elif isinstance(msg, m.Cue):
             self.progress.update(self.task, phase=msg.phase)
         elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
             self.progress.update(self.task, status=str(msg.status))
         elif isinstance(msg, m.PlantState) and now - self._last > 0.1:
             self._last = now
-            speed = msg.t_s / max(now - self._t0, 1e-9)
+            speed = msg.t_s / max(now - self._t0 - self.pauses.total_s(), 1e-9)
             self.progress.update(self.task, completed=msg.t_s, sim=msg.t_s, speed=speed)
 
     def finished(self, result: RunResult) -> None:
@@ -212,9 +217,10 @@ class ProgressMonitor(RunMonitor):
 
 
 def _print_summary(console: Console, scenario: Scenario, result: RunResult, metrics: dict) -> None:
+    reason = metrics["solver"]["safe_stop_reason"]
     table = Table(
         title=f"{scenario.name}: {'completed' if result.completed else 'FAILED'}"
-        f"{' (safe stop)' if result.safe_stop else ''}"
+        f"{f' (safe stop: {reason})' if result.safe_stop else ''}"
     )
     table.add_column("figure")
     table.add_column("value", justify="right")
@@ -252,6 +258,12 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             "infeasible / safe-stop steps",
             f"{solver['infeasible_steps']} / {solver['safe_stop_steps']}",
         ),
+        (
+            "refused commands / plant holds / pauses",
+            f"{metrics['refused_commands']} / {metrics['plant']['holds']} / "
+            f"{metrics['pauses']['count']} ({metrics['pauses']['paused_s']:.1f} s)",
+        ),
+        ("motor saturated ticks", str(metrics["torque_saturation"]["ticks"])),
         (
             "dropped messages / deadline misses",
             f"{bus['dropped_messages']} / {bus['deadline_misses']}",

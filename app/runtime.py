@@ -11,7 +11,10 @@ A run starts only when every core is built (JSBSim trimmed, models loaded) and e
 declared its liveliness token; then the launcher publishes `start`. It ends when the plant has
 reported the last tick, or when the planner has brought the robot to rest after a safe stop, or on
 a service failure; then it publishes `stop`, the recorder closes `run.mcap`, and the metrics are
-computed from that recording.
+computed from that recording. It has completed only if the plant reported the last tick while
+following the planner and refused none of its commands; every other end is a failure, said so in
+`RunResult.failures` (docs/runtime.md#how-a-run-ends). Paused time does not count in its wall
+time.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import gc
 import importlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -36,11 +38,11 @@ import zenoh
 
 from app import messages as m
 from app.bus import recorder
-from app.bus.clock import RunClock
+from app.bus.clock import Pauses, RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
 from app.scenario import Scenario
 
@@ -74,10 +76,14 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """The plant reported the run's last tick."""
+    """The plant reported the run's last tick while following the planner, refusing nothing, and
+    no service failed."""
     safe_stop: bool
     wall_time_s: float
+    """From `start` to the end, less the time paused, s."""
     failures: list[str]
+    """Why the run did not complete, one line each (empty when it did)."""
+    paused_s: float = 0.0
 
 
 class RunMonitor:
@@ -229,8 +235,8 @@ def run_scenario(
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, clock, workers, options, monitor)
-        wall = time.perf_counter() - t0
+        end = _supervise(launcher, clock, workers, options, monitor)
+        wall = time.perf_counter() - t0 - end.pauses.total_s()
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
@@ -239,10 +245,21 @@ def run_scenario(
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
-    failures = [f for w in workers for f in w.failures()]
-    result = RunResult(recording, completed, safe_stop, wall, failures)
+    failures = end.failures + [f for w in workers for f in w.failures()]
+    completed = end.completed and not failures
+    result = RunResult(recording, completed, end.safe_stop, wall, failures, end.pauses.total_s())
     monitor.finished(result)
     return result
+
+
+@dataclass
+class _End:
+    """How `_supervise` saw the run end."""
+
+    completed: bool
+    safe_stop: bool
+    failures: list[str]
+    pauses: Pauses
 
 
 def _supervise(
@@ -251,22 +268,38 @@ def _supervise(
     workers: list[_Worker],
     options: RunOptions,
     monitor: RunMonitor,
-) -> tuple[bool, bool]:
-    """Watch the run through the launcher's shell until it is over; return (completed,
-    safe_stop).
+) -> _End:
+    """Watch the run through the launcher's shell until it is over; say how it ended.
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
     service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    run as failed. A refused command or a plant holding at the end fails the run too."""
     kill = dict(options.kill)
     first_death: float | None = None
     safe_stop = False
+    refused = 0
+    pauses = Pauses()
+
+    def end(completed: bool, *failures: str) -> _End:
+        lines = list(failures)
+        if refused:
+            lines.append(
+                f"the plant refused {refused} of the planner's commands (outside its limits or "
+                "not joinable): planner and plant disagree"
+            )
+        if safe_stop:
+            lines.append("the planner brought the robot to a safe stop")
+        if pauses.paused and lines:
+            lines[0] += " while the run was paused: it cannot be resumed"
+        return _End(completed and not lines, safe_stop, lines, pauses)
+
     while True:
         time.sleep(MONITOR_PERIOD_S)
         t0 = time.perf_counter()
         latest: dict[type[m.Header], m.Header] = {}
         for msg in launcher.drain():
             if isinstance(msg, m.Control):
+                pauses.see(msg)
                 monitor.seen(msg)
                 continue
             latest[type(msg)] = msg
@@ -278,24 +311,27 @@ def _supervise(
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick
+            refused = state.refused_commands
             if state.tick >= clock.steps and not safe_stop:
-                return True, False
+                if state.status is m.PlantStatus.FOLLOWING:
+                    return end(True)
+                return end(False, f"the plant ended the run {state.status}, not following")
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
-            return False, True
+            return end(False)
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
-            return False, safe_stop
+            return end(False)
         if dead - {"flight", "washout"}:
-            return False, safe_stop
+            return end(False, f"{', '.join(sorted(dead))} ended before the run did")
         if dead:
             first_death = first_death or time.monotonic()
             if time.monotonic() - first_death > UPSTREAM_GRACE_S:
-                return False, safe_stop
+                return end(False, f"{', '.join(sorted(dead))} ended and the planner did not stop")
 
 
 def _control(action: m.ControlAction) -> m.Control:
@@ -318,12 +354,6 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
     raise StartupError(
         f"services not ready after {STARTUP_TIMEOUT_S:g} s: {', '.join(sorted(wanted))}"
     )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class _Worker:

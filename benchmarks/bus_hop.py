@@ -25,8 +25,7 @@ from _common import figure, header, parser, percentiles
 from app import messages as m
 from app.bus.config import BusConfig
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
-from app.runtime import free_port
+from app.bus.session import free_port, open_session
 
 WARMUP = 100
 RECEIVE_TIMEOUT_S = 2.0

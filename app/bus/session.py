@@ -8,6 +8,7 @@ on every interface, so one is always set.
 from __future__ import annotations
 
 import json
+import socket
 
 import zenoh
 
@@ -30,3 +31,10 @@ def zenoh_config(bus: BusConfig) -> zenoh.Config:
 def open_session(bus: BusConfig) -> zenoh.Session:
     """Open a Zenoh peer session configured by `bus`."""
     return zenoh.open(zenoh_config(bus))
+
+
+def free_port() -> int:
+    """A TCP port of the loopback interface that is free now (for an endpoint or a viewer)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]

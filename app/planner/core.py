@@ -147,6 +147,8 @@ class Planner:
         self.safe_stop_steps = 0
         """Ticks spent in safe_stop."""
         self.in_safe_stop = False
+        self.rejoins = 0
+        """Times the planner went on from where the plant held (`rejoin`)."""
         self.timing_us = np.zeros(3)
         """Last `step`: Pinocchio terms, QP assembly (bounds, rows, criteria), solve, µs."""
         self.restart()
@@ -158,6 +160,16 @@ class Planner:
         safe stop has finished). Clears the PID integral."""
         self.in_safe_stop = False
         self.tracking.reset()
+
+    def rejoin(self, q: np.ndarray) -> None:
+        """Go on from rest at `q` (7,), where the plant came to rest in a hold: the commanded
+        state becomes `(q, Δq = 0)` and the PID integral is cleared. The plant brakes harder than
+        the planner plans to (hold_deceleration ≥ brake_share), so `q` lies inside the range the
+        hardware-stop limit kept the commanded state in."""
+        self.state.q[:] = q
+        self.state.dq[:] = 0.0
+        self.tracking.reset()
+        self.rejoins += 1
 
     def step(
         self, p_WH: np.ndarray, q_WH: np.ndarray, v_WH: np.ndarray, omega_WH: np.ndarray

@@ -1,6 +1,10 @@
-"""Joint controllers: feed-forward inverse dynamics plus decentralised PD, saturated (eq. 10).
+"""Joint controllers: feed-forward inverse dynamics plus decentralised PD (eq. 10).
 
-    τ = τ_motor(q_r, q̇_r, q̈_r) + K_P·(q_r − q) + K_D·(q̇_r − q̇),   clipped to ±τ_max
+    τ = τ_motor(q_r, q̇_r, q̈_r) + K_P·(q_r − q) + K_D·(q̇_r − q̇)
+
+is what the controller asks of the motor; the motor delivers it saturated at ±τ_max (MuJoCo's
+actuator `ctrlrange`, set from the robot's limits at load). The plant reports both, so that a
+demand beyond the limit shows (`PlantState.tau_demand`) where the saturated output never could.
 
 with `(q_r, q̇_r, q̈_r)` the reference, `(q, q̇)` the measured state and τ_motor the robot model's
 motor torque: the rigid-body torque M·q̈ + N + G of eq. 10 (Pinocchio RNEA) minus the A2
@@ -39,14 +43,12 @@ class JointController:
         omega = 2.0 * math.pi * config.bandwidth_hz
         self.kp = inertia * omega**2
         self.kd = inertia * 2.0 * config.damping_ratio * omega
-        self.tau_max = robot.limits.tau_max
-        self._tau_min = -robot.limits.tau_max
         self._error = np.zeros(robot.q_home.size)
 
     def torque(
         self, q: np.ndarray, qd: np.ndarray, reference: np.ndarray, out: np.ndarray
     ) -> np.ndarray:
-        """Write the saturated motor torque into `out` (7,) and return it.
+        """Write the torque demand (before the motor's saturation) into `out` (7,), return it.
 
         Args:
             q: Measured position, (7,), m and rad.
@@ -62,5 +64,4 @@ class JointController:
         np.subtract(qd_r, qd, out=error)
         error *= self.kd
         out += error
-        np.minimum(out, self.tau_max, out=out)
-        return np.maximum(out, self._tau_min, out=out)
+        return out

@@ -7,12 +7,20 @@ One `Plant.step` is one sample time ΔT = n·h of n MuJoCo substeps of h = `time
    its state to q − ΔT·q̇/2 with speed q̇ at the tick's end, the planner's motion delayed by half
    a tick, within the speed and acceleration limits. No command or a refused one holds (brake to
    standstill within the acceleration limit, then hold the position; docs/conventions.md);
-2. at each substep the joint controllers (`controller.py`) compute the motor torque from the
-   measured state and the reference, the A2 counterbalance acts as a generalised force at the
-   measured position, and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new
-   state's kinematics and position/velocity sensors);
+2. at each substep the joint controllers (`controller.py`) compute the torque demand from the
+   measured state and the reference, the motors deliver it saturated at ±τ_max (MuJoCo's
+   actuator range), the A2 counterbalance acts as a generalised force at the measured position,
+   and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new state's kinematics and
+   position/velocity sensors);
 3. the output is the measured state at the end of the tick, the torque the motors applied in the
-   last substep and the head IMU (`imu.py`).
+   last substep, the largest demand of the tick's substeps (above τ_max: the motor saturated) and
+   the head IMU (`imu.py`).
+
+Holds (docs/runtime.md#the-plants-hold-and-the-rejoin): a tick without a command or with a
+refused one, while following, starts a hold: `hold_epoch` counts up and `status` goes from
+`following` to `braking`, then to `holding` once the reference is at rest at `q_track`. Only an
+accepted command ends a hold (`following` again); the shell sees to it that only commands
+planned from this hold (the planner's rejoin) reach the core.
 
 The MuJoCo model is the robot's own (`robot/`, the file Pinocchio reads), copied so that setting
 the timestep does not change the caller's.
@@ -27,6 +35,7 @@ import mujoco
 import numpy as np
 
 from app.errors import ConfigError
+from app.messages import PlantStatus
 from app.plant.config import PlantConfig
 from app.plant.controller import JointController
 from app.plant.guard import CommandGuard
@@ -45,6 +54,9 @@ class PlantOutput:
     """Measured joint speeds (7,), m/s and rad/s."""
     tau: np.ndarray
     """Motor torques applied in the last substep, after saturation (7,), N and N·m."""
+    tau_demand: np.ndarray
+    """Largest |torque demand| of each joint's controller over the tick's substeps, before the
+    motor's saturation (7,), N and N·m; above τ_max the motor saturated."""
     p_WH: np.ndarray
     """Head position in W (3,), m."""
     q_WH: np.ndarray
@@ -98,6 +110,18 @@ class Plant:
         self._controller = JointController(robot, config)
         self._imu = HeadImu(self._model)
         self._zeros = np.zeros(q0.size)
+        self._demand = np.zeros(q0.size)
+        self._magnitude = np.zeros(q0.size)
+        self.status = PlantStatus.FOLLOWING
+        self.hold_epoch = 0
+        """Holds entered so far."""
+        self.hold_reason = ""
+        """Why the current (last) hold began: "command_timeout" or "refused_command"."""
+
+    @property
+    def q_track(self) -> np.ndarray:
+        """The joint controllers' reference position at the end of the last tick (7,)."""
+        return self._reference.state[0]
 
     @property
     def refused_commands(self) -> int:
@@ -117,7 +141,7 @@ class Plant:
 
         Args:
             q_cmd: Commanded position at the tick's end (7,), m and rad; None (no fresh command)
-                holds.
+                holds (a hold begun this way has the reason "command_timeout").
             qd_cmd: Commanded mean speed over the tick Δq/ΔT (7,), m/s and rad/s; None means zero.
             qdd_cmd: Commanded acceleration (7,), m/s² and rad/s², checked by the guard only;
                 None means zero.
@@ -131,13 +155,23 @@ class Plant:
             reference.state[1],
         ):
             reference.follow(q, qd)
+            self.status = PlantStatus.FOLLOWING
         else:
+            if self.status is PlantStatus.FOLLOWING:
+                self.hold_epoch += 1
+                self.hold_reason = "command_timeout" if q_cmd is None else "refused_command"
             reference.hold()
+            at_rest = not np.any(reference.state[1])
+            self.status = PlantStatus.HOLDING if at_rest else PlantStatus.BRAKING
         model, data = self._model, self._data
         qpos, qvel, ctrl, applied = self._views
         torque, counterbalance = self._controller.torque, self._robot.counterbalance_torque
+        demand, magnitude = self._demand, self._magnitude
+        demand[:] = 0.0
         for row in reference.substeps:
-            torque(qpos, qvel, row, out=ctrl)
+            torque(qpos, qvel, row, out=ctrl)  # the demand; the actuator saturates it
+            np.abs(ctrl, out=magnitude)
+            np.maximum(demand, magnitude, out=demand)
             counterbalance(qpos, out=applied)
             mujoco.mj_step2(model, data)
             mujoco.mj_step1(model, data)
@@ -146,6 +180,7 @@ class Plant:
             q=data.qpos.copy(),
             qd=data.qvel.copy(),
             tau=data.qfrc_actuator.copy(),
+            tau_demand=demand.copy(),
             p_WH=p_WH,
             q_WH=q_WH,
             f_H=self._imu.specific_force(data),

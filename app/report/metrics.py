@@ -6,7 +6,10 @@ speeds and accelerations must hold to 1e-9 relative (they are the QP's hard rows
 expected torque, from exact inverse dynamics of the commanded trajectory while eqs. 12–13 use
 M, N, G of the previous tick, may exceed by up to `PLANNER_TORQUE_TOLERANCE`; the plant's
 acceleration is the finite difference of measured speeds, which carries the PD controller's
-transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`.
+transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`. The plant's
+torque is judged by what its controllers asked for (`tau_demand`, before the motor saturates):
+the torque the motors applied never exceeds τ_max, so it could not show a violation; a tick whose
+demand exceeds τ_max is a tick in which a motor saturated (`torque_saturation`).
 
 Cueing fidelity (`fidelity` block, docs/fidelity.md), per channel `f_x, f_y, f_z` (specific force
 in A against the head IMU's in H, m/s²) and `omega_x, omega_y, omega_z` (rad/s), over the ticks
@@ -29,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from app import messages as m
+from app.bus.clock import Pauses
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
 
@@ -55,7 +59,7 @@ def run_metrics(
     run = load_run(result.recording) if run is None else run
     metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
     metrics.update(run_labels(scenario, overrides))
-    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    metrics.update(completed=result.completed, safe_stop=result.safe_stop, failures=result.failures)
     return metrics
 
 
@@ -89,9 +93,10 @@ def compute_metrics(
         "limit_violations": {
             "planner": _violations(run.command, limits, dt, PLANNER_TORQUE_TOLERANCE, 0.0),
             "plant": _violations(
-                run.state, limits, dt, EXACT_TOLERANCE, PLANT_ACCELERATION_TOLERANCE
+                run.state, limits, dt, EXACT_TOLERANCE, PLANT_ACCELERATION_TOLERANCE, "tau_demand"
             ),
         },
+        "torque_saturation": _saturation(run.state, limits),
         "cue": _cue_errors(run),
         "fidelity": fidelity(run, force_threshold_mps2, rate_threshold_rad_s, min_duration_s),
         "tracking": _tracking_errors(run),
@@ -101,14 +106,18 @@ def compute_metrics(
         "aircraft": _aircraft(run.cue, dt),
         "planner_status_ticks": _status_counts(run.command),
         "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
+        "plant": _plant(run),
+        "pauses": _pauses(run.controls),
     }
 
 
-def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: float) -> dict:
+def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: float,
+                torque: str = "tau") -> dict:  # fmt: skip
+    """Ticks of `s` beyond each limit; the torque judged by the field `torque`."""
     if not len(s):
         return {"position": 0, "velocity": 0, "acceleration": 0, "torque": 0}
     eps = EXACT_TOLERANCE
-    q, qd, tau = s["q"], s["qd"], s["tau"]
+    q, qd, tau = s["q"], s["qd"], s[torque]
     span = limits.q_max - limits.q_min
     position = np.any((q < limits.q_min - eps * span) | (q > limits.q_max + eps * span), axis=1)
     velocity = np.any(np.abs(qd) > limits.qd_max * (1 + eps), axis=1)
@@ -119,13 +128,51 @@ def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: f
         consecutive = np.diff(s.tick) == 1
         qdd[1:][consecutive] = np.diff(qd, axis=0)[consecutive] / dt
     acceleration = np.any(np.abs(qdd) > limits.qdd_max * (1 + eps + acc_tol), axis=1)
-    torque = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
+    beyond = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
     return {
         "position": int(position.sum()),
         "velocity": int(velocity.sum()),
         "acceleration": int(acceleration.sum()),
-        "torque": int(torque.sum()),
+        "torque": int(beyond.sum()),
     }
+
+
+def _saturation(state: Series, limits: Limits) -> dict:
+    """Plant ticks in which a motor saturated (its controller asked for more than τ_max), in all
+    and per joint, and the largest demand as a share of τ_max."""
+    if not len(state):
+        return {"ticks": 0, "by_joint": [0] * len(limits.tau_max), "max_demand_share": 0.0}
+    share = state["tau_demand"] / limits.tau_max
+    over = share > 1.0 + EXACT_TOLERANCE
+    return {
+        "ticks": int(np.any(over, axis=1).sum()),
+        "by_joint": [int(n) for n in over.sum(axis=0)],
+        "max_demand_share": float(share.max()),
+    }
+
+
+def _plant(run: RunData) -> dict:
+    """The plant's holds (docs/runtime.md#the-plants-hold-and-the-rejoin): how many, why, the
+    ticks in each status, the stale commands it dropped and the planner's rejoins."""
+    statuses = run.state.text.get("status", [])
+    plant = run.stats.get("plant")
+    planner = run.stats.get("planner")
+    return {
+        "holds": int(run.state["hold_epoch"][-1]) if len(run.state) else 0,
+        "hold_reasons": [hold.reason for hold in run.holds],
+        "status_ticks": {s.value: statuses.count(s.value) for s in m.PlantStatus},
+        "stale_commands": int(plant.counters.get("stale_commands", 0)) if plant else 0,
+        "rejoins": int(planner.counters.get("rejoins", 0)) if planner else 0,
+    }
+
+
+def _pauses(controls: list[m.Control]) -> dict:
+    """How often and how long (wall time, s) the run was paused, from its control messages."""
+    pauses = Pauses()
+    for msg in controls:
+        pauses.see(msg)
+    last = controls[-1].stamp_ns if controls else 0
+    return {"count": pauses.count, "paused_s": pauses.total_s(last)}
 
 
 def _rms(x: np.ndarray) -> float:
@@ -263,6 +310,10 @@ def _solver(run: RunData) -> dict:
         else _percentiles(np.zeros(0)),
         "infeasible_steps": int(counters.get("infeasible_steps", 0)),
         "safe_stop_steps": int(counters.get("safe_stop_steps", 0)),
+        "safe_stop_reason": next(
+            (k.removeprefix("safe_stop_reason_") for k in counters if k.startswith("safe_stop_r")),
+            None,
+        ),
     }
 
 

@@ -46,6 +46,9 @@ class RunData:
     stats: dict[str, m.ServiceStats] = field(default_factory=dict)
     """The last stats message of each service."""
     controls: list[m.Control] = field(default_factory=list)
+    """Every control message, in recorded order."""
+    holds: list[m.PlantHold] = field(default_factory=list)
+    """Every hold of the plant that came to rest, in recorded order."""
 
     @property
     def sample_time_s(self) -> float:
@@ -65,11 +68,14 @@ def load_run(path: str | Path) -> RunData:
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
+    holds: list[m.PlantHold] = []
     for msg in read_recording(path):
         if isinstance(msg, m.ServiceStats):
             stats[msg.service] = msg
         elif isinstance(msg, m.Control):
             controls.append(msg)
+        elif isinstance(msg, m.PlantHold):
+            holds.append(msg)
         else:
             rows[type(msg)].append(msg)
     if not any(rows.values()):
@@ -80,7 +86,8 @@ def load_run(path: str | Path) -> RunData:
         command=_series(rows[m.Command], m.Command),
         state=_series(rows[m.PlantState], m.PlantState),
         stats=stats,
-        controls=controls,
+        controls=sorted(controls, key=lambda c: c.stamp_ns),
+        holds=holds,
     )
 
 

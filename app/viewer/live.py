@@ -7,7 +7,8 @@ decodes at `DRAW_RATE_HZ` what is newest, drops and counts what fails `decode` o
 tick, and draws. A closed tab or a slow browser only slows the draw thread.
 
 Controls publish `messages.Control` on `rms/<run>/control`: pause and resume always; start, stop
-and emergency stop only with `allow_controls=True` (docs/security.md).
+and emergency stop only with `allow_controls=True` (docs/security.md). The status says when the
+run is paused, whoever paused it (it reads the control topic too).
 
 When the run is over, `replay(recording)` turns the same page (same server, same open browser
 tabs) into the replay of the run just flown: the feed and the controls go, a time slider comes.
@@ -55,8 +56,11 @@ class LiveViewer:
                                         verbose=False)  # fmt: skip
         self.url = f"http://{host}:{self.server.get_port()}"
         self.core = ViewerCore(self.server, robot)
-        self.core.extra_status = lambda: f"dropped messages: {self.dropped}" if self.dropped else ""
+        self.core.extra_status = self._status
         self.dropped = 0
+        self.paused = False
+        """The run is paused: the newest pause or resume on the control topic was a pause."""
+        self._controls: list[bytes] = []
         self.controls_sent: list[ControlAction] = []
         self._raw: dict[type, bytes] = {}
         self._guards = {cls: TickGuard() for cls in LIVE_TYPES}
@@ -65,6 +69,11 @@ class LiveViewer:
             self.session.declare_subscriber(key(bus.run, cls.topic), self._keeper(cls))
             for cls in LIVE_TYPES
         ]
+        self._subscribers.append(  # few and all of them matter: kept in order, not the newest
+            self.session.declare_subscriber(
+                key(bus.run, Control.topic), lambda s: self._controls.append(s.payload.to_bytes())
+            )
+        )
         self._control = self.session.declare_publisher(key(bus.run, Control.topic))
         self._add_controls(allow_controls)
         self.loop = DrawLoop(self._step)
@@ -78,7 +87,21 @@ class LiveViewer:
 
         return keep
 
+    def _status(self) -> str:
+        lines = ["**paused**"] if self.paused else []
+        if self.dropped:
+            lines.append(f"dropped messages: {self.dropped}")
+        return " · ".join(lines)
+
     def _step(self) -> None:
+        while self._controls:
+            try:
+                action = decode(Control, self._controls.pop(0)).action
+            except InvalidMessage:
+                self.dropped += 1
+                continue
+            if action in (ControlAction.PAUSE, ControlAction.RESUME):
+                self.paused = action is ControlAction.PAUSE
         for cls in LIVE_TYPES:
             raw = self._raw.pop(cls, None)
             if raw is None:

@@ -19,7 +19,7 @@ import viser
 
 from app.bus.recording import find_recording, read_recording
 from app.errors import RecordingError
-from app.messages import Control, Header, ServiceStats
+from app.messages import Command, Cue, Header, PlantState, Reference
 from app.viewer.core import DrawLoop, ViewerCore
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
@@ -36,8 +36,8 @@ class Recording:
         for msg in sorted(
             read_recording(self.path, on_invalid=self._count_invalid), key=lambda msg: msg.t_s
         ):
-            if isinstance(msg, Control | ServiceStats):
-                continue
+            if not isinstance(msg, Cue | Reference | Command | PlantState):
+                continue  # what the page draws
             self.times_ns.setdefault(type(msg), []).append(round(msg.t_s * 1e9))
             self.messages.setdefault(type(msg), []).append(msg)
         all_times = [t for times in self.times_ns.values() for t in (times[0], times[-1])]
