@@ -1,10 +1,10 @@
 """Shared fixtures: headless runs of the real pipeline, each run once per test session.
 
 `headless_run(scenario, *overrides)` runs `scenarios/<scenario>.toml` headless over real Zenoh
-(layout 'inline') and returns its output directory with `run.mcap` and `metrics.json`. Runs are
-cached by their arguments in a directory shared by the xdist workers (a file lock keeps two
-workers from running the same one), so every test that needs the overhead flight reads the same
-recording.
+(layout 'inline', `runs.run_pipeline`) and returns its output directory with `run.mcap` and
+`metrics.json`. Runs are cached by their arguments in a directory shared by the xdist workers (a
+file lock keeps two workers from running the same one), so every test that needs the overhead
+flight reads the same recording.
 """
 
 from __future__ import annotations
@@ -17,12 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from runs import run_pipeline
 
-from app.report.metrics import run_metrics
-from app.runtime import RunOptions, run_scenario
-from app.scenario import load
-
-REPO = Path(__file__).resolve().parent.parent
 RunFn = Callable[..., Path]
 
 
@@ -32,20 +28,6 @@ def _cache_root(factory: pytest.TempPathFactory) -> Path:
     root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "headless-runs"
     root.mkdir(parents=True, exist_ok=True)
     return root
-
-
-def run_headless(
-    out: Path, scenario: str, overrides: tuple[str, ...] = (), layout: str = "inline"
-) -> Path:
-    path = REPO / "scenarios" / f"{scenario}.toml"
-    loaded = load(path, overrides)
-    result = run_scenario(
-        loaded, RunOptions(out_dir=out, layout=layout, scenario_path=path, overrides=overrides)
-    )
-    assert not result.failures, result.failures
-    metrics = run_metrics(result, loaded.name, overrides)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    return out
 
 
 @pytest.fixture(scope="session")
@@ -58,11 +40,8 @@ def headless_run(tmp_path_factory: pytest.TempPathFactory) -> RunFn:
         with open(root / f"{digest}.lock", "w") as lock:
             fcntl.flock(lock, fcntl.LOCK_EX)
             if not (out / "metrics.json").is_file():
-                run_headless(out, scenario, tuple(overrides))
+                finished = run_pipeline(out, scenario, tuple(overrides))
+                assert not finished.result.failures, finished.result.failures
         return out
 
     return run
-
-
-def read_metrics(run_dir: Path) -> dict:
-    return json.loads((run_dir / "metrics.json").read_text())

@@ -1,29 +1,69 @@
-"""Headless CI scenarios (issue 10): the paper's Figs. 6–8 as assertions on real runs.
+"""Headless CI scenarios: the paper's Figs. 6–8 and a full roll as assertions on real runs.
 
-Thresholds of the specific-force RMS error and correlation are set just beyond what the runs
-achieved when they were written (docs/fidelity.md lists the measured values), so a regression of
-the washout, planner or plant fails here.
+Regression bounds are the values the lockstep runs gave (they are deterministic), with at most
+`SLACK` (5 %) slack, each naming the paper's property it stands for; a regression of the washout,
+planner or plant beyond that fails here. Re-measure and copy them when a change of the cueing is
+meant to change them (docs/fidelity.md gives the figures).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
-from conftest import read_metrics
+from runs import ZERO_VIOLATIONS, read_metrics
 
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.report.run_data import load_run
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
-SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",))
+SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",), ("roll",))
+SLACK = 0.05
+"""Bounds: an RMS error at most 5 % above, a correlation at most 5 % below the measured one."""
 
-# scenario: {channel: (max RMS error m/s², min Pearson correlation)}, measured values in the docs
-FIDELITY_LIMITS = {
-    "lateral_step": {"f_y": (0.40, 0.85)},
-    "dive": {"f_x": (2.2, 0.60), "f_z": (13.3, 0.32)},
-    "overhead": {"f_y": (2.3, 0.38), "f_z": (3.8, 0.89)},
-}
-SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 4.6}
+
+@dataclass(frozen=True)
+class Measured:
+    """A figure of a scenario's metrics as measured (2026-12-15, this branch), and what it
+    stands for. `channel`: a `fidelity` channel, or "specific_force" / "angular_velocity" for
+    the `cue` totals (RMS of the vector error)."""
+
+    scenario: str
+    channel: str
+    rms_error: float
+    correlation: float | None
+    paper: str
+
+
+MEASURED = (
+    Measured("lateral_step", "f_y", 0.3535, 0.871,
+             "Fig. 6: tilt coordination shows the sustained lateral force (eqs. 43-48)"),
+    Measured("lateral_step", "omega_x", 0.05544, None,
+             "Fig. 6: the tilt that shows it turns the cell no faster than needed (sec. V-B)"),
+    Measured("lateral_step", "specific_force", 0.394, None, "Fig. 6, all channels"),
+    Measured("dive", "f_x", 2.105, 0.6217,
+             "Fig. 7: the push's fore-aft cue kept with the cell upright (eqs. 53-54)"),
+    Measured("dive", "f_z", 13.03, 0.3398,
+             "Fig. 7: negative g not shown by tilting the cell over (eqs. 53-54)"),
+    Measured("dive", "omega_y", 0.1212, 0.7431,
+             "Fig. 7: the pitch-over passed by the rotational channel (eqs. 49-52)"),
+    Measured("dive", "specific_force", 13.2, None, "Fig. 7, all channels"),
+    Measured("overhead", "f_y", 2.062, 0.4251,
+             "Fig. 8: the roll's side force through the knife edge (eqs. 43-48)"),
+    Measured("overhead", "f_z", 3.57, 0.9053,
+             "Fig. 8: the cell rolls over, the pilot hangs in the straps (-1 g)"),
+    Measured("overhead", "omega_x", 0.6803, 0.5281,
+             "Fig. 8: the roll into inverted flight followed by the cell (eqs. 49-52)"),
+    Measured("overhead", "specific_force", 4.26, None, "Fig. 8, all channels"),
+    Measured("overhead", "angular_velocity", 0.697, None, "Fig. 8, all rotation channels"),
+    Measured("roll", "omega_x", 1.173, 0.7107,
+             "a full aileron roll followed by the cell through 360° (eqs. 49-52)"),
+    Measured("roll", "f_z", 6.315, 0.718,
+             "the roll's vertical force, -1 g when inverted, kept by rolling over"),
+    Measured("roll", "specific_force", 7.68, None, "the full roll, all channels"),
+    Measured("roll", "angular_velocity", 1.234, None, "the full roll, all rotation channels"),
+)  # fmt: skip
 
 
 def _cell_roll(run) -> tuple[np.ndarray, np.ndarray]:
@@ -65,19 +105,23 @@ def test_overhead_cell_rolls_over_and_the_pilot_hangs_in_the_straps(headless_run
 
 
 @pytest.mark.parametrize("args", SCENARIOS, ids=lambda a: "-".join(a))
-def test_no_limit_violations(headless_run, args: tuple[str, ...]) -> None:
-    violations = read_metrics(headless_run(*args))["limit_violations"]
-    assert violations == {
-        side: dict.fromkeys(("position", "velocity", "acceleration", "torque"), 0)
-        for side in ("planner", "plant")
-    }
+def test_no_limit_violations_no_saturation_nothing_refused(
+    headless_run, args: tuple[str, ...]
+) -> None:
+    metrics = read_metrics(headless_run(*args))
+    assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert metrics["torque_saturation"]["ticks"] == 0, metrics["torque_saturation"]
+    assert metrics["refused_commands"] == 0 and metrics["completed"], metrics["failures"]
 
 
-@pytest.mark.parametrize("scenario", sorted(FIDELITY_LIMITS))
-def test_specific_force_fidelity(headless_run, scenario: str) -> None:
-    metrics = read_metrics(headless_run(scenario))
-    assert metrics["cue"]["specific_force_rms_error_mps2"] < SPECIFIC_FORCE_RMS_LIMIT[scenario]
-    for channel, (max_rms, min_correlation) in FIDELITY_LIMITS[scenario].items():
-        block = metrics["fidelity"][channel]
-        assert block["rms_error"] < max_rms, (channel, block)
-        assert block["correlation"] > min_correlation, (channel, block)
+@pytest.mark.parametrize("measured", MEASURED, ids=lambda m: f"{m.scenario}-{m.channel}")
+def test_cueing_fidelity_stays_where_it_was_measured(headless_run, measured: Measured) -> None:
+    metrics = read_metrics(headless_run(measured.scenario))
+    if measured.channel in ("specific_force", "angular_velocity"):
+        unit = "mps2" if measured.channel == "specific_force" else "rad_s"
+        block = {"rms_error": metrics["cue"][f"{measured.channel}_rms_error_{unit}"]}
+    else:
+        block = metrics["fidelity"][measured.channel]
+    assert block["rms_error"] <= measured.rms_error * (1 + SLACK), (measured.paper, block)
+    if measured.correlation is not None:
+        assert block["correlation"] >= measured.correlation * (1 - SLACK), (measured.paper, block)

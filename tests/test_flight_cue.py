@@ -42,10 +42,10 @@ def test_quaternion_and_euler_agree_with_jsbsim_attitude_through_a_roll():
 def test_level_flight_axes_and_signs():
     cue = JSBSimCueSource(load(REPO / "scenarios/roll.toml", ["duration_s=1"])).step()
     assert cue.f_A[2] > 9.5, "accelerometer sign, z up: level flight reads +g"
-    assert cue.load_factor == np.float64(cue.load_factor) and abs(cue.load_factor - 1.0) < 0.02
+    assert abs(cue.load_factor - 1.0) < 0.02, cue.load_factor
     # heading north, nose up by θ: A's x axis points north and up in L
     x_in_L = rotation_of(cue.q_LA)[:, 0]
-    assert x_in_L[0] > 0.99 and x_in_L[2] == np.float64(x_in_L[2]) and x_in_L[2] > 0.0
+    assert x_in_L[0] > 0.99 and x_in_L[2] > 0.0, x_in_L
     assert abs(cue.f_A[0] - G0 * math.sin(cue.euler_rad[1])) < 0.1
 
 

@@ -132,6 +132,7 @@ def test_every_topic_has_one_struct() -> None:
         "washout/reference",
         "planner/command",
         "plant/state",
+        "plant/hold",
         "control",
         "stats",
     }

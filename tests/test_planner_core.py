@@ -163,3 +163,36 @@ def test_bad_start_is_rejected():
         Planner(ROBOT, PlannerConfig(), DT, q0=LIM.q_max + 1.0)
     with pytest.raises(ConfigError, match="dt"):
         Planner(ROBOT, PlannerConfig(), 0.0)
+
+
+def test_rejoin_goes_on_from_rest_where_the_plant_holds_and_the_plant_follows():
+    """The planner's trajectory runs on past a plant that held; after `rejoin(q_track)` the
+    planner's commands start from rest there, and the plant's guard accepts every one of them."""
+    from app.plant.config import PlantConfig
+    from app.plant.core import Plant
+
+    planner, plant = Planner(ROBOT, PlannerConfig(), DT), Plant(ROBOT, PlantConfig(), DT)
+    p, quat = ROBOT.head_pose(ROBOT.q_home)
+    target = p + np.array([0.4, 0.3, -0.2])
+    for _ in range(100):
+        out = planner.step(target, quat, ZERO3, ZERO3)
+        plant.step(out.q, out.qd, out.qdd)
+    assert np.abs(out.qd).max() > 0.05, "the arm is moving when the plant holds"
+    for _ in range(300):  # the plant holds (its command timeout) while the planner plans on
+        planner.step(target, quat, ZERO3, ZERO3)
+        plant.step()
+    assert plant.status == "holding" and plant.refused_commands == 0
+    q_rest = plant.q_track.copy()
+    planner.rejoin(q_rest)
+    assert planner.rejoins == 1
+    outputs = []
+    for _ in range(1000):
+        out = planner.step(target, quat, ZERO3, ZERO3)
+        plant.step(out.q, out.qd, out.qdd)
+        outputs.append(out)
+    assert plant.refused_commands == 0 and plant.status == "following"
+    np.testing.assert_allclose(outputs[0].q - outputs[0].qd * DT, q_rest, atol=1e-12)  # eq. 4
+    counts = violations(outputs, ROBOT.new_pin_data(), None)
+    assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
+    errors = [np.linalg.norm(ROBOT.head_pose(o.q)[0] - target) for o in outputs[::100]]
+    assert errors[-1] < 0.05 * errors[0], f"not tracking again: head errors {errors} m"

@@ -1,4 +1,5 @@
-"""Joint controllers: exact feed-forward on the reference, PD on the error, saturation."""
+"""Joint controllers: exact feed-forward on the reference, PD on the error, the demand unclipped
+(the motor saturates it: tests/test_plant_core.py)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ def test_on_the_reference_the_torque_is_the_motor_torque() -> None:
     np.testing.assert_allclose(tau, expected, rtol=1e-12)
 
 
-def test_gains_set_the_bandwidth_and_the_error_is_saturated() -> None:
+def test_gains_set_the_bandwidth_and_a_large_error_asks_beyond_the_limit() -> None:
     robot = load_robot()
     config = PlantConfig(bandwidth_hz=5.0, damping_ratio=0.7)
     controller = JointController(robot, config)
@@ -34,4 +35,4 @@ def test_gains_set_the_bandwidth_and_the_error_is_saturated() -> None:
     np.testing.assert_allclose(tau - ff, controller.kp * 1e-4, rtol=1e-6)
     far = robot.q_home - np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
     tau = controller.torque(far, np.zeros(7), reference, out=np.zeros(7))
-    np.testing.assert_array_equal(np.abs(tau), robot.limits.tau_max)
+    assert np.all(np.abs(tau) > robot.limits.tau_max), tau / robot.limits.tau_max

@@ -7,9 +7,13 @@ reference is at the tick's end (eq. 11, `app/plant/reference.py`).
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+
 import numpy as np
 import pytest
 
+from app.messages import PlantStatus
 from app.plant.config import PlantConfig
 from app.plant.core import Plant
 from app.plant.trajectory import CosineTrajectory, planner_commands, trapezoid_speeds
@@ -157,3 +161,50 @@ def test_construction_checks_its_arguments(robot: Robot) -> None:
     q0[2] = robot.limits.q_max[2] + 0.1
     with pytest.raises(ValueError, match="outside"):
         Plant(robot, PlantConfig(), DT, q0)
+
+
+def test_a_hold_counts_up_brakes_rests_and_ends_only_on_an_accepted_command(robot: Robot) -> None:
+    traj = trajectory(robot, 0.3)
+    plant = Plant(robot, PlantConfig(), DT)
+    for command in zip(*traj.commands(150, DT), strict=True):
+        plant.step(*command)
+    assert (plant.status, plant.hold_epoch) == (PlantStatus.FOLLOWING, 0)
+    plant.step()  # no command: a hold begins
+    assert (plant.status, plant.hold_epoch, plant.hold_reason) == (
+        PlantStatus.BRAKING, 1, "command_timeout")  # fmt: skip
+    for _ in range(250):
+        plant.step()
+    assert (plant.status, plant.hold_epoch) == (PlantStatus.HOLDING, 1), "one hold, at rest"
+    q_track = plant.q_track.copy()
+    plant.step(q_track, np.zeros(7), np.zeros(7))  # from rest where it holds: followed
+    assert (plant.status, plant.hold_epoch, plant.refused_commands) == (
+        PlantStatus.FOLLOWING, 1, 0)  # fmt: skip
+    jump = q_track + np.array([0.1, 0, 0, 0, 0, 0, 0])
+    plant.step(jump, np.zeros(7), np.zeros(7))
+    assert (plant.status, plant.hold_epoch, plant.hold_reason) == (
+        PlantStatus.HOLDING, 2, "refused_command")  # fmt: skip
+    plant.step(jump, np.zeros(7), np.zeros(7))  # refused again within the same hold
+    assert (plant.hold_epoch, plant.refused_commands) == (2, 2)
+
+
+def test_a_saturated_motor_shows_in_the_demand_not_in_the_applied_torque(robot: Robot) -> None:
+    """With motors of 40 % of the torque limits the arm cannot hold itself at home: the demand
+    exceeds the (weak) limit on the joints gravity loads, the applied torque never does."""
+    weak_tau = 0.4 * robot.limits.tau_max
+    model = copy.deepcopy(robot.mj_model)
+    model.actuator_ctrlrange[:] = np.column_stack([-weak_tau, weak_tau])
+    model.actuator_forcerange[:] = model.actuator_ctrlrange
+    weak = dataclasses.replace(
+        robot, mj_model=model, limits=dataclasses.replace(robot.limits, tau_max=weak_tau)
+    )
+    plant = Plant(weak, PlantConfig(), DT)
+    demand, applied = [], []
+    for _ in range(50):
+        out = plant.step(robot.q_home, np.zeros(7), np.zeros(7))
+        demand.append(out.tau_demand)
+        applied.append(np.abs(out.tau))
+    assert np.all(np.max(applied, axis=0) <= weak_tau * (1 + 1e-12))
+    saturated = np.max(demand, axis=0) > weak_tau
+    assert saturated.any(), np.max(demand, axis=0) / weak_tau
+    at_limit = np.isclose(np.max(applied, axis=0), weak_tau, rtol=1e-9)
+    assert np.any(at_limit & saturated), "a saturated motor delivers its limit"

@@ -6,8 +6,7 @@ import subprocess
 import sys
 
 import pytest
-
-from tests.reliability_helpers import REPO
+from runs import REPO
 
 OVERHEAD = "scenarios/overhead.toml"
 

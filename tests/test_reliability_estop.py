@@ -3,18 +3,19 @@ the braking time, every joint within its limits."""
 
 from __future__ import annotations
 
-from app import messages as m
-from app.planner.config import PlannerConfig
-from app.robot import load_robot
-from tests.reliability_helpers import (
+from runs import (
     ZERO_VIOLATIONS,
     OnceAt,
     assert_braked_to_rest,
-    faulted_run,
     first_safe_stop_tick,
     poisoner_and_overrides,
+    run_pipeline,
     violations_from,
 )
+
+from app import messages as m
+from app.planner.config import PlannerConfig
+from app.robot import load_robot
 
 STOP_AT_S = 26.0
 
@@ -25,10 +26,11 @@ def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
         STOP_AT_S, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s)
     )
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press)
+        run = run_pipeline(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press)
     finally:
         poisoner.close()
-    assert run.result.safe_stop and not run.result.completed and not run.result.failures
+    assert run.result.safe_stop and not run.result.completed
+    assert run.result.failures == ["the planner brought the robot to a safe stop"]
     data = run.data
     assert data.stats["planner"].counters.get("safe_stop_reason_emergency_stop") == 1.0
     assert any(c.action is m.ControlAction.EMERGENCY_STOP for c in data.controls)

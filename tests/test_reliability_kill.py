@@ -9,26 +9,27 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from runs import (
+    ZERO_VIOLATIONS,
+    assert_braked_to_rest,
+    first_safe_stop_tick,
+    run_pipeline,
+    violations_from,
+)
 
 from app.bus.clock import HEADLESS_WATCHDOG_S
 from app.planner.config import PlannerConfig
 from app.robot import load_robot
-from tests.reliability_helpers import (
-    ZERO_VIOLATIONS,
-    assert_braked_to_rest,
-    faulted_run,
-    first_safe_stop_tick,
-    violations_from,
-)
 
 KILL_AT_S = 26.0
 
 
 @pytest.mark.parametrize("victim", ["flight", "washout"])
 def test_upstream_killed_during_roll_safe_stops(tmp_path, victim):
-    run = faulted_run(tmp_path, "overhead", ("duration_s=30",), layout="processes",
+    run = run_pipeline(tmp_path, "overhead", ("duration_s=30",), layout="processes",
                       kill={victim: KILL_AT_S})  # fmt: skip
     assert run.result.safe_stop and not run.result.completed
+    assert "the planner brought the robot to a safe stop" in run.result.failures
     assert not any(f.startswith(("planner", "plant")) for f in run.result.failures)
     data = run.data
     planner = data.stats["planner"]

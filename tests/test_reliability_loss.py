@@ -8,13 +8,13 @@ watchdog on the planner's references: the planner safe-stops (reason watchdog) a
 from __future__ import annotations
 
 import numpy as np
+from runs import ZERO_VIOLATIONS, assert_braked_to_rest, run_pipeline
 
 from app.bus.clock import HEADLESS_WATCHDOG_S
 from app.bus.config import FaultConfig
 from app.bus.faults import ReceiveFaults
 from app.planner.config import PlannerConfig
 from app.robot import load_robot
-from tests.reliability_helpers import ZERO_VIOLATIONS, assert_braked_to_rest, faulted_run
 
 LOSS = ("bus.faults.drop_share=0.1", 'bus.faults.topics=["aircraft/cue"]',
         'bus.faults.services=["washout"]', "bus.faults.seed=7", "bus.window_ticks=8")  # fmt: skip
@@ -30,7 +30,7 @@ def test_receive_faults_drop_their_share_of_the_named_topics_only():
 
 
 def test_ten_percent_cue_loss_completes_with_losses_counted(tmp_path):
-    run = faulted_run(tmp_path, "overhead", ("duration_s=8", *LOSS))
+    run = run_pipeline(tmp_path, "overhead", ("duration_s=8", *LOSS))
     assert run.result.completed and not run.result.failures, run.result.failures
     data = run.data
     steps = len(data.cue)
@@ -50,8 +50,9 @@ def test_delay_burst_beyond_the_watchdog_safe_stops(tmp_path):
         'bus.faults.services=["planner"]',
         'bus.faults.topics=["washout/reference"]',
     )
-    run = faulted_run(tmp_path, "overhead", ("duration_s=8", *delay))
-    assert run.result.safe_stop and not run.result.failures, run.result.failures
+    run = run_pipeline(tmp_path, "overhead", ("duration_s=8", *delay))
+    assert run.result.safe_stop
+    assert run.result.failures == ["the planner brought the robot to a safe stop"]
     data = run.data
     assert data.stats["planner"].counters.get("safe_stop_reason_watchdog") == 1.0
     status = np.array(data.command.text["status"])

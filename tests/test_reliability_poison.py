@@ -9,11 +9,11 @@ run completes within the limits.
 from __future__ import annotations
 
 import numpy as np
+from runs import ZERO_VIOLATIONS, poisoner_and_overrides, run_pipeline
 
 from app import messages as m
 from app.bus.faults import POISON_KINDS, Poisoner, poisoned_payloads
 from app.runtime import RunMonitor
-from tests.reliability_helpers import ZERO_VIOLATIONS, faulted_run, poisoner_and_overrides
 
 POISON_AT_S = 2.0
 RECEIVERS = {m.Cue: "washout", m.Reference: "planner", m.Command: "plant", m.PlantState: "flight"}
@@ -70,7 +70,7 @@ def test_poisoned_messages_are_dropped_counted_and_the_run_goes_on(tmp_path):
     poisoner, overrides = poisoner_and_overrides("poison")
     monitor = _PoisonOnce(poisoner)
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=5", *overrides), monitor=monitor)
+        run = run_pipeline(tmp_path, "overhead", ("duration_s=5", *overrides), monitor=monitor)
     finally:
         poisoner.close()
     sent = monitor.sent

@@ -91,3 +91,56 @@ def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> Non
     )
     assert strict["fidelity"]["f_y"]["false_cues"]["count"] == 0
     assert strict["fidelity"]["thresholds"]["force_mps2"] == 100.0
+
+
+def test_violations_of_each_kind_in_a_recording_are_counted_tick_by_tick(tmp_path) -> None:
+    """A recording (the recorder's own writer) of 30 quiet ticks at home, with known violations
+    written into some: the counts are exactly those ticks. The plant's torque is judged by its
+    controllers' demand: an applied torque at the limit with a demand beyond it is a saturated
+    tick; a demand within the limit is none, whatever the applied torque reads."""
+    import msgspec
+    from viewer_helpers import messages_at
+
+    from app import messages as m
+    from app.bus.recording import RecordingWriter
+    from app.report.run_data import load_run
+
+    robot = load_robot()
+    lim = robot.limits
+    over = {
+        m.Command: {
+            5: ("q", 1, lim.q_max[1] + 0.01),  # position
+            7: ("qd", 2, -1.01 * lim.qd_max[2]),  # velocity
+            9: ("qdd", 3, 1.01 * lim.qdd_max[3]),  # acceleration
+            11: ("tau", 4, 1.02 * lim.tau_max[4]),  # beyond the planner's 1 % torque tolerance
+            12: ("tau", 4, 1.005 * lim.tau_max[4]),  # within it: not counted
+        },
+        m.PlantState: {
+            4: ("q", 0, lim.q_min[0] - 0.01),  # position
+            6: ("qd", 5, 1.01 * lim.qd_max[5]),  # velocity (and, from 0.5 to it and back,
+            # the finite-difference acceleration of ticks 6 and 7 if beyond 1.1 q̈_max)
+            13: ("tau_demand", 6, 1.5 * lim.tau_max[6]),  # a saturated motor
+            14: ("tau", 6, lim.tau_max[6]),  # applied at the limit, the demand within: none
+        },
+    }
+    path = tmp_path / "run.mcap"
+    writer = RecordingWriter(path)
+    for tick in range(1, 31):
+        for msg in messages_at(robot, robot.q_home, tick):
+            change = over.get(type(msg), {}).get(tick)
+            if change is not None:
+                name, joint, value = change
+                values = list(getattr(msg, name))
+                values[joint] = float(value)
+                msg = msgspec.structs.replace(msg, **{name: tuple(values)})
+            writer.write(msg)
+    writer.close()
+    metrics = compute_metrics(load_run(path), lim, "known", 1.0)
+    jump = abs(1.01 * lim.qd_max[5] - 0.5) / 0.004 > 1.1 * lim.qdd_max[5]
+    assert metrics["limit_violations"] == {
+        "planner": {"position": 1, "velocity": 1, "acceleration": 1, "torque": 1},
+        "plant": {"position": 1, "velocity": 1, "acceleration": 2 if jump else 0, "torque": 1},
+    }, metrics["limit_violations"]
+    assert metrics["torque_saturation"]["ticks"] == 1
+    assert metrics["torque_saturation"]["by_joint"] == [0, 0, 0, 0, 0, 0, 1]
+    assert metrics["torque_saturation"]["max_demand_share"] == pytest.approx(1.5)

@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, read_metrics, run_headless
+from runs import REPO, read_metrics, run_pipeline
 
-from app.report.run_data import load_run
-from app.runtime import RunOptions, free_port, run_scenario
+from app.bus.session import free_port
+from app.report.run_data import RunData, load_run
+from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
 SHORT = ("duration_s=6",)
@@ -23,7 +24,9 @@ SHORT = ("duration_s=6",)
 @pytest.mark.parametrize("scenario", ["dive", "roll", "overhead", "lateral_step"])
 def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> None:
     metrics = read_metrics(headless_run(scenario))
-    assert metrics["completed"], metrics
+    assert metrics["completed"] and metrics["failures"] == [], metrics["failures"]
+    assert metrics["refused_commands"] == 0 and metrics["plant"]["holds"] == 0, metrics["plant"]
+    assert metrics["torque_saturation"]["ticks"] == 0, metrics["torque_saturation"]
     assert metrics["steps"] == load(REPO / "scenarios" / f"{scenario}.toml").steps
     for side in ("planner", "plant"):
         assert metrics["limit_violations"][side] == {
@@ -51,14 +54,14 @@ def test_scenario_runs_end_to_end_within_limits(headless_run, scenario: str) -> 
     assert 0.0 < pipeline_us < metrics["wall_time_s"] / metrics["steps"] * 1e6, busy
 
 
-def _trajectories(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    run = load_run(run_dir)
+def _trajectories(run: RunData | Path) -> tuple[np.ndarray, np.ndarray]:
+    run = load_run(run) if isinstance(run, Path) else run
     return run.command["q"], run.state["q"]
 
 
 def test_lockstep_is_deterministic(tmp_path: Path, headless_run) -> None:
     first = _trajectories(headless_run("overhead", *SHORT))
-    second = _trajectories(run_headless(tmp_path, "overhead", SHORT))
+    second = _trajectories(run_pipeline(tmp_path, "overhead", SHORT).data)
     assert first[0].shape == (1500, 7)
     np.testing.assert_array_equal(first[0], second[0])
     np.testing.assert_array_equal(first[1], second[1])
@@ -66,39 +69,25 @@ def test_lockstep_is_deterministic(tmp_path: Path, headless_run) -> None:
 
 def test_one_process_per_service_gives_the_same_trajectories(tmp_path: Path, headless_run) -> None:
     embedded = _trajectories(headless_run("overhead", *SHORT))
-    distributed = _trajectories(run_headless(tmp_path, "overhead", SHORT, layout="processes"))
+    distributed = _trajectories(run_pipeline(tmp_path, "overhead", SHORT, layout="processes").data)
     np.testing.assert_array_equal(embedded[0], distributed[0])
     np.testing.assert_array_equal(embedded[1], distributed[1])
     assert read_metrics(tmp_path)["bus"]["dropped_messages"] == 0
 
 
 def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> None:
-    """A 10 s real-time run reports its lateness and deadline misses. The watchdogs are widened
-    so that the other tests loading both cores do not safe-stop it: this checks the reporting;
-    benchmarks/realtime_lateness.py measures what the machine achieves."""
+    """A 10 s real-time run, the default layout and the default 25 ms watchdogs: it completes
+    without a safe stop or a hold, in the wall time of its ticks, and reports its lateness and
+    deadline misses (benchmarks/realtime_lateness.py measures what the machine achieves)."""
     done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "app",
-            "run",
-            "scenarios/lateral_step.toml",
-            "--headless",
-            "--realtime",
-            "--out",
-            str(tmp_path),
-            "--set",
-            "planner.watchdog_s=0.25",
-            "--set",
-            "plant.command_timeout_s=0.25",
-        ],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+        [sys.executable, "-m", "app", "run", "scenarios/lateral_step.toml", "--headless",
+         "--realtime", "--out", str(tmp_path)],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     metrics = read_metrics(tmp_path)
+    assert metrics["completed"] and metrics["refused_commands"] == 0, metrics["failures"]
+    assert metrics["solver"]["safe_stop_steps"] == 0 and metrics["plant"]["holds"] == 0
     assert 9.5 < metrics["wall_time_s"] < 13.0, metrics["wall_time_s"]
     bus = metrics["bus"]
     assert isinstance(bus["deadline_misses"], int)
@@ -176,8 +165,9 @@ def test_realtime_inline_run_rides_out_stalls_of_its_process(tmp_path: Path) -> 
     finally:
         proc.kill()
     metrics = read_metrics(tmp_path)
-    assert metrics["completed"], metrics
+    assert metrics["completed"] and metrics["refused_commands"] == 0, metrics["failures"]
     assert metrics["solver"]["safe_stop_steps"] == 0, metrics["solver"]
+    assert metrics["plant"]["holds"] == 0, metrics["plant"]
     assert metrics["planner_status_ticks"]["safe_stop"] == 0
     # the stalls did land in the flight: each leaves a run of ticks late by more than a period
     assert metrics["bus"]["deadline_misses"] >= 2 * 10, (stalls, metrics["bus"])

@@ -11,12 +11,11 @@ from pathlib import Path
 import psutil
 import pytest
 import zenoh
+from runs import OnceAt, run_pipeline
 
 from app.bus.config import BusConfig
-from app.bus.session import open_session
-from app.runtime import free_port
+from app.bus.session import free_port, open_session
 from app.viewer.live import start_live_viewer
-from tests.reliability_helpers import OnceAt, faulted_run
 
 LOOPBACK = {"127.0.0.1", "::1"}
 
@@ -31,7 +30,7 @@ def _listening(pid: int) -> list[tuple[str, int]]:
 def test_every_listening_socket_of_a_default_run_is_on_loopback(tmp_path, layout):
     seen: list[tuple[str, int]] = []
     look = OnceAt(0.5, lambda _state: seen.extend(_listening(os.getpid())))
-    run = faulted_run(tmp_path, "overhead", ("duration_s=1",), layout=layout, monitor=look)
+    run = run_pipeline(tmp_path, "overhead", ("duration_s=1",), layout=layout, monitor=look)
     assert run.result.completed
     assert seen, "no listening socket found: the run has at least the launcher's"
     assert {ip for ip, _ in seen} <= LOOPBACK, seen

@@ -4,6 +4,7 @@ projects it, follow its motion, and raise no JavaScript error. Screenshots go to
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -18,11 +19,11 @@ import mujoco
 import numpy as np
 import pytest
 from matplotlib.colors import rgb_to_hsv
-from viewer_helpers import free_port, messages_at, write_recording
+from viewer_helpers import messages_at, write_recording
 from viser._viser import InitialCameraConfig
 
 from app.bus.config import BusConfig
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.messages import encode, key
 from app.robot import load_robot
 from app.viewer.core import overview_camera
@@ -45,6 +46,11 @@ test's temporary directory (a test run leaves the tracked files alone)."""
 ORANGE_HUE = (15 / 360, 40 / 360)
 """Hue band of the model's KUKA orange (0.96, 0.45, 0.05: 26°) under any shading."""
 MIN_ROBOT_PIXELS = 2000
+PAUSE_S = 1.5
+"""How long the user holds the run paused, s."""
+DURATION_S = 12.0
+"""The run the user pauses: long enough for a software-rendered page to come up and be pressed
+on a busy machine, s."""
 MOVE = np.array([-2.5, -0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
 """From home: 2.5 m back along the rail, A1 turned 40° away from the camera: the robot moves
 left on screen."""
@@ -286,44 +292,75 @@ class RmsRun:
             self.proc.wait()
 
 
+def press(page: Page, label: str, until, timeout_s: float = 30.0) -> None:
+    """Click the page's button `label` until `until()` holds. The click event goes to the button
+    itself (a software-rendered page on a busy machine may not hold still long enough for a
+    pointer click), and is repeated while it has no effect: a page that has not (re)connected
+    yet drops it, as it would a user's, who would press again."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        page.page.get_by_role("button", name=label, exact=True).dispatch_event("click")
+        wait_until = time.monotonic() + 1.0
+        while time.monotonic() < wait_until:
+            if until():
+                return
+            time.sleep(0.05)
+        assert time.monotonic() < deadline, f"{label!r} pressed for {timeout_s} s to no effect"
+
+
 def replay_shown(page: Page) -> bool:
     """The page shows the replay's controls (time slider) and no longer the run's (Pause)."""
     return (page.page.get_by_text("time (s)").count() > 0
             and page.page.get_by_role("button", name="Pause", exact=True).count() == 0)  # fmt: skip
 
 
-def test_the_page_outlives_the_run_and_replays_it(browser, robot, tmp_path):
-    """`rms run` with the viewer: a tab opened during the run turns into the replay of the run
-    when it ends, a tab opened after the end shows the replay too, the terminal says where, and
+def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot, tmp_path):
+    """`rms run` with the viewer, in real time, as a user runs it: Pause clicked on the page, a
+    second and a half, Resume clicked: the run holds together and goes on (no hold, no safe stop,
+    nothing refused, the paused time out of the wall time). When the run ends the page turns into
+    its replay, a tab opened after the end shows the replay too, the terminal says where, and
     Ctrl-C ends it with the run's exit status."""
     port = free_port()
-    run = RmsRun("scenarios/lateral_step.toml", "--set", "duration_s=4", "--port", str(port),
-                 "--out", str(tmp_path))  # fmt: skip
+    run = RmsRun("scenarios/lateral_step.toml", "--set", f"duration_s={DURATION_S}", "--port",
+                 str(port), "--out", str(tmp_path))  # fmt: skip
     pages: list[Page] = []
     try:
         url = run.wait_for_line("viewer: ", 120.0).removeprefix("viewer: ").strip()
         assert url == f"http://127.0.0.1:{port}"
         pages.append(Page(browser, url))
-        during = pages[0].page.get_by_role("button", name="Pause", exact=True)
-        assert during.count() == 1, "the live page has the run's Pause button"
+        paused = pages[0].page.locator("strong", has_text="paused")
+        pressed = time.monotonic()
+        press(pages[0], "Pause", until=lambda: paused.count() == 1)
+        time.sleep(PAUSE_S)
+        press(pages[0], "Resume", until=lambda: paused.count() == 0)
+        held_s = time.monotonic() - pressed  # the pause lasted no longer than this
         line = run.wait_for_line("finished — replay at ", 120.0)
         assert line == f"finished — replay at {url}, Ctrl-C to quit"
         assert run.proc.poll() is None, "rms run left although --exit was not given"
-        pages.append(Page(browser, url))  # opened late: the run is over
         rail_mid = float(robot.limits.q_min[0] + robot.limits.q_max[0]) / 2
         fov = InitialCameraConfig(lambda _message: None).fov  # viser's default, as the page's
         box = robot_box(robot, robot.q_home, overview_camera(rail_mid), fov)
-        for page in pages:
+        for late in (False, True):  # the tab open during the run, then one opened after it
+            if late:
+                pages.pop().page.close()  # one software-rendered page at a time
+                pages.append(Page(browser, url))
+            page = pages[-1]
             deadline = time.monotonic() + 20.0
             while not replay_shown(page) and time.monotonic() < deadline:
                 time.sleep(0.2)
-            assert replay_shown(page), "the page did not turn into the replay"
+            assert replay_shown(page), f"the page (opened late: {late}) shows no replay"
             check_robot_in_box(orange_mask(wait_for_shot(page, box)), box)
             assert page.errors == [], page.errors
         run.proc.send_signal(signal.SIGINT)
         assert run.proc.wait(timeout=30) == 0, run.lines[-20:]
-        assert (tmp_path / "metrics.json").is_file()
     finally:
         for page in pages:
             page.page.close()
         run.close()
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["completed"] and metrics["failures"] == [], metrics["failures"]
+    assert metrics["pauses"]["count"] == 1, metrics["pauses"]
+    assert PAUSE_S <= metrics["pauses"]["paused_s"] <= held_s, (metrics["pauses"], held_s)
+    assert metrics["plant"]["holds"] == 0 and metrics["refused_commands"] == 0
+    assert metrics["solver"]["safe_stop_steps"] == 0
+    assert metrics["wall_time_s"] < DURATION_S + 0.5 * PAUSE_S, metrics["wall_time_s"]  # pause out

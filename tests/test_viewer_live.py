@@ -8,10 +8,10 @@ import uuid
 
 import numpy as np
 import pytest
-from viewer_helpers import free_port, messages_at, write_recording
+from viewer_helpers import messages_at, write_recording
 
 from app.bus.config import BusConfig
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.messages import Control, ControlAction, PlantState, decode, encode, key
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
@@ -99,4 +99,22 @@ def test_replay_takes_over_the_live_page_when_the_run_is_over(bus, tmp_path):
         assert wait_for(lambda: viewer.core.links.frames[1].position[0] == pytest.approx(0.5))
         assert "replay of" in viewer.core.panels.status.content
     finally:
+        viewer.close()
+
+
+def test_the_status_says_paused_whoever_paused_the_run(bus):
+    session, viewer_bus = bus
+    viewer = LiveViewer(viewer_bus, port=0, robot=load_robot())
+    control = session.declare_publisher(key(viewer_bus.run, Control.topic))
+    try:
+
+        def publish(action: ControlAction) -> None:
+            control.put(encode(Control(tick=0, t_s=0.0, stamp_ns=0, action=action, source="cli")))
+
+        assert wait_for(lambda: (publish(ControlAction.PAUSE), viewer.paused)[1])
+        assert wait_for(lambda: "paused" in viewer.core.panels.status.content)
+        assert wait_for(lambda: (publish(ControlAction.RESUME), not viewer.paused)[1])
+        assert wait_for(lambda: "paused" not in viewer.core.panels.status.content)
+    finally:
+        control.undeclare()
         viewer.close()

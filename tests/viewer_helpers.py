@@ -1,16 +1,14 @@
-"""Helpers of the viewer tests: consistent messages of a robot posture, an MCAP recording in the
-recorder's format, a free TCP port."""
+"""Helpers of the viewer tests: consistent messages of a robot posture, and a recording of them
+written by the recorder's own writer."""
 
 from __future__ import annotations
 
-import json
 import math
-import socket
 from pathlib import Path
 
 import numpy as np
-from mcap.writer import Writer
 
+from app.bus.recording import RecordingWriter
 from app.messages import (
     Command,
     Cue,
@@ -18,17 +16,9 @@ from app.messages import (
     PlannerStatus,
     PlantState,
     Reference,
-    json_schema,
-    to_json,
 )
 
 ZERO3 = (0.0, 0.0, 0.0)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def messages_at(robot, q, tick: int, dt_s: float = 0.004, bank_rad: float = 0.0,
@@ -86,19 +76,9 @@ def messages_at(robot, q, tick: int, dt_s: float = 0.004, bank_rad: float = 0.0,
 
 
 def write_recording(path: Path, messages: list[Header]) -> Path:
-    """An MCAP file in the recorder's format: one channel per topic (topic string), JSON
-    messages with a JSON Schema named after the class, log_time = t_s in ns."""
-    channels: dict[type, int] = {}
-    with path.open("wb") as f:
-        writer = Writer(f)
-        writer.start()
-        for msg in messages:
-            cls = type(msg)
-            if cls not in channels:
-                schema_json = json.dumps(json_schema(cls)).encode()
-                schema = writer.register_schema(cls.__name__, "jsonschema", schema_json)
-                channels[cls] = writer.register_channel(cls.topic, "json", schema)
-            t_ns = round(msg.t_s * 1e9)
-            writer.add_message(channels[cls], log_time=t_ns, data=to_json(msg), publish_time=t_ns)
-        writer.finish()
+    """`messages` recorded into `path` as a run's recorder does (app/bus/recording.py)."""
+    writer = RecordingWriter(path)
+    for msg in messages:
+        writer.write(msg)
+    writer.close()
     return path

@@ -1,0 +1,67 @@
+"""Pause and resume in real time, through the control topic, in both layouts.
+
+While paused the four services hold together at one tick (docs/runtime.md#pause-and-resume): no
+watchdog trips, no timeout hold, no refused command; the paused time counts nowhere; on resume the
+run goes on from the tick where it stopped, so the trajectory is the one of the same run without
+the pause, bit for bit (a headless lockstep run computes it).
+
+The pause lasts 1.5 s, sixty times the planner's 25 ms watchdog and the plant's 25 ms command
+timeout. Inline the defaults stay. With one process per service, this shared machine stalls a
+process for 20–100 ms now and then, which trips a 25 ms watchdog between processes in any run,
+paused or not (docs/runtime.md#layouts); there both are set to 0.3 s, still five times shorter
+than the pause, so a pause that did not suspend them would trip them still.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from runs import pause_for, poisoner_and_overrides, run_pipeline
+
+from app.report.run_data import load_run
+
+SCENARIO, DURATION = "overhead", ("duration_s=3",)
+PAUSE_AT_S, PAUSE_S = 1.0, 1.5
+BETWEEN_PROCESSES = ("planner.watchdog_s=0.3", "plant.command_timeout_s=0.3")
+
+
+@pytest.mark.parametrize("layout", ["inline", "processes"])
+def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
+    tmp_path, headless_run, layout
+) -> None:
+    poisoner, overrides = poisoner_and_overrides(f"pause-{layout}")
+    widened = BETWEEN_PROCESSES if layout == "processes" else ()
+    try:
+        pause = pause_for(poisoner, PAUSE_AT_S, PAUSE_S)
+        run = run_pipeline(tmp_path, SCENARIO, (*DURATION, *overrides, *widened), layout=layout,
+                           realtime=True, monitor=pause)  # fmt: skip
+    finally:
+        poisoner.close()
+    metrics, data = run.metrics, run.data
+    assert run.result.completed and not run.result.failures, run.result.failures
+    assert metrics["pauses"]["count"] == 1
+    assert metrics["pauses"]["paused_s"] == pytest.approx(PAUSE_S, abs=0.1)
+    # held together: no safe stop, no hold, nothing refused or stale
+    assert metrics["solver"]["safe_stop_steps"] == 0, metrics["solver"]
+    assert metrics["plant"]["holds"] == 0 and metrics["plant"]["stale_commands"] == 0
+    assert metrics["refused_commands"] == 0
+    # every tick once, on every topic
+    steps = metrics["steps"]
+    for series in (data.cue, data.reference, data.command, data.state):
+        np.testing.assert_array_equal(series.tick, np.arange(1, steps + 1))
+    # the pause sits between two ticks of the flight, and after it the ticks come at the pace of
+    # the wall clock: no catching up of the paused time
+    stamps_s = data.cue["stamp_ns"] * 1e-9
+    gap = int(np.argmax(np.diff(stamps_s)))
+    assert np.diff(stamps_s)[gap] == pytest.approx(PAUSE_S, abs=0.15)
+    assert data.cue["t_s"][gap] == pytest.approx(PAUSE_AT_S, abs=0.1)
+    after = stamps_s[gap + 1 :]
+    pace = (after[-1] - after[0]) / (len(after) - 1)
+    assert pace == pytest.approx(data.sample_time_s, rel=0.1), pace
+    # the paused time counts nowhere: not in the wall time, not in the lateness after the resume
+    assert metrics["wall_time_s"] < steps * data.sample_time_s + 0.5, metrics["wall_time_s"]
+    assert metrics["bus"]["flight_lateness"]["us_max"] < 0.5 * PAUSE_S * 1e6
+    # and the run after the pause is the run without it
+    lockstep = load_run(headless_run(SCENARIO, *DURATION))
+    np.testing.assert_array_equal(data.command["q"], lockstep.command["q"])
+    np.testing.assert_array_equal(data.state["q"], lockstep.state["q"])
