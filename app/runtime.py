@@ -83,7 +83,6 @@ class RunResult:
     """From `start` to the end, less the time paused, s."""
     failures: list[str]
     """Why the run did not complete, one line each (empty when it did)."""
-    paused_s: float = 0.0
 
 
 class RunMonitor:
@@ -247,7 +246,7 @@ def run_scenario(
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     failures = end.failures + [f for w in workers for f in w.failures()]
     completed = end.completed and not failures
-    result = RunResult(recording, completed, end.safe_stop, wall, failures, end.pauses.total_s())
+    result = RunResult(recording, completed, end.safe_stop, wall, failures)
     monitor.finished(result)
     return result
 
