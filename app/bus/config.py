@@ -10,7 +10,6 @@ import socket
 from pathlib import Path
 from typing import Annotated, Literal
 
-import zenoh
 from pydantic import AfterValidator, Field
 
 from app.config import Config
@@ -120,6 +119,8 @@ def zenoh_config_file(path: str | None) -> str | None:
         return None
     if not Path(path).is_file():
         raise ValueError("no such file (a Zenoh json5 configuration, docs/security.md)")
+    import zenoh  # only when there is a file to read
+
     try:
         zenoh.Config.from_file(path)
     except zenoh.ZError as err:
