@@ -61,11 +61,12 @@ def test_a_stopped_upstream_trips_the_planner_watchdog_into_a_safe_stop(tmp_path
     assert run.metrics["solver"]["safe_stop_reason"] == "watchdog"
     first = first_safe_stop_tick(data)
     assert first * data.sample_time_s >= STOP_AT_S - 0.1, "it tripped before the stall"
-    # the watchdog's time: from the last reference before the stop to the first braking command
+    # the watchdog's time: from when the planner took its last reference (its last tracking
+    # command's stamp less that tick's planner time) to its first braking command
     status = np.array(data.command.text["status"])
-    braking = data.command["stamp_ns"][np.flatnonzero(status == "safe_stop")[0]]
-    last_reference = data.reference["stamp_ns"][data.reference["stamp_ns"] < braking][-1]
-    waited_s = (braking - last_reference) * 1e-9
+    stop = np.flatnonzero(status == "safe_stop")[0]
+    stamps_s, tick_s = data.command["stamp_ns"] * 1e-9, data.command["solve_time_us"] * 1e-6
+    waited_s = stamps_s[stop] - (stamps_s[stop - 1] - tick_s[stop - 1])
     assert PlannerConfig().watchdog_s <= waited_s < 0.5, waited_s
     assert_braked_to_rest(data, load_robot().limits, PlannerConfig().brake_share)
     assert violations_from(data, first - 1) == {
