@@ -54,7 +54,8 @@ def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
     stamps_s = data.cue["stamp_ns"] * 1e-9
     gap = int(np.argmax(np.diff(stamps_s)))
     assert np.diff(stamps_s)[gap] == pytest.approx(PAUSE_S, abs=0.15)
-    assert data.cue["t_s"][gap] == pytest.approx(PAUSE_AT_S, abs=0.1)
+    asked_at = pause.done.t_s  # the plant state at which the pause was sent
+    assert asked_at <= data.cue["t_s"][gap] < asked_at + 1.0, (asked_at, data.cue["t_s"][gap])
     after = stamps_s[gap + 1 :]
     pace = (after[-1] - after[0]) / (len(after) - 1)
     assert pace == pytest.approx(data.sample_time_s, rel=0.1), pace
