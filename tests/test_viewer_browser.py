@@ -309,9 +309,10 @@ def press(page: Page, label: str, until, timeout_s: float = 30.0) -> None:
 
 
 def replay_shown(page: Page) -> bool:
-    """The page shows the replay's controls (time slider) and no longer the run's (Pause)."""
-    return (page.page.get_by_text("time (s)").count() > 0
-            and page.page.get_by_role("button", name="Pause", exact=True).count() == 0)  # fmt: skip
+    """The page shows the replay's controls (its time slider) and no longer the run's (Resume;
+    the replay's own play button reads Pause while it plays)."""
+    slider = page.page.get_by_text("time (s)").count()
+    return slider > 0 and page.page.get_by_role("button", name="Resume", exact=True).count() == 0
 
 
 def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot, tmp_path):
