@@ -11,7 +11,10 @@ A run starts only when every core is built (JSBSim trimmed, models loaded) and e
 declared its liveliness token; then the launcher publishes `start`. It ends when the plant has
 reported the last tick, or when the planner has brought the robot to rest after a safe stop, or on
 a service failure; then it publishes `stop`, the recorder closes `run.mcap`, and the metrics are
-computed from that recording.
+computed from that recording. It has completed only if the plant reported the last tick while
+following the planner and refused none of its commands; every other end is a failure, said so in
+`RunResult.failures` (docs/runtime.md#how-a-run-ends). Paused time does not count in its wall
+time.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import gc
 import importlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -37,12 +39,12 @@ import zenoh
 from app import messages as m
 from app.bus import recorder
 from app.bus.auth import RunKey, RunKeyError, launcher_key
-from app.bus.clock import RunClock
+from app.bus.clock import Pauses, RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
 from app.bus.progress import Failure, RunProgress
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
 from app.flight.config import FGNetFDMConfig
 from app.flight.live_service import end_reason
@@ -82,15 +84,17 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """Every pipeline service handled the run's last tick and reported it (`failure` is None)."""
+    """Every pipeline service handled the run's last tick and reported it, the plant ended it
+    following the planner and refused nothing, and no service failed (`failure` is None)."""
     safe_stop: bool
     wall_time_s: float
+    """From `start` to the end, less the time paused, s."""
     failures: list[str]
-    """What went wrong with the services' processes and threads, one line each."""
+    """Why the run did not complete, one line each (empty when it did)."""
     steps: int = 0
     """The ticks the run was meant to have."""
     failure: Failure | None = None
-    """Why the run did not complete (app/bus/progress.py)."""
+    """Why the run did not complete: the first reason, with its service and tick."""
 
 
 class RunMonitor:
@@ -252,10 +256,8 @@ def run_scenario(
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(
-            launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor
-        )
-        wall = time.perf_counter() - t0
+        end = _supervise(launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor)
+        wall = time.perf_counter() - t0 - end.pauses.total_s()
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
@@ -267,15 +269,16 @@ def run_scenario(
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
-    failures = [f for w in workers for f in w.failures()]
     deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
               for w in workers if w.failures()}  # fmt: skip
+    failures = [f for w in workers for f in w.failures()]
     ended = _cue_stream_end(scenario.fgnetfdm, progress)
     failures += [ended] if ended else []
     failure = progress.verdict(deaths)
-    if failure is None and not completed:
+    if failure is None and not end.completed:
         failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
-    result = RunResult(recording, failure is None, safe_stop, wall, failures, clock.steps, failure)
+    completed = failure is None and not failures
+    result = RunResult(recording, completed, end.safe_stop, wall, failures, clock.steps, failure)
     monitor.finished(result)
     return result
 
@@ -286,6 +289,16 @@ def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
     return end_reason(live, stats.counters) if stats is not None else None
 
 
+@dataclass
+class _End:
+    """How `_supervise` saw the run end: the plant at the last tick (`completed`, to be
+    confirmed by `RunProgress.verdict`), a safe stop, the pauses."""
+
+    completed: bool
+    safe_stop: bool
+    pauses: Pauses
+
+
 def _supervise(
     launcher: ServiceShell,
     progress: RunProgress,
@@ -294,17 +307,22 @@ def _supervise(
     workers: list[_Worker],
     options: RunOptions,
     monitor: RunMonitor,
-) -> tuple[bool, bool]:
-    """Watch the run through the launcher's shell until it is over; return (completed,
-    safe_stop).
+) -> _End:
+    """Watch the run through the launcher's shell until it is over; say how it ended.
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
     service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
     service that has hung (`RunProgress.stalled`) ends the run as failed. So does a live cue
     stream that ended before the robot had moved (an ended stream after that is a safe stop: the
-    planner's watchdog brakes)."""
+    planner's watchdog brakes). A refused command or a plant holding at the end fails the run
+    too."""
     kill = dict(options.kill)
     first_death: float | None = None
+    pauses = Pauses()
+
+    def end(completed: bool) -> _End:
+        return _End(completed, progress.safe_stop_tick is not None, pauses)
+
     while True:
         time.sleep(MONITOR_PERIOD_S)
         t0 = time.perf_counter()
@@ -312,6 +330,7 @@ def _supervise(
         for msg in launcher.drain():
             progress.observe(msg)
             if isinstance(msg, m.Control):
+                pauses.see(msg)
                 monitor.seen(msg)
             elif not isinstance(msg, m.ServiceStats):
                 latest[type(msg)] = msg
@@ -320,30 +339,30 @@ def _supervise(
         launcher.counters.busy_s += time.perf_counter() - t0
         safe_stop = progress.safe_stop_tick is not None
         if progress.stalled(time.monotonic()) is not None:
-            return False, safe_stop
+            return end(False)  # the stall is the verdict's (RunProgress.stall)
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick
             if state.tick >= clock.steps and not safe_stop:
-                return True, False
+                return end(True)  # following or not: the verdict's
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
         if not progress.newest["planner"] and _cue_stream_end(live, progress):
-            return False, False
+            return end(False)  # the reason is the stream's (_cue_stream_end)
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
-            return False, True
+            return end(False)
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
-            return False, safe_stop
+            return end(False)
         if dead - {"flight", "washout"}:
-            return False, safe_stop
+            return end(False)
         if dead:
             first_death = first_death or time.monotonic()
             if time.monotonic() - first_death > UPSTREAM_GRACE_S:
-                return False, safe_stop
+                return end(False)
 
 
 def _control(action: m.ControlAction) -> m.Control:
@@ -366,12 +385,6 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
     raise StartupError(
         f"services not ready after {STARTUP_TIMEOUT_S:g} s: {', '.join(sorted(wanted))}"
     )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class _Worker:

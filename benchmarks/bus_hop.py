@@ -34,8 +34,7 @@ from app.bus.auth import RunKey
 from app.bus.clock import RunClock, TickExpectation
 from app.bus.config import BusConfig
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
-from app.runtime import free_port
+from app.bus.session import free_port, open_session
 
 WARMUP = 100
 BATCH = 1000

@@ -98,6 +98,13 @@ class OutsidePeer:
             self._made_up(cls.topic, b"", None)
             self._replay(cls.topic, newest[cls.topic])  # (d)
         now = time.time_ns()
+        if m.PlantState.topic in newest:  # a hold made up: the planner would rejoin far away
+            state = m.decode(m.PlantState, newest[m.PlantState.topic][0])
+            hold = m.PlantHold(tick=state.tick + 1, t_s=state.t_s, stamp_ns=now,
+                               hold_epoch=state.hold_epoch + 1, reason="command_timeout",
+                               q_track=tuple(q + 0.3 for q in state.q))  # fmt: skip
+            self._made_up(m.PlantHold.topic, m.encode(hold), None)  # (a)
+            self._made_up(m.PlantHold.topic, m.encode(hold), os.urandom(16))  # (b)
         for action in (m.ControlAction.STOP, m.ControlAction.EMERGENCY_STOP, m.ControlAction.PAUSE):
             control = m.Control(tick=0, t_s=0.0, stamp_ns=now, action=action, source="launcher")
             self._made_up(m.Control.topic, m.encode(control), os.urandom(16))  # (b)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from runs import REPO
 
 from app.bus.auth import (
     KEY_ENV,
@@ -18,7 +19,6 @@ from app.bus.auth import (
     read_key_file,
     service_key,
 )
-from tests.reliability_helpers import REPO
 
 PAYLOAD = b"\x8f\xa4tick\x05" + bytes(370)
 

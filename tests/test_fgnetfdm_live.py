@@ -27,9 +27,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import read_metrics
 from fgnetfdm_packets import packet
-from reliability_helpers import ZERO_VIOLATIONS, assert_braked_to_rest
+from runs import ZERO_VIOLATIONS, assert_braked_to_rest, read_metrics
 
 from app import messages as m
 from app.flight.cue import quaternion_la

@@ -24,17 +24,17 @@ import numpy as np
 import psutil
 import pytest
 import zenoh
+from runs import REPO, ZERO_VIOLATIONS, OnceAt, run_pipeline
 
 from app import messages as m
 from app.bus.auth import KEY_ENV, RunKey
 from app.bus.config import BusConfig
 from app.bus.faults import Poisoner
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.report.metrics import INVERTED_BANK_DEG, cell_roll_pitch_tilt_deg
-from app.runtime import free_port
+from app.runtime import WATCHED
 from app.scenario import load
 from app.viewer.live import start_live_viewer
-from tests.reliability_helpers import REPO, ZERO_VIOLATIONS, OnceAt, faulted_run
 
 LOOPBACK = {"127.0.0.1", "::1"}
 
@@ -49,7 +49,7 @@ def _listening(pid: int) -> list[tuple[str, int]]:
 def test_every_listening_socket_of_a_default_run_is_on_loopback(tmp_path, layout):
     seen: list[tuple[str, int]] = []
     look = OnceAt(0.5, lambda _state: seen.extend(_listening(os.getpid())))
-    run = faulted_run(tmp_path, "overhead", ("duration_s=1",), layout=layout, monitor=look)
+    run = run_pipeline(tmp_path, "overhead", ("duration_s=1",), layout=layout, monitor=look)
     assert run.result.completed
     assert seen, "no listening socket found: the run has at least the launcher's"
     assert {ip for ip, _ in seen} <= LOOPBACK, seen
@@ -138,11 +138,12 @@ INTRUDE_S = (1.0, 5.0)
 SUBSCRIBED = {
     "flight": ("plant/state", "control"),
     "washout": ("aircraft/cue", "control"),
-    "planner": ("washout/reference", "control"),
+    "planner": ("washout/reference", "control", "plant/hold"),
     "plant": ("planner/command", "control"),
     "recorder": tuple(cls.topic for cls in m.MESSAGE_TYPES),
+    "launcher": tuple(cls.topic for cls in WATCHED),
 }
-"""The keys each shell of the run subscribes to (the launcher's subscribes to none)."""
+"""The keys each shell of the run subscribes to."""
 
 
 def _outside_peer(run: str) -> tuple[subprocess.Popen, str]:
@@ -164,7 +165,7 @@ def test_an_outside_peer_on_every_key_changes_nothing_and_is_counted(tmp_path, r
     peer, endpoint = _outside_peer(run_name)
     overrides = (*SHORT_OVERHEAD, f"bus.run={run_name}", f'bus.connect=["{endpoint}"]')
     try:
-        run = faulted_run(tmp_path, "overhead", overrides, realtime=realtime)
+        run = run_pipeline(tmp_path, "overhead", overrides, realtime=realtime)
         said, complaint = peer.communicate(timeout=60)
     finally:
         peer.kill()

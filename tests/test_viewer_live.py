@@ -9,11 +9,12 @@ import uuid
 
 import numpy as np
 import pytest
-from viewer_helpers import free_port, messages_at, write_recording
+from viewer_helpers import messages_at, write_recording
 
 from app.bus.auth import RunKey
 from app.bus.config import BusConfig
 from app.bus.faults import Poisoner
+from app.bus.session import free_port
 from app.messages import Control, ControlAction, PlantState, decode, encode, key
 from app.robot import load_robot
 from app.viewer.live import LiveViewer
@@ -128,5 +129,23 @@ def test_replay_takes_over_the_live_page_when_the_run_is_over(bus, tmp_path):
         assert viewer.session.is_closed()  # no live feed any more
         assert wait_for(lambda: viewer.core.links.frames[1].position[0] == pytest.approx(0.5))
         assert "replay of" in viewer.core.panels.status.content
+    finally:
+        viewer.close()
+
+
+def test_the_status_says_paused_whoever_paused_the_run(bus):
+    run_side, viewer_bus = bus
+    viewer = LiveViewer(viewer_bus, KEY, port=0, robot=load_robot())
+    try:
+        assert wait_for(lambda: (run_side.control(ControlAction.PAUSE), viewer.paused)[1])
+        assert wait_for(lambda: "paused" in viewer.core.panels.status.content)
+        assert wait_for(lambda: (run_side.control(ControlAction.RESUME), not viewer.paused)[1])
+        assert wait_for(lambda: "paused" not in viewer.core.panels.status.content)
+        # a pause without the run's tag is foreign: counted, and the run does not read paused
+        pause = Control(tick=0, t_s=0.0, stamp_ns=time.time_ns(), action=ControlAction.PAUSE)
+        run_side.put(Control.topic, encode(pause), tag=b"")
+        assert wait_for(lambda: viewer.foreign > 0)
+        time.sleep(0.2)
+        assert not viewer.paused
     finally:
         viewer.close()

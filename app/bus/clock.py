@@ -3,8 +3,8 @@
 Headless: the flight service may run at most `window_ticks` ahead of the plant's last state
 (credit-based flow control) and nothing depends on wall time, so runs are deterministic.
 Real time: the flight service publishes tick k at t0 + k·ΔT of the wall clock; lateness beyond
-one period is a deadline miss. Either pacing bounds how far ahead a genuine tick can be
-(`TickExpectation`).
+one period is a deadline miss. Paused time counts in neither (`Pacer.restart`, `Pauses`).
+Either pacing bounds how far ahead a genuine tick can be (`TickExpectation`).
 """
 
 from __future__ import annotations
@@ -23,6 +23,13 @@ noticed at once in both modes."""
 REALTIME_SLACK_TICKS = 4
 """Real time: how many ticks a sample may lead the schedule a receiver infers (one early tick of
 a safe stop's braking, arrival jitter); 16 ms at ΔT = 4 ms."""
+
+
+RESUME_GRACE_S = 1.0
+"""After a resume, the first input of the planner and of the plant may come this much later
+than their watchdog and command timeout allow: the flight handles the resume and publishes the
+tick due at once, but the control message reaches each process at its own time (a stall of one of
+them there is a late resume, not a lost input). After that input the usual timeouts hold again."""
 
 
 @dataclass(frozen=True)
@@ -128,3 +135,38 @@ class TickExpectation:
         elif action is m.ControlAction.RESUME and self._paused:
             self._paused = False
             self._start_ns = max(self._start_ns, published_ns - (self.newest + 1) * self._dt_ns)
+
+
+class Pauses:
+    """The pauses of a run, from its control messages in order: how many and how long, by the
+    wall-clock stamps of the pause and resume messages (so the launcher and the metrics, which
+    reads the recording, count the same time).
+
+    A pause counts from the first `pause` until the next `resume`; further pauses while paused
+    and resumes while running change nothing."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._paused_ns = 0
+        self._since_ns: int | None = None
+
+    @property
+    def paused(self) -> bool:
+        return self._since_ns is not None
+
+    def see(self, msg: m.Header) -> None:
+        if not isinstance(msg, m.Control):
+            return
+        if msg.action is m.ControlAction.PAUSE and self._since_ns is None:
+            self._since_ns = msg.stamp_ns
+            self.count += 1
+        elif msg.action is m.ControlAction.RESUME and self._since_ns is not None:
+            self._paused_ns += max(0, msg.stamp_ns - self._since_ns)
+            self._since_ns = None
+
+    def total_s(self, now_ns: int | None = None) -> float:
+        """Seconds paused; a pause still open counts until `now_ns` (default: now)."""
+        open_ns = 0
+        if self._since_ns is not None:
+            open_ns = max(0, (time.time_ns() if now_ns is None else now_ns) - self._since_ns)
+        return (self._paused_ns + open_ns) * 1e-9

@@ -12,9 +12,11 @@ and its stats, and judges (docs/runtime.md#completion):
   no watchdog of theirs can notice it; in real time the plant holds and its ticks go on, while
   the planner's commands do not.
 - `verdict`, at the end: the run completed only if every pipeline service published its output
-  of the last tick and, after `stop`, its final stats saying it handled the last tick; otherwise
-  the first failure among a stall, a service that died, a safe stop, a stop by someone else
-  than the launcher, and those end checks, as a `Failure` (service, tick, why).
+  of the last tick and, after `stop`, its final stats saying it handled the last tick, the plant
+  refused none of the planner's commands and ended the run following them (not holding);
+  otherwise the first failure among a stall, a service that died, a safe stop, a stop by
+  someone else than the launcher, a refused command and those end checks, as a `Failure`
+  (service, tick, why). A run that failed while paused says so: it cannot be resumed.
 """
 
 from __future__ import annotations
@@ -70,6 +72,10 @@ class RunProgress:
         """Services whose stats came after `stop`."""
         self.stopped_by: str | None = None
         self.safe_stop_tick: int | None = None
+        self.refused = 0
+        """Commands the plant refused so far (its newest state says)."""
+        self.plant_status = m.PlantStatus.FOLLOWING
+        """The plant's newest status."""
         self.stall: Failure | None = None
         self._paused = False
         self._least = 0
@@ -88,6 +94,8 @@ class RunProgress:
             self.newest[owner] = max(self.newest[owner], msg.tick)
             if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
                 self.safe_stop_tick = self.safe_stop_tick or msg.tick
+            elif isinstance(msg, m.PlantState) and msg.tick >= self.newest["plant"]:
+                self.refused, self.plant_status = msg.refused_commands, msg.status
             least = min(self.newest.values())
             if least > self._least:
                 self._least, self._moved_at = least, time.monotonic()
@@ -128,6 +136,13 @@ class RunProgress:
     def verdict(self, deaths: dict[str, str]) -> Failure | None:
         """None if the run completed, else its first failure (module docstring). `deaths`: the
         services that died or failed during the run, and how."""
+        failure = self._first_failure(deaths)
+        if failure is not None and self._paused:
+            why = f"{failure.why} while the run was paused: it cannot be resumed"
+            return Failure(failure.service, failure.tick, why)
+        return failure
+
+    def _first_failure(self, deaths: dict[str, str]) -> Failure | None:
         if self.stall is not None:
             return self.stall
         for service, how in deaths.items():
@@ -141,6 +156,10 @@ class RunProgress:
         if self.stopped_by not in (None, "launcher"):
             tick = self.newest["plant"]
             return Failure(self.stopped_by, tick, f"stopped the run at tick {tick}")
+        if self.refused:
+            why = (f"refused {self.refused} of the planner's commands (outside its limits or "
+                   "not joinable): planner and plant disagree")  # fmt: skip
+            return Failure("plant", self.newest["plant"], why)
         return self._end_checks()
 
     def _end_checks(self) -> Failure | None:
@@ -156,4 +175,7 @@ class RunProgress:
                 return Failure(
                     service, stats.tick, f"handled ticks up to {stats.tick} of {self.steps}"
                 )
+        if self.plant_status is not m.PlantStatus.FOLLOWING:
+            why = f"ended the run {self.plant_status}, not following the planner"
+            return Failure("plant", self.newest["plant"], why)
         return None

@@ -9,6 +9,8 @@ draws. A closed tab or a slow browser only slows the draw thread.
 
 Controls publish `messages.Control` on `rms/<run>/control`, tagged with the run key: pause and
 resume always; start, stop and emergency stop only with `allow_controls=True` (docs/security.md).
+The status says when the run is paused, whoever paused it (it reads the control topic too, the
+genuine messages only).
 
 When the run is over, `replay(recording)` turns the same page (same server, same open browser
 tabs) into the replay of the run just flown: the feed and the controls go, a time slider comes.
@@ -17,6 +19,7 @@ tabs) into the replay of the run just flown: the feed and the controls go, a tim
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import viser
@@ -57,9 +60,12 @@ class LiveViewer:
                                         verbose=False)  # fmt: skip
         self.url = f"http://{host}:{self.server.get_port()}"
         self.core = ViewerCore(self.server, robot)
-        self.core.extra_status = self._refusals
+        self.core.extra_status = self._status
         self.dropped = 0
         self.foreign = 0
+        self.paused = False
+        """The run is paused: the newest pause or resume on the control topic was a pause."""
+        self._controls: list[bytes] = []
         self.controls_sent: list[ControlAction] = []
         self._raw: dict[type, bytes] = {}
         self._guards = {cls: TickGuard() for cls in LIVE_TYPES}
@@ -71,6 +77,12 @@ class LiveViewer:
             for cls in LIVE_TYPES
         ]
         self._control_signer = run_key.signer(key(bus.run, Control.topic))
+        self._subscribers.append(  # few and all of them matter: kept in order, not the newest
+            self.session.declare_subscriber(
+                key(bus.run, Control.topic),
+                self._genuine(self._control_signer, self._controls.append),
+            )
+        )
         self._control = self.session.declare_publisher(key(bus.run, Control.topic))
         self._add_controls(allow_controls)
         self.loop = DrawLoop(self._step)
@@ -79,21 +91,34 @@ class LiveViewer:
         print(f"viewer: {self.url}", flush=True)
 
     def _keeper(self, cls: type, signer: Signer):
-        def keep(sample) -> None:  # Zenoh's thread: check the tag, copy the bytes, nothing else
+        """The newest genuine payload of `cls`'s topic."""
+        return self._genuine(signer, lambda payload: self._raw.__setitem__(cls, payload))
+
+    def _genuine(self, signer: Signer, keep: Callable[[bytes], object]):
+        def on_sample(sample) -> None:  # Zenoh's thread: check the tag, hand on the bytes
             payload, tag = sample.payload.to_bytes(), sample.attachment
             if signer.genuine(payload, tag.to_bytes() if tag else b""):
-                self._raw[cls] = payload
+                keep(payload)
             else:
                 self.foreign += 1
 
-        return keep
+        return on_sample
 
-    def _refusals(self) -> str:
-        said = [f"{name} messages: {n}" for name, n in (("dropped", self.dropped),
-                ("foreign", self.foreign)) if n]  # fmt: skip
-        return ", ".join(said)
+    def _status(self) -> str:
+        lines = ["**paused**"] if self.paused else []
+        lines += [f"{name} messages: {n}" for name, n in (("dropped", self.dropped),
+                  ("foreign", self.foreign)) if n]  # fmt: skip
+        return " · ".join(lines)
 
     def _step(self) -> None:
+        while self._controls:
+            try:
+                action = decode(Control, self._controls.pop(0)).action
+            except InvalidMessage:
+                self.dropped += 1
+                continue
+            if action in (ControlAction.PAUSE, ControlAction.RESUME):
+                self.paused = action is ControlAction.PAUSE
         for cls in LIVE_TYPES:
             raw = self._raw.pop(cls, None)
             if raw is None:
