@@ -32,6 +32,7 @@ from runs import ZERO_VIOLATIONS, assert_braked_to_rest, read_metrics
 
 from app import messages as m
 from app.flight.cue import quaternion_la
+from app.flight.live import PERIOD_WINDOW
 from app.report.metrics import run_metrics
 from app.report.run_data import load_run
 from app.robot import load_robot
@@ -42,8 +43,13 @@ SCENARIO = REPO / "scenarios" / "fgnetfdm.toml"
 F32 = 2.0**-23
 """Relative rounding of a float32."""
 _S = np.array([1.0, -1.0, -1.0])
-PERIOD_S = 4 * 0.004
+JSBSIM_DT_S = 0.004
+"""The sender's JSBSim step, s."""
+PERIOD_S = 4 * JSBSIM_DT_S
 """The sender's packet period: JSBSim sends every 4th step of 4 ms for rate="60" (62.5 Hz)."""
+TIMING_SLACK_S = 2 * 1e-3 + 5e-5
+"""How far a packet's time may sit from its stamp: each arrival stamp lies within its send step
+(under 1 ms on clean ticks), so does the first packet's, and 50 µs of loopback."""
 
 
 class Sender:
@@ -240,10 +246,9 @@ def first_packet_wall(log: np.ndarray, cue) -> float:
 
 
 def assert_cue_is_the_packets(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
-    """Float32 rounding, plus the slope times the timing: each arrival stamp lies within its
-    send step (under 1 ms on clean ticks), so does the first packet's, and 50 µs of loopback."""
+    """Float32 rounding, plus the slope times the timing slack (TIMING_SLACK_S)."""
     want = expected_cue(log, t0, cue["t_s"])
-    slack_s = 2 * 1e-3 + 5e-5
+    slack_s = TIMING_SLACK_S
     tick = 0.004
 
     def local_slope(x: np.ndarray) -> np.ndarray:
@@ -266,10 +271,12 @@ def assert_cue_is_the_packets(log: np.ndarray, cue, t0: float, ok: np.ndarray) -
 def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray) -> None:
     """ω_A against JSBSim's inertial body rates S·(p, q, r), within what the method allows:
     linear interpolation between midpoint means (T²/6·|ω̈|), the sender's wall clock wavering
-    against its own time around the tick (|ω̇|·(the spread of that offset + the timing slack)),
-    its period measured as the median slope between packets half of 64 apart while that offset
-    drifts (|ω|·its spread over half that span), and the local frame's turn (Earth and
-    transport rate, 2e-4 rad/s)."""
+    against its own time around the tick (|ω̇|·(the spread of that offset + TIMING_SLACK_S)),
+    its period measured as the median slope between packets half of the window apart (64, or
+    the packets so far) while that offset drifts (|ω|·its spread over half that span), JSBSim's
+    own integrator (it turns the attitude by rectangular Euler from the rate at the start of
+    each step, so the turn between two packets is the mean rate half a step before their
+    midpoint: |ω̇|·dt/2), and the local frame's turn (Earth and transport rate, 2e-4 rad/s)."""
     wall, period = log[:, 1], PERIOD_S
     w = t0 + cue["t_s"]
     omega = log[:, 10:13] * _S
@@ -280,24 +287,35 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
     lag = log[:, 1] - log[:, 2]
     lag -= np.median(lag)
 
-    def around(x: np.ndarray, before: float, after: float) -> np.ndarray:
-        return np.array([np.max(x[(wall > wi - before) & (wall < wi + after)], initial=0.0)
-                         for wi in w])  # fmt: skip
+    def around(x: np.ndarray, before, after: float) -> np.ndarray:
+        before = np.broadcast_to(before, w.shape)
+        return np.array([np.max(x[(wall > wi - b) & (wall < wi + after)], initial=0.0)
+                         for wi, b in zip(w, before, strict=True)])  # fmt: skip
 
-    window = 64 * period
-    bound = (
-        period**2 / 6 * around(np.linalg.norm(d2, axis=1), 2 * period, 2 * period)
-        + around(np.linalg.norm(d1, axis=1), 2 * period, 2 * period)
-        * (around(lag, 2 * period, 2 * period) + around(-lag, 2 * period, 2 * period) + 2e-3)
-        + np.linalg.norm(cue["omega_A"], axis=1)
+    # the period is measured over the packets so far until there are PERIOD_WINDOW of them
+    sent = np.sort(log[log[:, 3] == 1.0, 1])
+    packets = np.searchsorted(sent, w + 2 * period) - np.searchsorted(sent, t0)
+    window = np.clip(packets, 4, PERIOD_WINDOW) * period
+    near = (2 * period, 2 * period)
+    terms = {
+        "interpolation": period**2 / 6 * around(np.linalg.norm(d2, axis=1), *near),
+        "timing": around(np.linalg.norm(d1, axis=1), *near)
+        * (around(lag, *near) + around(-lag, *near) + TIMING_SLACK_S),
+        "sender's integrator": around(np.linalg.norm(d1, axis=1), *near) * JSBSIM_DT_S / 2,
+        "period": np.linalg.norm(cue["omega_A"], axis=1)
         * (around(lag, window, 0.1) + around(-lag, window, 0.1))
-        / (window / 2)
-        + 2e-4
-    )
+        / (window / 2),
+        "frame turn": np.full(len(w), 2e-4),
+    }
+    bound = sum(terms.values())
     truth = np.stack([np.interp(w, wall, omega[:, j]) for j in range(3)], axis=1)
     error = np.linalg.norm(cue["omega_A"] - truth, axis=1)
-    worst = np.max((error / bound)[ok])
-    assert worst <= 1.0, f"ω_A off by {worst:.2f} of its bound"
+    ratio = np.where(ok, error / bound, 0.0)
+    i = int(np.argmax(ratio))
+    assert ratio[i] <= 1.0, (
+        f"ω_A off by {ratio[i]:.3f} of its bound at t = {cue['t_s'][i]:.3f} s: error "
+        f"{error[i]:.2e} rad/s, bound " + ", ".join(f"{k} {v[i]:.2e}" for k, v in terms.items())
+    )
 
 
 def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_path: Path) -> None:
