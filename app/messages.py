@@ -3,8 +3,9 @@
 Each topic's payload is a `msgspec.Struct`, encoded as msgpack on the bus and as JSON (with a JSON
 Schema from the same struct) in recordings. Decoding checks the shape (fixed-length tuples), the
 types, finiteness and bounded magnitudes (`Num`: in msgspec's decoder, as it decodes), and
-unit-norm quaternions; `TickGuard` checks that ticks go forward. Anything that fails raises
-`InvalidMessage` and is dropped by the caller.
+unit-norm quaternions; `TickGuard` checks that ticks go forward, `StampGuard` that each sender's
+control and stats stamps do. Anything that fails raises `InvalidMessage` and is dropped by the
+caller.
 
 Frames and units (docs/conventions.md#frames-units-signs): SI; W world (z up), H head (FLU),
 A aircraft head (FLU), L local level (x north, y west, z up). Quaternions `[w, x, y, z]`,
@@ -115,6 +116,19 @@ class Command(Header, frozen=True, kw_only=True):
     solve_time_us: Num
     active_constraints: tuple[str, ...]
     """Names of the active constraint rows, e.g. "torque[2]", "stop[0]"."""
+    hold_epoch: Tick = 0
+    """The plant hold this command's trajectory continues from: the `hold_epoch` of the last
+    `PlantHold` the planner rejoined (0: none). The plant drops commands of an older hold as
+    stale (docs/runtime.md#the-plants-hold-and-the-rejoin)."""
+
+
+class PlantStatus(StrEnum):
+    FOLLOWING = "following"
+    """Following the planner's commands."""
+    BRAKING = "braking"
+    """Holding: braking to standstill within the acceleration limit, commands not followed."""
+    HOLDING = "holding"
+    """Holding: at rest, waiting for the planner to rejoin (`PlantHold`)."""
 
 
 class PlantState(Header, frozen=True, kw_only=True):
@@ -125,6 +139,9 @@ class PlantState(Header, frozen=True, kw_only=True):
     qd: Joints
     tau: Joints
     """Applied joint torques (after saturation), N and N·m."""
+    tau_demand: Joints = (0.0,) * 7
+    """Per joint, the largest |torque| its controller asked for in the tick's substeps, before
+    the motor saturates at ±τ_max, N and N·m: above τ_max the motor saturated that tick."""
     p_WH: Vec3
     q_WH: Quat
     f_H: Vec3
@@ -133,6 +150,24 @@ class PlantState(Header, frozen=True, kw_only=True):
     """Head gyro: angular velocity of H in H, rad/s."""
     refused_commands: int = 0
     """Commands the plant's own guard refused so far (outside the limits)."""
+    status: PlantStatus = PlantStatus.FOLLOWING
+    hold_epoch: Tick = 0
+    """Holds the plant has entered so far (its command timeout, a refused command, a vanished
+    planner)."""
+
+
+class PlantHold(Header, frozen=True, kw_only=True):
+    """`rms/<run>/plant/hold`, from plant, once per hold when it has come to rest: where the
+    planner rejoins. The planner restarts from rest at `q_track` and marks its commands with
+    `hold_epoch`."""
+
+    topic: ClassVar[str] = "plant/hold"
+    hold_epoch: Tick
+    """The hold (the plant's `hold_epoch`)."""
+    reason: str
+    """Why the plant held: "command_timeout", "refused_command" or "planner_vanished"."""
+    q_track: Joints
+    """The joint controllers' reference, at rest, where the plant holds: m, then rad."""
 
 
 class PlanStatus(StrEnum):
@@ -199,9 +234,15 @@ class ServiceStats(Header, frozen=True, kw_only=True):
     received: int
     """Valid input messages handled."""
     dropped: int
-    """Input messages missing (tick gaps) or refused (invalid, out of order)."""
+    """Input ticks that went missing: gaps in a topic's tick sequence, nothing else."""
     invalid: int
-    """Of `dropped`: refused as malformed, non-finite, implausible or out of order."""
+    """Genuine samples refused: malformed, non-finite, out of bounds, out of order (a replay),
+    or with an implausible tick."""
+    implausible: int = 0
+    """Of `invalid`: ticks further ahead than the run's pacing allows (app/bus/clock.py)."""
+    foreign: int = 0
+    """Samples refused as not from this run's own services: their tag was missing or wrong
+    (app/bus/auth.py). Never decoded, never in `dropped` or `invalid`."""
     deadline_misses: int
     """Ticks whose handling took longer than the base period (real-time mode)."""
     latency_us_median: Num
@@ -216,6 +257,7 @@ MESSAGE_TYPES: tuple[type[Header], ...] = (
     Reference,
     Command,
     PlantState,
+    PlantHold,
     Control,
     ServiceStats,
     MpcPlan,
@@ -343,4 +385,30 @@ class TickGuard:
                 f"{type(msg).__name__}.tick = {msg.tick}: not after the last tick {self.last_tick}"
             )
         self.last_tick = msg.tick
+        return msg
+
+
+class StampGuard:
+    """Drops the messages outside the tick sequence (control, stats, the plant's holds) whose
+    publish stamp does not go forward for their sender (`Control.source`, `ServiceStats.service`;
+    a hold's is the plant): a genuine message replayed later, such as an old `resume` after the
+    operator's `pause`, old counters over the final ones, or an old hold."""
+
+    def __init__(self) -> None:
+        self.last_ns: dict[str, int] = {}
+
+    def check(self, msg: Header) -> Header:
+        if isinstance(msg, Control):
+            sender = msg.source
+        elif isinstance(msg, ServiceStats):
+            sender = msg.service
+        else:
+            sender = type(msg).__name__
+        last = self.last_ns.get(sender, -1)
+        if msg.stamp_ns <= last:
+            raise InvalidMessage(
+                f"{type(msg).__name__} from {sender}: stamp_ns = {msg.stamp_ns} not after the "
+                f"last one {last} (a replay)"
+            )
+        self.last_ns[sender] = msg.stamp_ns
         return msg

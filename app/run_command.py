@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import queue
 import signal
 import subprocess
@@ -17,6 +18,9 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from app import messages as m
+from app.bus.auth import RunKey, RunKeyError, launcher_key
+from app.bus.clock import Pauses
+from app.bus.session import free_port
 from app.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StartupError, UsageError
 from app.report.metrics import run_metrics
 from app.runtime import (
@@ -24,8 +28,8 @@ from app.runtime import (
     RunMonitor,
     RunOptions,
     RunResult,
-    free_port,
     run_scenario,
+    scenario_services,
     service_names,
 )
 from app.scenario import Scenario, load
@@ -34,8 +38,13 @@ from app.scenario import Scenario, load
 def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
+    try:
+        elsewhere = bool(set(scenario_services(scenario)) - set(local))
+        key = launcher_key(scenario.bus.key_file, elsewhere=elsewhere)
+    except RunKeyError as err:
+        raise UsageError(f"rms run: {err}") from None
     console = Console(stderr=True)
-    viewer = None if args.headless else ViewerProcess(args)
+    viewer = None if args.headless else ViewerProcess(args, key)
     try:
         if viewer is not None:
             bus = scenario.bus.model_copy(
@@ -50,6 +59,7 @@ def run_command(args: argparse.Namespace) -> int:
             overrides=tuple(args.overrides),
             scenario_path=Path(args.scenario),
             local=local,
+            key=key,
         )
         try:
             with ProgressMonitor(console, scenario) as monitor:
@@ -60,9 +70,12 @@ def run_command(args: argparse.Namespace) -> int:
         metrics = run_metrics(result, scenario.name, args.overrides)
         if args.out is not None:
             (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-            _write_figures(args.out)
+            if metrics["cell"]:  # a live stream that never started has nothing to draw
+                _write_figures(args.out)
         _print_summary(console, scenario, result, metrics)
         failed = bool(result.failures) or not result.completed
+        if result.failure is not None:
+            print(f"rms: {args.scenario}: not completed: {result.failure}", file=sys.stderr)
         for failure in result.failures:
             print(f"rms: {failure}", file=sys.stderr)
         if viewer is not None and not args.exit:
@@ -86,7 +99,7 @@ class ViewerProcess:
 
     START_TIMEOUT_S = 60.0
 
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, key: RunKey) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
         cmd = [sys.executable, "-m", "app", "service", "viewer", str(args.scenario), "--listen",
                self.endpoint, "--port", str(args.port), "--launcher-pipe",
@@ -94,7 +107,8 @@ class ViewerProcess:
         if args.allow_controls:
             cmd.append("--allow-controls")
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)  # fmt: skip
+                                     stderr=subprocess.STDOUT, text=True,
+                                     env={**os.environ, **key.environment()})  # fmt: skip
         self._lines: queue.Queue[str | None] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
         said = self._said("viewer: ", self.START_TIMEOUT_S)
@@ -186,6 +200,7 @@ class ProgressMonitor(RunMonitor):
             scenario.name, total=scenario.duration_s, sim=0.0, speed=0.0, phase="", status=""
         )
         self.duration_s = scenario.duration_s
+        self.pauses = Pauses()
         self._t0 = time.perf_counter()
         self._last = 0.0
 
@@ -198,13 +213,16 @@ class ProgressMonitor(RunMonitor):
 
     def seen(self, msg: m.Header) -> None:
         now = time.perf_counter()
-        if isinstance(msg, m.Cue):
+        if isinstance(msg, m.Control):
+            self.pauses.see(msg)
+            self.progress.update(self.task, status="paused" if self.pauses.paused else "")
+        elif isinstance(msg, m.Cue):
             self.progress.update(self.task, phase=msg.phase)
         elif isinstance(msg, m.Command) and msg.status is not m.PlannerStatus.TRACKING:
             self.progress.update(self.task, status=str(msg.status))
         elif isinstance(msg, m.PlantState) and now - self._last > 0.1:
             self._last = now
-            speed = msg.t_s / max(now - self._t0, 1e-9)
+            speed = msg.t_s / max(now - self._t0 - self.pauses.total_s(), 1e-9)
             self.progress.update(self.task, completed=msg.t_s, sim=msg.t_s, speed=speed)
 
     def finished(self, result: RunResult) -> None:
@@ -212,9 +230,10 @@ class ProgressMonitor(RunMonitor):
 
 
 def _print_summary(console: Console, scenario: Scenario, result: RunResult, metrics: dict) -> None:
+    reason = metrics["solver"]["safe_stop_reason"]
     table = Table(
         title=f"{scenario.name}: {'completed' if result.completed else 'FAILED'}"
-        f"{' (safe stop)' if result.safe_stop else ''}"
+        f"{f' (safe stop: {reason})' if result.safe_stop else ''}"
     )
     table.add_column("figure")
     table.add_column("value", justify="right")
@@ -223,7 +242,7 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
     rows = [
         (
             "simulated / wall time",
-            f"{metrics['steps'] * metrics['sample_time_s']:.1f} s / "
+            f"{metrics['coverage']['covered_s']:.1f} s / "
             f"{metrics['wall_time_s']:.1f} s (×{metrics['speed_factor']:.1f})",
         ),
         ("limit violations planner", _counts(lv["planner"])),
@@ -242,7 +261,9 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             "cell max roll / pitch / tilt",
             "{max_abs_roll_deg:.0f}° / {max_abs_pitch_deg:.0f}° / {max_tilt_deg:.0f}°".format(
                 **metrics["cell"]
-            ),
+            )
+            if metrics["cell"]
+            else "no plant state",
         ),
         (
             "solve time median / p99",
@@ -253,8 +274,18 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             f"{solver['infeasible_steps']} / {solver['safe_stop_steps']}",
         ),
         (
+            "refused commands / plant holds / pauses",
+            f"{metrics['refused_commands']} / {metrics['plant']['holds']} / "
+            f"{metrics['pauses']['count']} ({metrics['pauses']['paused_s']:.1f} s)",
+        ),
+        ("motor saturated ticks", str(metrics["torque_saturation"]["ticks"])),
+        (
             "dropped messages / deadline misses",
             f"{bus['dropped_messages']} / {bus['deadline_misses']}",
+        ),
+        (
+            "refused: foreign / invalid messages",
+            f"{bus['foreign_messages']} / {bus['invalid_messages']}",
         ),
         (
             "bus hop median / p99",
@@ -262,6 +293,13 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
         ),
         ("recording", str(result.recording)),
     ]
+    if result.failure is not None:
+        covered = metrics["coverage"]
+        rows[:0] = [
+            ("failure", str(result.failure)),
+            ("covered", f"{covered['covered_s']:.1f} s of {covered['duration_s']:.1f} s"
+                        f" ({covered['share']:.0%})"),
+        ]  # fmt: skip
     for row in rows:
         table.add_row(*row)
     console.print(table)

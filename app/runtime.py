@@ -11,7 +11,10 @@ A run starts only when every core is built (JSBSim trimmed, models loaded) and e
 declared its liveliness token; then the launcher publishes `start`. It ends when the plant has
 reported the last tick, or when the planner has brought the robot to rest after a safe stop, or on
 a service failure; then it publishes `stop`, the recorder closes `run.mcap`, and the metrics are
-computed from that recording.
+computed from that recording. It has completed only if the plant reported the last tick while
+following the planner and refused none of its commands; every other end is a failure, said so in
+`RunResult.failures` (docs/runtime.md#how-a-run-ends). Paused time does not count in its wall
+time.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import gc
 import importlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -36,12 +38,16 @@ import zenoh
 
 from app import messages as m
 from app.bus import recorder
-from app.bus.clock import RunClock
+from app.bus.auth import RunKey, RunKeyError, launcher_key
+from app.bus.clock import Pauses, RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
+from app.bus.progress import OUTPUTS, Failure, RunProgress
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
+from app.flight.config import FGNetFDMConfig
+from app.flight.live_service import end_reason
 from app.planner.service import UPSTREAM
 from app.scenario import Scenario
 
@@ -51,6 +57,8 @@ UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
 """Sessions of other processes: their tokens reach the launcher through its own links while the
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
+JOIN_S = 10.0
+"""How long the launcher waits for each service to end after the stop before it kills it."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
@@ -67,6 +75,8 @@ class RunOptions:
     local: tuple[str, ...] = SERVICES
     """The services this launcher starts; the others run elsewhere (`rms service NAME`) and the
     run waits for their liveliness tokens."""
+    key: RunKey | None = None
+    """The run key; None: the one this process was given (`bus.key_file`), else a fresh one."""
     kill: dict[str, float] = field(default_factory=dict)
     """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
 
@@ -75,10 +85,17 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """The plant reported the run's last tick."""
+    """Every pipeline service handled the run's last tick and reported it, the plant ended it
+    following the planner and refused nothing, and no service failed (`failure` is None)."""
     safe_stop: bool
     wall_time_s: float
+    """From `start` to the end, less the time paused, s."""
     failures: list[str]
+    """Why the run did not complete, one line each (empty when it did)."""
+    steps: int = 0
+    """The ticks the run was meant to have."""
+    failure: Failure | None = None
+    """Why the run did not complete: the first reason, with its service and tick."""
 
 
 class RunMonitor:
@@ -95,8 +112,9 @@ class RunMonitor:
         """The run is over (called once, after the recording is closed)."""
 
 
-WATCHED = (m.Cue, m.Command, m.PlantState, m.Control)
-"""What the launcher's shell subscribes to: progress, phase, planner status, completion."""
+WATCHED = (m.Cue, m.Reference, m.Command, m.PlantState, m.Control, m.ServiceStats)
+"""What the launcher's shell subscribes to: progress, phase, planner status, and how far each
+service got (app/bus/progress.py: completion, stalls)."""
 
 
 def freeze_heap() -> None:
@@ -138,15 +156,18 @@ def scenario_services(scenario: Scenario) -> tuple[str, ...]:
 
 
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
+    """The run's clock; a live cue stream is real time whatever was asked."""
     return RunClock(
         dt=scenario.sample_time_s,
         steps=scenario.steps,
-        realtime=realtime,
+        realtime=realtime or scenario.live,
         window_ticks=scenario.bus.window_ticks,
     )
 
 
-def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+def run_service(
+    names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool, key: RunKey
+) -> None:
     """Services alone in this process (`rms service NAME[,NAME…]`), until the run is stopped:
     one blocks its thread on its own queue; several share one session and take turns in one
     thread, as in layout `inline` (e.g. planner and plant together on the robot's machine)."""
@@ -156,11 +177,11 @@ def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, real
     session = open_session(bus)
     if len(names) == 1:
         name = names[0]
-        shells = [ServiceShell(name, session, bus)]
+        shells = [ServiceShell(name, session, bus, key, clock)]
         loop = service_module(name).run(shells[0], cores[name], scenario, clock)
         run: Callable[[], None] = functools.partial(run_alone, shells[0], loop)
     else:
-        group, shells = cooperative_group(scenario, clock, session, bus, cores)
+        group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
         run = group.run
     try:
         run()
@@ -181,13 +202,14 @@ def cooperative_group(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     cores: dict[str, Any],
 ) -> tuple[Cooperative, list[ServiceShell]]:
     """The services of `cores` taking turns in one thread (driver.Cooperative), on `session`."""
     group = Cooperative()
     shells = []
     for name, core in cores.items():
-        shell = ServiceShell(name, session, bus, queue=group.queue)
+        shell = ServiceShell(name, session, bus, key, clock, queue=group.queue)
         group.add(shell, service_module(name).run(shell, core, scenario, clock))
         shells.append(shell)
     return group, shells
@@ -217,13 +239,18 @@ def run_scenario(
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
     elif alone:
         bus = bus.model_copy(update={"listen": [*bus.listen, f"tcp/127.0.0.1:{port}"]})
+    try:
+        key = options.key or launcher_key(bus.key_file, elsewhere=set(wanted) != set(local))
+    except RunKeyError as err:
+        raise StartupError(str(err)) from None
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus)
+    launcher = ServiceShell("launcher", session, bus, key, clock)
     for cls in WATCHED:
         launcher.subscribe(cls)
+    progress = RunProgress(clock.steps, aides=tuple(n for n in wanted if n not in OUTPUTS))
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus)
+        rec_shell = ServiceShell("recorder", session, bus, key, clock)
         workers.append(
             _ThreadWorker(
                 "recorder",
@@ -232,11 +259,11 @@ def run_scenario(
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in local]
         else:
-            workers += [_ProcessWorker(n, options, bus, port) for n in alone]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in alone]
             inline = tuple(n for n in local if n not in alone)
-            workers.append(_inline_worker(scenario, clock, session, bus, inline))
+            workers.append(_inline_worker(scenario, clock, session, bus, key, inline))
         workers += [_RemoteWorker(n, launcher) for n in wanted if n not in local]
         _wait_ready(session, bus, workers)
         if layout == "processes" or alone or len(local) < len(wanted):
@@ -244,73 +271,114 @@ def run_scenario(
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, clock, workers, options, monitor)
-        wall = time.perf_counter() - t0
+        end = _supervise(launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor)
+        wall = time.perf_counter() - t0 - end.pauses.total_s()
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
-        for w in workers:
-            w.join(timeout=10.0)
+        hung = progress.stall.service if progress.stall else None
+        for w in workers:  # a hung service will not answer the stop: no use waiting for it
+            w.join(timeout=0.0 if hung in w.names else JOIN_S)
+        for msg in launcher.drain():  # the services' final stats, after the stop
+            progress.observe(msg)
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
+    deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
+              for w in workers if w.failures()}  # fmt: skip
     failures = [f for w in workers for f in w.failures()]
-    result = RunResult(recording, completed, safe_stop, wall, failures)
+    ended = _cue_stream_end(scenario.fgnetfdm, progress)
+    failures += [ended] if ended else []
+    failure = progress.verdict(deaths)
+    if failure is None and not end.completed:
+        failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
+    completed = failure is None and not failures
+    result = RunResult(recording, completed, end.safe_stop, wall, failures, clock.steps, failure)
     monitor.finished(result)
     return result
 
 
+def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
+    """Why the flight's live cue stream ended, if it did (app/flight/live_service.py)."""
+    stats = progress.stats.get("flight")
+    return end_reason(live, stats.counters) if stats is not None else None
+
+
+@dataclass
+class _End:
+    """How `_supervise` saw the run end: the plant at the last tick (`completed`, to be
+    confirmed by `RunProgress.verdict`), a safe stop, the pauses."""
+
+    completed: bool
+    safe_stop: bool
+    pauses: Pauses
+
+
 def _supervise(
     launcher: ServiceShell,
+    progress: RunProgress,
     clock: RunClock,
+    live: FGNetFDMConfig,
     workers: list[_Worker],
     options: RunOptions,
     monitor: RunMonitor,
-) -> tuple[bool, bool]:
-    """Watch the run through the launcher's shell until it is over; return (completed,
-    safe_stop).
+) -> _End:
+    """Watch the run through the launcher's shell until it is over; say how it ended.
 
-    A dead flight, washout or mpc is the planner's to handle (it safe-stops the robot); any other
-    dead service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S,
-    ends the run as failed."""
+    A dead flight or washout is the planner's to handle (it safe-stops the robot), a dead mpc
+    too (it follows the last plan, then brakes; the run goes on to its end and fails by the
+    verdict); any other dead service, an upstream death the planner has not answered within
+    UPSTREAM_GRACE_S, or a service that has hung (`RunProgress.stalled`) ends the run as failed.
+    So does a live cue stream that ended before the robot had moved (an ended stream after that
+    is a safe stop: the planner's watchdog brakes). A refused command or a plant holding at the
+    end fails the run too."""
     kill = dict(options.kill)
     first_death: float | None = None
-    safe_stop = False
+    pauses = Pauses()
+
+    def end(completed: bool) -> _End:
+        return _End(completed, progress.safe_stop_tick is not None, pauses)
+
     while True:
         time.sleep(MONITOR_PERIOD_S)
         t0 = time.perf_counter()
         latest: dict[type[m.Header], m.Header] = {}
         for msg in launcher.drain():
+            progress.observe(msg)
             if isinstance(msg, m.Control):
+                pauses.see(msg)
                 monitor.seen(msg)
-                continue
-            latest[type(msg)] = msg
-            if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-                safe_stop = True
+            elif not isinstance(msg, m.ServiceStats):
+                latest[type(msg)] = msg
         for msg in latest.values():
             monitor.seen(msg)
         launcher.counters.busy_s += time.perf_counter() - t0
+        safe_stop = progress.safe_stop_tick is not None
+        if progress.stalled(time.monotonic()) is not None:
+            return end(False)  # the stall is the verdict's (RunProgress.stall)
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick
             if state.tick >= clock.steps and not safe_stop:
-                return True, False
+                return end(True)  # following or not: the verdict's
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
+        if not progress.newest["planner"] and _cue_stream_end(live, progress):
+            return end(False)  # the reason is the stream's (_cue_stream_end)
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
-            return False, True
+            return end(False)
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
-            return False, safe_stop
-        if dead - UPSTREAM:
-            return False, safe_stop
-        if dead:
+            return end(False)
+        if dead - UPSTREAM - {"mpc"}:
+            return end(False)
+        if dead & UPSTREAM:
             first_death = first_death or time.monotonic()
             if time.monotonic() - first_death > UPSTREAM_GRACE_S:
-                return False, safe_stop
+                return end(False)
 
 
 def _control(action: m.ControlAction) -> m.Control:
@@ -333,12 +401,6 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
     raise StartupError(
         f"services not ready after {STARTUP_TIMEOUT_S:g} s: {', '.join(sorted(wanted))}"
     )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class _Worker:
@@ -394,11 +456,12 @@ def _inline_worker(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     names: tuple[str, ...],
 ) -> _Worker:
     """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
     cores = build_cores(scenario, clock, names)
-    group, shells = cooperative_group(scenario, clock, session, bus, cores)
+    group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
     return _ThreadWorker("+".join(names), group.run, shells)
 
 
@@ -427,7 +490,9 @@ class _RemoteWorker(_Worker):
 
 
 class _ProcessWorker(_Worker):
-    def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
+    def __init__(
+        self, name: str, options: RunOptions, bus: BusConfig, key: RunKey, port: int
+    ) -> None:
         self.name = name
         self.names = (name,)
         if options.scenario_path is None:
@@ -455,7 +520,7 @@ class _ProcessWorker(_Worker):
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env=dict(os.environ),
+            env={**os.environ, **key.environment()},  # not on the command line: `ps` shows it
         )
 
     def alive(self) -> bool:

@@ -19,7 +19,7 @@ from _common import REPO, figure, header, parser
 
 from app import messages as m
 from app.chain import planner_step, plant_step, washout_step
-from app.runtime import SERVICES, run_clock, service_module
+from app.runtime import run_clock, scenario_services, service_module
 from app.scenario import load
 
 
@@ -32,7 +32,7 @@ def main() -> None:
     ticks = 100 if args.quick else min(args.ticks, clock.steps)
     header(f"core chain: {ticks} ticks of the overhead flight, no bus")
     flight, washout, planner, plant = (
-        service_module(name).make_core(scenario, clock) for name in SERVICES
+        service_module(name).make_core(scenario, clock) for name in scenario_services(scenario)
     )
     spent = np.zeros((ticks, 5))  # flight, washout, planner, plant, messages; s
     now = time.perf_counter

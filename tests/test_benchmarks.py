@@ -17,6 +17,7 @@ from _common import FIGURE_LINE  # noqa: E402
 
 FIGURES = {
     "flight_tick": ["flight tick median", "flight tick p99", "flight tick max"],
+    "live_cue": ["live cue tick median", "live cue tick p99", "live cue packet median"],
     "washout_step": ["washout step median", "washout step p99"],
     "planner_tick": [
         "planner pinocchio terms p99",
@@ -34,6 +35,10 @@ FIGURES = {
         "bus hop in-process p99",
         "bus hop TCP loopback median",
         "bus hop TCP loopback p99",
+        "bus tag median",
+        "bus tag check median",
+        "bus tick plausibility median",
+        "bus checks added per hop median",
     ],
     "speed_factor": [
         "speed factor overhead inline",

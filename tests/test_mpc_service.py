@@ -1,27 +1,43 @@
 """The MPC on the bus (`planner.kind = "mpc"`): a headless run is the bus-free chain's, tick for
-tick; lockstep repeats itself in every layout; limits hold; a dead MPC is a safe stop; real time
-never waits for a plan."""
+tick; lockstep repeats itself in every layout; limits hold; a killed or stalled MPC is the last
+plan, then braking inside every limit, counted (never a safe stop); the run fails only if the MPC
+did not see it through; a pause holds it with the run."""
 
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, read_metrics, run_headless
+from runs import (
+    REPO,
+    ZERO_VIOLATIONS,
+    OnceAt,
+    ServiceProcess,
+    pause_for,
+    poisoner_and_overrides,
+    read_metrics,
+    run_pipeline,
+)
 
+from app import messages as m
+from app.bus.auth import RunKey
+from app.bus.clock import HEADLESS_WATCHDOG_S
 from app.chain import MpcChain
 from app.flight.core import make_cue_source
-from app.report.run_data import load_run
-from app.runtime import RunOptions, run_scenario
+from app.report.run_data import RunData, load_run
+from app.runtime import SERVICES, RunMonitor, RunOptions, run_scenario
 from app.scenario import load
 
 MPC = ("planner.kind=mpc", "duration_s=2.5")
 
 
-def _trajectories(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    run = load_run(run_dir)
+def _trajectories(run: Path | RunData) -> tuple[np.ndarray, np.ndarray]:
+    """The planner's commanded and the plant's measured joint positions of a run (or its
+    directory)."""
+    run = load_run(run) if isinstance(run, Path) else run
     return run.command["q"], run.state["q"]
 
 
@@ -51,8 +67,10 @@ def test_the_bus_free_chain_flies_the_same_run(headless_run) -> None:
 
 def test_lockstep_repeats_itself_and_one_process_per_service_too(tmp_path, headless_run) -> None:
     first = _trajectories(headless_run("lateral_step", *MPC))
-    again = _trajectories(run_headless(tmp_path / "again", "lateral_step", MPC))
-    split = _trajectories(run_headless(tmp_path / "split", "lateral_step", MPC, layout="processes"))
+    again = _trajectories(run_pipeline(tmp_path / "again", "lateral_step", MPC).data)
+    split = _trajectories(
+        run_pipeline(tmp_path / "split", "lateral_step", MPC, layout="processes").data
+    )
     for other in (again, split):
         np.testing.assert_array_equal(first[0], other[0])
         np.testing.assert_array_equal(first[1], other[1])
@@ -70,30 +88,89 @@ def test_without_the_scenario_file_the_mpc_runs_inline_and_the_same(tmp_path, he
     np.testing.assert_array_equal(first[1], inline[1])
 
 
-def test_a_killed_mpc_brakes_the_robot_to_a_safe_stop(tmp_path: Path) -> None:
-    path = REPO / "scenarios" / "lateral_step.toml"
-    overrides = ("planner.kind=mpc", "duration_s=6")
-    result = run_scenario(
-        load(path, overrides),
-        RunOptions(
-            out_dir=tmp_path,
-            scenario_path=path,  # inline: the mpc in a process of its own, which can be killed
-            overrides=overrides,
-            kill={"mpc": 2.0},
-        ),
-    )
-    assert result.safe_stop and not result.completed, result
-    run = load_run(tmp_path)
-    status = run.command.text["status"]
-    assert status[-1] == "safe_stop" and not np.any(run.command["qd"][-1])
-    assert run.command.tick[-1] < 6 / 0.004
+def _without_the_mpc(metrics: dict, run: RunData) -> None:
+    """The planner did without the MPC from some tick on, following the last plan (no safe
+    stop), inside every limit, to the run's last tick, the plant following every command."""
+    block = metrics["mpc"]
+    assert not metrics["safe_stop"] and block["mpc_lost"] == 1 and block["fallback_ticks"], block
+    assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert "safe_stop" not in run.command.text["status"]
+    assert run.command.tick[-1] == run.state.tick[-1] == metrics["steps"]
+
+
+def test_a_killed_mpc_is_the_last_plan_then_braking_and_a_failed_run(tmp_path: Path) -> None:
+    overrides = ("planner.kind=mpc", "duration_s=5")
+    run = run_pipeline(tmp_path, "lateral_step", overrides, kill={"mpc": 0.5})
+    assert not run.result.completed and not run.result.safe_stop, run.result
+    assert run.result.failure.service == "mpc", run.result.failure
+    _without_the_mpc(run.metrics, run.data)
+    # once the last plan has run out, braking to rest, where the planner stays
+    assert run.metrics["mpc"]["braking_ticks"] > 0, run.metrics["mpc"]
+    status = run.data.command.text["status"]
+    assert status[-1] == "braking" and not np.any(run.data.command["qd"][-1])
+
+
+class _StopThenContinue(RunMonitor):
+    """Stops the process `apart` (SIGSTOP) at simulated time `stop_s`, continues it (SIGCONT) at
+    `continue_s`."""
+
+    def __init__(self, apart: ServiceProcess, stop_s: float, continue_s: float) -> None:
+        send = apart.proc.send_signal
+        self.stop = OnceAt(stop_s, lambda _s: send(signal.SIGSTOP))
+        self.cont = OnceAt(continue_s, lambda _s: send(signal.SIGCONT))
+
+    def seen(self, msg: m.Header) -> None:
+        self.stop.seen(msg)
+        self.cont.seen(msg)
+
+
+def test_a_stalled_mpc_is_done_without_in_lockstep(tmp_path: Path) -> None:
+    """The mpc stopped (SIGSTOP): the planner waits for a plan no longer than the lockstep
+    watchdog, then goes on without it (the last plan, then braking); the mpc, continued, catches
+    up and sees the run through, which completes, the loss counted."""
+    overrides = ("planner.kind=mpc", "duration_s=5", "bus.run=stallmpc")
+    endpoint, listen = ServiceProcess.listening()
+    key = RunKey.generate()
+    apart = ServiceProcess("mpc", "lateral_step", overrides, endpoint, realtime=False, key=key)
+    local = tuple(n for n in SERVICES if n != "mpc")
+    try:
+        run = run_pipeline(tmp_path, "lateral_step", (*overrides, listen), local=local, key=key,
+                           monitor=_StopThenContinue(apart, 0.5, 2.0))  # fmt: skip
+    finally:
+        apart.close()
+    assert run.result.completed, run.result.failure
+    _without_the_mpc(run.metrics, run.data)
+    # the wait for the plan: from the last command before the stall to the next one
+    waits_s = np.diff(run.data.command["stamp_ns"]) * 1e-9
+    assert HEADLESS_WATCHDOG_S <= waits_s.max() < HEADLESS_WATCHDOG_S + 1.0, waits_s.max()
+
+
+def test_a_pause_holds_the_mpc_with_the_run_and_lockstep_stays_exact(
+    tmp_path, headless_run
+) -> None:
+    """Paused for a second of wall time mid-run, then resumed: the same trajectories as without
+    the pause, the plans all solved, none late."""
+    poisoner, bus = poisoner_and_overrides("pausempc")
+    try:
+        run = run_pipeline(tmp_path, "lateral_step", (*MPC, *bus), key=poisoner.key,
+                           monitor=pause_for(poisoner, 1.0, 1.0))  # fmt: skip
+    finally:
+        poisoner.close()
+    assert run.result.completed, run.result.failure
+    assert run.metrics["pauses"]["count"] == 1, run.metrics["pauses"]
+    block = run.metrics["mpc"]
+    assert block["failures"] == block["late_plans"] == block["mpc_lost"] == 0, block
+    first = _trajectories(headless_run("lateral_step", *MPC))
+    paused = _trajectories(run.data)
+    np.testing.assert_array_equal(first[0], paused[0])
+    np.testing.assert_array_equal(first[1], paused[1])
 
 
 @pytest.mark.parametrize("preview", ["constant"])
 def test_a_live_preview_holds_the_newest_cue_and_still_repeats(tmp_path, preview) -> None:
     overrides = (*MPC, f"planner.mpc.preview={preview}")
-    first = _trajectories(run_headless(tmp_path / "a", "lateral_step", overrides))
-    second = _trajectories(run_headless(tmp_path / "b", "lateral_step", overrides))
+    first = _trajectories(run_pipeline(tmp_path / "a", "lateral_step", overrides).data)
+    second = _trajectories(run_pipeline(tmp_path / "b", "lateral_step", overrides).data)
     np.testing.assert_array_equal(first[1], second[1])
     metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert metrics["completed"] and metrics["mpc"]["failures"] == 0, metrics["mpc"]

@@ -6,8 +6,7 @@ import subprocess
 import sys
 
 import pytest
-
-from tests.reliability_helpers import REPO
+from runs import REPO
 
 OVERHEAD = "scenarios/overhead.toml"
 
@@ -61,6 +60,10 @@ OVERHEAD = "scenarios/overhead.toml"
             "argument --host: '192.0.2.1': Cannot assign requested address",
         ),
         (["omct", "--out", "/proc/rms-omct"], "argument --out: /proc/rms-omct: cannot be created"),
+        (
+            ["run", OVERHEAD, "--headless", "--only", "flight,washout"],
+            "rms run: services that run elsewhere (--only, rms service) must share the run key",
+        ),
     ],
 )
 def test_misuse_exits_2_with_one_line(argv, names):

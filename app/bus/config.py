@@ -10,9 +10,9 @@ import socket
 from pathlib import Path
 from typing import Annotated, Literal
 
-import zenoh
-from pydantic import AfterValidator, Field
+from pydantic import AfterValidator, Field, field_validator
 
+from app.bus.auth import read_key_file
 from app.config import Config
 
 Topic = Literal["aircraft/cue", "washout/reference", "planner/command", "plant/state"]
@@ -120,6 +120,8 @@ def zenoh_config_file(path: str | None) -> str | None:
         return None
     if not Path(path).is_file():
         raise ValueError("no such file (a Zenoh json5 configuration, docs/security.md)")
+    import zenoh  # only when there is a file to read
+
     try:
         zenoh.Config.from_file(path)
     except zenoh.ZError as err:
@@ -145,3 +147,15 @@ class BusConfig(Config):
     relative to the working directory."""
     faults: FaultConfig = FaultConfig()
     """Fault injection for tests (off by default)."""
+    key_file: str | None = None
+    """A file holding the run key as 64 hex digits, readable by its owner only (mode 0600;
+    `openssl rand -hex 32 > run.key && chmod 600 run.key`). Needed when services run on other
+    machines (`rms run --only`, `rms service`): they must all hold the same key. Without it the
+    launcher makes a fresh key for every run (app/bus/auth.py, docs/security.md)."""
+
+    @field_validator("key_file")
+    @classmethod
+    def _key_file_holds_a_key(cls, path: str | None) -> str | None:
+        if path is not None:
+            read_key_file(path)
+        return path

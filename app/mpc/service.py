@@ -2,10 +2,11 @@
 
 At `start` it publishes plans 0 and 1 (made from rest before the run); then it observes every
 command in tick order and, at each update tick (every `planner.mpc.update_ticks`), publishes
-the next plan (docs/planner.md#mpc). Headless lockstep: every update tick is solved, so two
-runs publish the same plans. Real time: commands that queued up during a solve are observed
-first and only the newest update is solved (older ones are `skipped_updates`); the planner
-never waits for it.
+the next plan (docs/planner.md#mpc). Whatever queued up during a solve is taken first, so a
+`stop` behind a backlog (an mpc that was stalled) ends it at once, its final stats counting the
+commands it has. Headless lockstep: every update tick is solved, so two runs publish the same
+plans. Real time: only the newest update is solved (older ones are `skipped_updates`); the
+planner never waits for it.
 
 With `preview = "constant"` the newest cue and washout reference are the preview, so a command
 is observed only once the cue and the reference of its tick have come; with "oracle" the cues
@@ -52,10 +53,11 @@ def run(shell: ServiceShell, mpc: Mpc, scenario: Scenario, clock: RunClock) -> I
         shell.publish(_message(plan, mpc))
     while not inbox.stopped:
         inbox.take((yield None))
-        while clock.realtime and not inbox.stopped and (msg := (yield 0.0)) is not None:
-            inbox.take(msg)  # real time: what queued up during the last solve, first
+        while not inbox.stopped and (msg := (yield 0.0)) is not None:
+            inbox.take(msg)  # what queued up during the last solve, first
         for _ in inbox.observe(clock.steps, every_update=not clock.realtime):
-            shell.publish(_message(mpc.update(), mpc))
+            if not inbox.stopped:  # after the stop (a backlog, say) the commands only count
+                shell.publish(_message(mpc.update(), mpc))
         shell.last_tick = mpc.observed_tick
         shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick))
     shell.maybe_publish_stats(shell.last_tick, clock.t_s(shell.last_tick), force=True)

@@ -6,7 +6,15 @@ speeds and accelerations must hold to 1e-9 relative (they are the QP's hard rows
 expected torque, from exact inverse dynamics of the commanded trajectory while eqs. 12–13 use
 M, N, G of the previous tick, may exceed by up to `PLANNER_TORQUE_TOLERANCE`; the plant's
 acceleration is the finite difference of measured speeds, which carries the PD controller's
-transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`.
+transients, so it is checked against the limit times `PLANT_ACCELERATION_TOLERANCE`. The plant's
+torque is judged by what its controllers asked for (`tau_demand`, before the motor saturates):
+the torque the motors applied never exceeds τ_max, so it could not show a violation; a tick whose
+demand exceeds τ_max is a tick in which a motor saturated (`torque_saturation`).
+
+Coverage (`coverage` block): `steps` is the number of ticks the run was meant to have, and
+`coverage` says how much of it the recording holds (`share` and `covered_s`: the plant states
+of ticks 1 … steps; `topics`: the share of each pipeline topic), so that a run that ended early
+is never read as a whole one. Every other metric is computed over what was recorded.
 
 Cueing fidelity (`fidelity` block, docs/fidelity.md), per channel `f_x, f_y, f_z` (specific force
 in A against the head IMU's in H, m/s²) and `omega_x, omega_y, omega_z` (rad/s), over the ticks
@@ -29,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from app import messages as m
+from app.bus.clock import Pauses
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
 
@@ -52,10 +61,17 @@ def run_metrics(
 ) -> dict:
     """`metrics.json` of a finished run: computed from its recording (`run`, if the caller has
     already loaded it), plus how it was made and how it ended."""
-    run = load_run(result.recording) if run is None else run
-    metrics = compute_metrics(run, load_robot().limits, scenario, result.wall_time_s)
+    run = load_run(result.recording, allow_empty=True) if run is None else run
+    metrics = compute_metrics(
+        run, load_robot().limits, scenario, result.wall_time_s, steps=result.steps
+    )
     metrics.update(run_labels(scenario, overrides))
-    metrics.update(completed=result.completed, safe_stop=result.safe_stop)
+    metrics.update(
+        completed=result.completed,
+        safe_stop=result.safe_stop,
+        failure=result.failure.as_dict() if result.failure else None,
+        failures=result.failures,
+    )
     return metrics
 
 
@@ -73,25 +89,32 @@ def compute_metrics(
     scenario: str,
     wall_time_s: float,
     *,
+    steps: int | None = None,
     force_threshold_mps2: float = FORCE_THRESHOLD_MPS2,
     rate_threshold_rad_s: float = RATE_THRESHOLD_RAD_S,
     min_duration_s: float = FALSE_CUE_MIN_DURATION_S,
 ) -> dict:
-    """Every metric of a run (docs/conventions.md#metricsjson); the keyword arguments are the
-    false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted (s)."""
+    """Every metric of a run (docs/conventions.md#metricsjson); `steps`: the ticks the run was
+    meant to have (None: as many as the recording has plant states); the other keyword arguments
+    are the false-cue perception thresholds (m/s², rad/s) and the shortest false cue counted
+    (s)."""
     dt = run.sample_time_s
+    steps = int(len(run.state)) if steps is None else steps
+    covered = _coverage(run, steps, dt)
     return {
         "scenario": scenario,
-        "steps": int(len(run.state)),
+        "steps": steps,
         "sample_time_s": dt,
         "wall_time_s": wall_time_s,
-        "speed_factor": (len(run.state) * dt / wall_time_s) if wall_time_s > 0 else 0.0,
+        "speed_factor": (covered["covered_s"] / wall_time_s) if wall_time_s > 0 else 0.0,
+        "coverage": covered,
         "limit_violations": {
             "planner": _violations(run.command, limits, dt, PLANNER_TORQUE_TOLERANCE, 0.0),
             "plant": _violations(
-                run.state, limits, dt, EXACT_TOLERANCE, PLANT_ACCELERATION_TOLERANCE
+                run.state, limits, dt, EXACT_TOLERANCE, PLANT_ACCELERATION_TOLERANCE, "tau_demand"
             ),
         },
+        "torque_saturation": _saturation(run.state, limits),
         "cue": _cue_errors(run),
         "fidelity": fidelity(run, force_threshold_mps2, rate_threshold_rad_s, min_duration_s),
         "tracking": _tracking_errors(run),
@@ -102,14 +125,36 @@ def compute_metrics(
         "planner_status_ticks": _status_counts(run.command),
         "mpc": mpc_block(run),
         "refused_commands": int(run.state["refused_commands"][-1]) if len(run.state) else 0,
+        "fgnetfdm": _live_stream(run),
+        "plant": _plant(run),
+        "pauses": _pauses(run.controls),
     }
 
 
-def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: float) -> dict:
+def _coverage(run: RunData, steps: int, dt: float) -> dict:
+    """How much of the intended run (ticks 1 … steps) the recording holds: per topic, and the
+    plant states (what the robot did) in s and as a share."""
+    topics = {"cue": run.cue, "reference": run.reference, "command": run.command,
+              "state": run.state}  # fmt: skip
+    share = {
+        name: float(np.count_nonzero((s.tick >= 1) & (s.tick <= steps)) / steps) if steps else 0.0
+        for name, s in topics.items()
+    }
+    return {
+        "duration_s": steps * dt,
+        "covered_s": share["state"] * steps * dt,
+        "share": share["state"],
+        "topics": share,
+    }
+
+
+def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: float,
+                torque: str = "tau") -> dict:  # fmt: skip
+    """Ticks of `s` beyond each limit; the torque judged by the field `torque`."""
     if not len(s):
         return {"position": 0, "velocity": 0, "acceleration": 0, "torque": 0}
     eps = EXACT_TOLERANCE
-    q, qd, tau = s["q"], s["qd"], s["tau"]
+    q, qd, tau = s["q"], s["qd"], s[torque]
     span = limits.q_max - limits.q_min
     position = np.any((q < limits.q_min - eps * span) | (q > limits.q_max + eps * span), axis=1)
     velocity = np.any(np.abs(qd) > limits.qd_max * (1 + eps), axis=1)
@@ -120,13 +165,51 @@ def _violations(s: Series, limits: Limits, dt: float, tau_tol: float, acc_tol: f
         consecutive = np.diff(s.tick) == 1
         qdd[1:][consecutive] = np.diff(qd, axis=0)[consecutive] / dt
     acceleration = np.any(np.abs(qdd) > limits.qdd_max * (1 + eps + acc_tol), axis=1)
-    torque = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
+    beyond = np.any(np.abs(tau) > limits.tau_max * (1 + tau_tol), axis=1)
     return {
         "position": int(position.sum()),
         "velocity": int(velocity.sum()),
         "acceleration": int(acceleration.sum()),
-        "torque": int(torque.sum()),
+        "torque": int(beyond.sum()),
     }
+
+
+def _saturation(state: Series, limits: Limits) -> dict:
+    """Plant ticks in which a motor saturated (its controller asked for more than τ_max), in all
+    and per joint, and the largest demand as a share of τ_max."""
+    if not len(state):
+        return {"ticks": 0, "by_joint": [0] * len(limits.tau_max), "max_demand_share": 0.0}
+    share = state["tau_demand"] / limits.tau_max
+    over = share > 1.0 + EXACT_TOLERANCE
+    return {
+        "ticks": int(np.any(over, axis=1).sum()),
+        "by_joint": [int(n) for n in over.sum(axis=0)],
+        "max_demand_share": float(share.max()),
+    }
+
+
+def _plant(run: RunData) -> dict:
+    """The plant's holds (docs/runtime.md#the-plants-hold-and-the-rejoin): how many, why, the
+    ticks in each status, the stale commands it dropped and the planner's rejoins."""
+    statuses = run.state.text.get("status", [])
+    plant = run.stats.get("plant")
+    planner = run.stats.get("planner")
+    return {
+        "holds": int(run.state["hold_epoch"][-1]) if len(run.state) else 0,
+        "hold_reasons": [hold.reason for hold in run.holds],
+        "status_ticks": {s.value: statuses.count(s.value) for s in m.PlantStatus},
+        "stale_commands": int(plant.counters.get("stale_commands", 0)) if plant else 0,
+        "rejoins": int(planner.counters.get("rejoins", 0)) if planner else 0,
+    }
+
+
+def _pauses(controls: list[m.Control]) -> dict:
+    """How often and how long (wall time, s) the run was paused, from its control messages."""
+    pauses = Pauses()
+    for msg in controls:
+        pauses.see(msg)
+    last = controls[-1].stamp_ns if controls else 0
+    return {"count": pauses.count, "paused_s": pauses.total_s(last)}
 
 
 def _rms(x: np.ndarray) -> float:
@@ -264,13 +347,18 @@ def _solver(run: RunData) -> dict:
         else _percentiles(np.zeros(0)),
         "infeasible_steps": int(counters.get("infeasible_steps", 0)),
         "safe_stop_steps": int(counters.get("safe_stop_steps", 0)),
+        "safe_stop_reason": next(
+            (k.removeprefix("safe_stop_reason_") for k in counters if k.startswith("safe_stop_r")),
+            None,
+        ),
     }
 
 
 def _bus(run: RunData) -> dict:
-    """Drops and deadline misses summed over services; hop latency: the median of the services'
-    medians and the largest of their p99s (receive wall clock − publish stamp); each service's
-    busy time (its own steps, not its waits) per tick it handled."""
+    """Missing ticks (`dropped`), refusals (`invalid`, of which `implausible` ticks; `foreign`:
+    not from the run's own services) and deadline misses summed over services; hop latency: the
+    median of the services' medians and the largest of their p99s (receive wall clock − publish
+    stamp); each service's busy time (its own steps, not its waits) per tick it handled."""
     stats = list(run.stats.values())
     hops = [s for s in stats if s.received > 0]
     flight = run.stats.get("flight")
@@ -282,6 +370,8 @@ def _bus(run: RunData) -> dict:
     return {
         "dropped_messages": int(sum(s.dropped for s in stats)),
         "invalid_messages": int(sum(s.invalid for s in stats)),
+        "implausible_ticks": int(sum(s.implausible for s in stats)),
+        "foreign_messages": int(sum(s.foreign for s in stats)),
         "deadline_misses": int(sum(s.deadline_misses for s in stats)),
         "latency_us": {
             "median": float(np.median([s.latency_us_median for s in hops])) if hops else 0.0,
@@ -295,6 +385,15 @@ def _bus(run: RunData) -> dict:
         },
         "services_reporting": sorted(run.stats),
     }
+
+
+def _live_stream(run: RunData) -> dict:
+    """The flight's counters of a live FGNetFDM stream (packets, refusals by reason, rate,
+    underruns, how it ended: app/flight/live.py, live_service.py); empty for other sources."""
+    flight = run.stats.get("flight")
+    counters = flight.counters if flight else {}
+    prefix = "fgnetfdm_"
+    return {k.removeprefix(prefix): v for k, v in counters.items() if k.startswith(prefix)}
 
 
 def _aircraft(cue: Series, dt: float) -> dict:
@@ -311,7 +410,7 @@ def _aircraft(cue: Series, dt: float) -> dict:
 
 
 MPC_COUNTERS = ("solves", "failures", "empty_plans", "skipped_updates", "preview_mismatches")
-PLAN_COUNTERS = ("late_plans", "fallback_ticks", "braking_ticks", "refused_plans")
+PLAN_COUNTERS = ("late_plans", "fallback_ticks", "braking_ticks", "refused_plans", "mpc_lost")
 
 
 def mpc_block(run: RunData) -> dict:
@@ -319,12 +418,14 @@ def mpc_block(run: RunData) -> dict:
     (the previous plan re-issued, or the empty one), updates skipped in real time and preview
     mismatches, the wall time of an update (`solve_time_us` p50, p99, max, µs) from its stats;
     the planner's late plans, ticks that followed an earlier plan than the one due
-    (`fallback_ticks`) and ticks that braked for want of one (`braking_ticks`); and the plans
-    recorded."""
+    (`fallback_ticks`), ticks that braked for want of one (`braking_ticks`) and whether it did
+    without the MPC from some tick on (`mpc_lost`: it vanished, or a plan was far too late);
+    and the plans recorded."""
     mpc, planner = run.stats.get("mpc"), run.stats.get("planner")
-    if mpc is None:
+    p = planner.counters if planner else {}
+    if mpc is None and not any(k in p for k in PLAN_COUNTERS):
         return {}
-    c, p = mpc.counters, planner.counters if planner else {}
+    c = mpc.counters if mpc else {}
     return {
         **{k: int(c.get(k, 0)) for k in MPC_COUNTERS},
         "solve_time_us": {

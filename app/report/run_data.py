@@ -46,8 +46,11 @@ class RunData:
     stats: dict[str, m.ServiceStats] = field(default_factory=dict)
     """The last stats message of each service."""
     controls: list[m.Control] = field(default_factory=list)
+    """Every control message, in recorded order."""
     plans: list[m.MpcPlan] = field(default_factory=list)
     """The MPC's plans, in order (`planner.kind = "mpc"`)."""
+    holds: list[m.PlantHold] = field(default_factory=list)
+    """Every hold of the plant that came to rest, in recorded order."""
 
     @property
     def sample_time_s(self) -> float:
@@ -62,12 +65,15 @@ class RunData:
         return ticks
 
 
-def load_run(path: str | Path) -> RunData:
-    """Read a run directory (or its run.mcap) into arrays."""
+def load_run(path: str | Path, allow_empty: bool = False) -> RunData:
+    """Read a run directory (or its run.mcap) into arrays; RecordingError if it holds no
+    pipeline message, unless `allow_empty` (the metrics of a run that ended before its first
+    tick, e.g. a live stream whose sender never came)."""
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
     plans: list[m.MpcPlan] = []
+    holds: list[m.PlantHold] = []
     for msg in read_recording(path):
         if isinstance(msg, m.ServiceStats):
             stats[msg.service] = msg
@@ -75,9 +81,11 @@ def load_run(path: str | Path) -> RunData:
             controls.append(msg)
         elif isinstance(msg, m.MpcPlan):
             plans.append(msg)
+        elif isinstance(msg, m.PlantHold):
+            holds.append(msg)
         else:
             rows[type(msg)].append(msg)
-    if not any(rows.values()):
+    if not any(rows.values()) and not allow_empty:
         raise RecordingError(f"{path}: no cue, reference, command or plant state recorded")
     return RunData(
         cue=_series(rows[m.Cue], m.Cue),
@@ -85,8 +93,9 @@ def load_run(path: str | Path) -> RunData:
         command=_series(rows[m.Command], m.Command),
         state=_series(rows[m.PlantState], m.PlantState),
         stats=stats,
-        controls=controls,
+        controls=sorted(controls, key=lambda c: c.stamp_ns),
         plans=sorted(plans, key=lambda p: p.index),
+        holds=holds,
     )
 
 

@@ -16,17 +16,18 @@ import signal
 import sys
 import threading
 
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig
 from app.errors import RmsError
 from app.viewer.live import LiveViewer, start_live_viewer
 
 
-def run_viewer_service(bus: BusConfig, host: str, port: int, allow_controls: bool,
+def run_viewer_service(bus: BusConfig, key: RunKey, host: str, port: int, allow_controls: bool,
                        launcher_pipe: bool = False) -> None:  # fmt: skip
     done = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: done.set())
-    viewer = start_live_viewer(bus, host=host, port=port, allow_controls=allow_controls)
+    viewer = start_live_viewer(bus, key, host=host, port=port, allow_controls=allow_controls)
     if launcher_pipe:
         threading.Thread(target=_follow_launcher, args=(viewer, done), daemon=True).start()
     try:

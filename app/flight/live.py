@@ -1,0 +1,250 @@
+"""The cue of a live FGNetFDM packet stream (cue_source 'fgnetfdm'), at any tick of the run.
+
+No I/O: each datagram comes with its arrival time (the kernel's receive stamp on the run's
+monotonic clock, app/flight/udp.py), and the cue is asked for at a time.
+
+Per datagram (`receive`):
+
+1. `fgnetfdm.decode`: length, version, finite and plausible fields.
+2. The stream: the first valid packet's sender is the stream's; packets from another address
+   are refused (`other_sender`), so are packets beyond 1 kHz (`flood`, a token bucket of 16),
+   packets less than a quarter of the stream's period after its previous one (`burst`: a
+   sender catching up on a stall; their arrival times are not their times, and the turn between
+   two of them is no angular rate), and packets whose attitude
+   turned faster than `OMEGA_MAX_RAD_S` since the previous one (`implausible`: a reset or a
+   jump, not a flight; a stream that jumped for good ends by its timeout).
+3. Its samples, on the arrival time axis t_i, with S = diag(1, −1, −1) (FRD ↔ FLU):
+   - at t_i: f_A = S · A_{X,Y,Z}_pilot · 0.3048 (ft/s² → m/s²), q_LA from φ, θ, ψ
+     (app/flight/cue.py), the altitude, true airspeed from vcas (kt) at that altitude in the
+     standard atmosphere (app/flight/atmosphere.py), load factor n = f_z / g (at the pilot's
+     station: the packet has no centre-of-gravity acceleration), the position relative to the
+     first packet's (app/flight/geodesy.py) in L;
+   - at (t_{i−1} + t_i)/2: ω_A = log(q_{i−1}⁻¹ ⊗ q_i) / Δ, the body-frame turn between two
+     attitudes (exact for a constant rate, second-order at the midpoint; the packet's Euler-rate
+     fields are not read: they are singular at ±90° pitch). Δ is the sender's own time between
+     the two, not their arrival interval: each packet is one sender period T (so is each burst
+     packet dropped in between), T measured on the arrivals of the last `PERIOD_WINDOW` packets
+     (`period_s`). A sender sends on a fixed period of its own time (JSBSim always,
+     FlightGear at a steady frame rate) while its packets arrive with the jitter of its
+     wake-ups and of the network, and after a stall it catches up with the frames it owes: a
+     packet 4 ms late in a 16 ms period would read 25 % off as a rate; the period measured over
+     64 packets is off by about 0.1 %. A packet lost on the way counts for nothing: that one
+     interval reads twice the rate (there are no sequence numbers to tell);
+   - at the middle of two such midpoints: ω̇_A, the difference of their ω_A over the sender's
+     time between them, taken the same way.
+4. Each group is a `Resampler` (app/flight/resample.py): continuous, no steps, holds on an
+   underrun. `cue_at(t)` reads all three at the same t; q_LA is renormalised, the Euler angles
+   come from it (ψ in [0, 2π), as JSBSim and FlightGear send it), their rates from ω_A.
+
+The service reads the cue of tick k at t = t₀ + k·ΔT, t₀ the first packet's arrival, at the wall
+time t + D (`[fgnetfdm] delay_s`): by then every channel has the samples around t as long as D
+covers two sender periods and the arrival jitter (ω̇ at t needs the packet after next). The run
+follows the sender D behind; `duration_s` counts from the first packet.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import statistics
+
+import numpy as np
+
+from app.constants import G0
+from app.flight.atmosphere import true_airspeed
+from app.flight.cue import CueSample, quaternion_la
+from app.flight.fgnetfdm import Packet, Refusal, decode
+from app.flight.geodesy import LocalNED
+from app.flight.resample import Resampler
+from app.flight.synthetic import euler_from_quaternion_la, euler_rates
+from app.washout import quaternion as quat
+
+PHASE = "fgnetfdm"
+"""The cue's phase name."""
+FLOOD_RATE_HZ = 1000.0
+"""The stream's packets beyond this rate, sustained, are a flood, 1/s."""
+FLOOD_BURST = 16
+"""Packets the flood gate lets through at once (a sender catching up after a stall)."""
+PERIOD_WINDOW = 64
+"""The stream's period is measured over its last this many packets (known from 4 on)."""
+BURST_SHARE = 0.25
+"""A packet closer than this share of the period to the previous one is a burst."""
+OMEGA_MAX_RAD_S = 20.0
+"""An attitude change between two packets faster than this (1146°/s) is implausible, rad/s."""
+PITCH_MAX_FOR_RATES_RAD = 0.5 * math.pi - 1e-4
+"""The Euler rates divide by cos θ: within 1e-4 rad of ±90° pitch they are taken at this pitch,
+so they stay finite (at most 10⁴·|ω|); the washout limits them further."""
+_S = np.array([1.0, -1.0, -1.0])
+
+
+class LiveCueSource:
+    """Packets in (`receive`), the cue at any time out (`cue_at`); see the module docstring."""
+
+    def __init__(self) -> None:
+        self.refused = {reason: 0 for reason in Refusal}
+        self.packets = 0
+        """Valid packets taken into the stream."""
+        self.underrun_ticks = 0
+        """Cues read past the newest sample of a channel (the playout delay was too short)."""
+        self.sender: object | None = None
+        self.first_arrival_s: float | None = None
+        self.last_arrival_s: float | None = None
+        self._q: tuple[float, float, float, float] | None = None
+        self._periods: collections.deque[tuple[float, int]] = collections.deque(
+            maxlen=PERIOD_WINDOW
+        )
+        """(arrival, periods since the first packet) of the last packets taken."""
+        self._dropped_periods = 0
+        """Burst packets dropped since the last packet taken: sender periods all the same."""
+        self._tokens = float(FLOOD_BURST)
+        self._gate_s: float | None = None
+        self._omega: tuple[float, np.ndarray, int] | None = None
+        """The newest ω_A sample: (time, value, sender periods of its interval)."""
+        self._state = Resampler()
+        """f_A (3), q_LA (4), altitude, true airspeed, load factor, position in L (3)."""
+        self._local: LocalNED | None = None
+        """The first packet's place: positions are relative to it."""
+        self._rate = Resampler()
+        self._acceleration = Resampler()
+
+    def receive(self, datagram: bytes, sender: object, arrival_s: float) -> Refusal | None:
+        """Take one datagram that arrived at `arrival_s` (monotonic s) from `sender`; the
+        reason it was refused, or None. Never raises."""
+        packet = decode(datagram)
+        if isinstance(packet, Refusal):
+            return self._refuse(packet)
+        if self.sender is not None and sender != self.sender:
+            return self._refuse(Refusal.OTHER_SENDER)
+        if not self._flood_gate(arrival_s):
+            return self._refuse(Refusal.FLOOD)
+        last = self.last_arrival_s
+        period = self.period_s()
+        if last is not None and (
+            arrival_s <= last or period is not None and arrival_s - last < BURST_SHARE * period
+        ):
+            self._dropped_periods += 1
+            return self._refuse(Refusal.BURST)
+        periods = 1 + self._dropped_periods
+        q = quaternion_la(*packet.euler_rad)
+        omega = None
+        if self._q is not None and last is not None:
+            q = np.array(quat.same_hemisphere(q, self._q))
+            omega = np.array(quat.log(quat.multiply(quat.conjugate(self._q), q)))
+            omega /= periods * period if period is not None else arrival_s - last
+            if float(np.linalg.norm(omega)) > OMEGA_MAX_RAD_S:
+                return self._refuse(Refusal.IMPLAUSIBLE)
+        self._take(packet, q, omega, arrival_s, sender, periods)
+        return None
+
+    def cue_at(self, t_s: float) -> CueSample:
+        """The cue at `t_s` (monotonic s, never earlier than the previous call's); needs at least
+        one packet."""
+        state = self._state.at(t_s)
+        if state is None:
+            raise RuntimeError("no packet yet: the cue needs the stream's first packet")
+        omega = self._rate.at(t_s)
+        omega_dot = self._acceleration.at(t_s)
+        omega = np.zeros(3) if omega is None else omega
+        omega_dot = np.zeros(3) if omega_dot is None else omega_dot
+        if self._state.held or self._rate.held or self._acceleration.held:
+            self.underrun_ticks += 1
+        q_LA = state[3:7] / np.linalg.norm(state[3:7])
+        euler = euler_from_quaternion_la(q_LA)
+        euler[2] %= 2.0 * math.pi
+        pitch = min(max(euler[1], -PITCH_MAX_FOR_RATES_RAD), PITCH_MAX_FOR_RATES_RAD)
+        return CueSample(
+            f_A=state[:3],
+            omega_A=omega,
+            omega_dot_A=omega_dot,
+            q_LA=q_LA,
+            euler_rad=euler,
+            euler_rate_rad_s=euler_rates(np.array([euler[0], pitch, euler[2]]), omega * _S),
+            altitude_m=float(state[7]),
+            airspeed_mps=float(state[8]),
+            load_factor=float(state[9]),
+            phase=PHASE,
+            position_L=state[10:13],
+        )
+
+    def stats(self) -> dict[str, float]:
+        """Counters for the flight service's stats (`fgnetfdm_*`)."""
+        span = (self.last_arrival_s or 0.0) - (self.first_arrival_s or 0.0)
+        rate = (self.packets - 1) / span if span > 0.0 else 0.0
+        return {
+            "fgnetfdm_packets": float(self.packets),
+            "fgnetfdm_refused": float(sum(self.refused.values())),
+            **{f"fgnetfdm_refused_{r.value}": float(n) for r, n in self.refused.items()},
+            "fgnetfdm_rate_hz": rate,
+            "fgnetfdm_underrun_ticks": float(self.underrun_ticks),
+        }
+
+    def period_s(self) -> float | None:
+        """The stream's period (None before 4 packets), s: the median of the slopes of arrival
+        time over sender periods between packets half the window apart, so that a few packets
+        that came late (a stall) or early do not tilt it as they would a fit or the ends."""
+        points = self._periods
+        if len(points) < 4:
+            return None
+        half = len(points) // 2
+        slopes = [
+            (points[i + half][0] - points[i][0]) / (points[i + half][1] - points[i][1])
+            for i in range(len(points) - half)
+        ]
+        return statistics.median(slopes)
+
+    def _flood_gate(self, arrival_s: float) -> bool:
+        """Token bucket: FLOOD_RATE_HZ sustained, FLOOD_BURST at once."""
+        if self._gate_s is not None:
+            refill = max(0.0, arrival_s - self._gate_s) * FLOOD_RATE_HZ
+            self._tokens = min(float(FLOOD_BURST), self._tokens + refill)
+        self._gate_s = arrival_s
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
+
+    def _refuse(self, reason: Refusal) -> Refusal:
+        self.refused[reason] += 1
+        return reason
+
+    def _take(
+        self,
+        packet: Packet,
+        q: np.ndarray,
+        omega: np.ndarray | None,
+        arrival_s: float,
+        sender: object,
+        periods: int,
+    ) -> None:
+        f_A = np.array(packet.a_pilot_frd_mps2) * _S
+        airspeed = true_airspeed(packet.vcas_mps, packet.altitude_m)
+        where = (packet.latitude_rad, packet.longitude_rad, packet.altitude_m)
+        if self._local is None:
+            self._local = LocalNED(*where)
+        p_L = np.array(self._local.offset(*where)) * _S
+        self._state.push(
+            arrival_s, np.concatenate((f_A, q, (packet.altitude_m, airspeed, f_A[2] / G0), p_L))
+        )
+        count = self._periods[-1][1] + periods if self._periods else 0
+        self._periods.append((arrival_s, count))
+        self._dropped_periods = 0
+        if omega is not None and self.last_arrival_s is not None:
+            midpoint = 0.5 * (self.last_arrival_s + arrival_s)
+            self._rate.push(midpoint, omega)
+            if self._omega is not None:
+                t_before, omega_before, periods_before = self._omega
+                period = self.period_s()
+                between = (
+                    0.5 * (periods_before + periods) * period
+                    if period is not None
+                    else midpoint - t_before
+                )
+                self._acceleration.push(
+                    0.5 * (t_before + midpoint), (omega - omega_before) / between
+                )
+            self._omega = (midpoint, omega, periods)
+        self._q = tuple(float(c) for c in q)  # type: ignore[assignment]
+        self.sender = sender
+        self.first_arrival_s = arrival_s if self.first_arrival_s is None else self.first_arrival_s
+        self.last_arrival_s = arrival_s
+        self.packets += 1
