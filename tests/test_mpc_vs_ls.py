@@ -1,0 +1,70 @@
+"""The MPC against the paper's chain, bus-free (app.chain): the targets of docs/planner.md#mpc
+on the two short scenarios of the catalogue, with a margin. benchmarks/mpc_vs_ls.py measures
+the six scenarios over the bus.
+
+Targets: the mean over scenarios and channels of the perceived RMS error ratio mpc / ls at most
+0.75 (a channel where both errors are below its threshold left out), the total perceived error
+no worse than 5 %, no limit violated. Asserted here: a mean ratio of at most 0.6 and no total
+error worse at all, for both planners every joint inside its limits at every tick."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.chain import CoreChain, MpcChain
+from app.flight.core import make_cue_source
+from app.report.compare import Comparison, mean_ratio, perceived_rms_errors
+from app.report.metrics import PLANNER_TORQUE_TOLERANCE
+from app.robot import load_robot
+from app.scenario import REPO, load
+
+SCENARIOS = ("lateral_step", "roll")
+ROBOT = load_robot()
+
+
+def fly(name: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """Perceived RMS errors (6,) of a bus-free run, and per tick (n, 7, 3) the plant's measured
+    joint positions and speeds and the planner's expected motor torque."""
+    scenario = load(REPO / "scenarios" / f"{name}.toml", [f"planner.kind={kind}"])
+    if kind == "mpc":
+        chain = MpcChain(scenario, ROBOT)
+    else:
+        chain = CoreChain(scenario.washout, scenario.planner, scenario.plant,
+                          scenario.sample_time_s, ROBOT)  # fmt: skip
+    source = make_cue_source(scenario)
+    aircraft, delivered, joints = [], [], []
+    for _ in range(scenario.steps):
+        cue = source.step()
+        tick = chain.step(cue)
+        state = tick.state
+        aircraft.append(np.concatenate([cue.f_A, cue.omega_A]))
+        delivered.append(np.concatenate([state.f_H, state.omega_H]))
+        joints.append(np.stack([state.q, state.qd, tick.command.tau], axis=1))
+    errors = perceived_rms_errors(np.array(aircraft), np.array(delivered), scenario.sample_time_s)
+    return errors, np.array(joints)
+
+
+@pytest.fixture(scope="module")
+def comparisons() -> list[Comparison]:
+    out = []
+    for name in SCENARIOS:
+        (ls, ls_joints), (mpc, mpc_joints) = fly(name, "ls"), fly(name, "mpc")
+        limits = ROBOT.limits
+        for joints in (ls_joints, mpc_joints):
+            q, qd, tau = joints[:, :, 0], joints[:, :, 1], joints[:, :, 2]
+            assert np.all((q >= limits.q_min) & (q <= limits.q_max)), name
+            assert np.all(np.abs(qd) <= limits.qd_max * (1 + 1e-9)), name
+            assert np.all(np.abs(tau) <= limits.tau_max * (1 + PLANNER_TORQUE_TOLERANCE)), name
+        out.append(Comparison(name, ls, mpc))
+    return out
+
+
+def test_what_the_pilot_perceives_is_closer_to_the_aircraft(comparisons) -> None:
+    ratios = {c.scenario: c.ratios for c in comparisons}
+    assert mean_ratio(comparisons) <= 0.6, ratios
+
+
+def test_the_total_perceived_error_is_no_worse_anywhere(comparisons) -> None:
+    for c in comparisons:
+        assert c.total_error_change <= 0.0, (c.scenario, c.total_error)
