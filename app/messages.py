@@ -89,6 +89,8 @@ class Reference(Header, frozen=True, kw_only=True):
     """Head angular velocity, in W axes, rad/s."""
     f_H: Vec3
     """Specific force the cell is meant to produce at the head, in H, m/s²."""
+    negative_g_compensated: bool = False
+    """The washout's negative-G compensation (eqs. 53–54) scaled the tilt input on this tick."""
 
 
 class PlannerStatus(StrEnum):

@@ -81,9 +81,12 @@ def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> Non
         "solver",
         "bus",
         "aircraft",
+        "perception",
     ):
         assert key in metrics
     assert set(metrics["cell"]) == {"max_abs_roll_deg", "max_abs_pitch_deg", "max_tilt_deg"}
+    assert metrics["fidelity"]["gross_false_cues"]["count"] == 0
+    assert 0.0 < metrics["perception"]["total_error"] < 10.0
     f_y = metrics["fidelity"]["f_y"]
     assert f_y["correlation"] > 0.5
     strict = compute_metrics(
@@ -91,3 +94,23 @@ def test_metrics_of_a_run_have_the_design_keys_and_fidelity(headless_run) -> Non
     )
     assert strict["fidelity"]["f_y"]["false_cues"]["count"] == 0
     assert strict["fidelity"]["thresholds"]["force_mps2"] == 100.0
+
+
+def test_perception_block_and_total_error() -> None:
+    """A sustained lateral offset c is perceived as K c on f_y (the otoliths' DC gain) from the
+    first tick, nothing else differs: total_error = (K c / threshold_y) / 6."""
+    from app.report.metrics import perception
+    from app.report.perception import OTOLITH, THRESHOLDS
+
+    n, c = 1000, 0.3
+    f_A = np.tile([0.0, 0.0, 9.81], (n, 1))
+    f_H = f_A + [0.0, c, 0.0]
+    block = perception(_run(f_A, f_H), 0.1)
+    assert block["f_y"]["rms_error"] == pytest.approx(OTOLITH.gain * c, rel=1e-9)
+    assert block["f_y"]["threshold"] == THRESHOLDS[1]
+    for name in ("f_x", "f_z", "omega_x", "omega_y", "omega_z"):
+        assert block[name]["rms_error"] == pytest.approx(0.0, abs=1e-9), name
+    assert block["total_error"] == pytest.approx(OTOLITH.gain * c / THRESHOLDS[1] / 6, rel=1e-9)
+    assert block["f_y"]["false_cues"]["count"] == 0, "the aircraft's f_y is 0: no opposite sign"
+    same = perception(_run(f_A, f_A), 0.1)
+    assert same["total_error"] == pytest.approx(0.0, abs=1e-12)

@@ -16,7 +16,16 @@ both the cue and the plant state have, with a the aircraft cue and d the deliver
 - `correlation`: Pearson's r = cov(a, d) / (σ_a σ_d), NaN when either signal is constant;
 - `false_cues`: intervals of at least `min_duration_s` in which d·a < 0 and |d| exceeds the
   perception threshold (`force_threshold_mps2`, `rate_threshold_rad_s`): `count`, `total_s`,
-  `longest_s`.
+  `longest_s`;
+- `gross_false_cues` {`count`, `total_s`, `longest_s`}: the delivered specific force more than 90°
+  away from the aircraft's (app/report/gross_false_cues.py).
+
+Perceived fidelity (`perception` block): the same channels after the vestibular model
+(app/report/perception.py) of both the aircraft cue and the head IMU, p_a and p_d: per channel
+`rms_error` of p_d − p_a, `correlation`, `threshold` and `false_cues` (p_d·p_a < 0 and |p_d|
+above the channel's perception threshold, for at least `min_duration_s`); and `total_error`, the
+mean over the six channels of `rms_error / threshold` (dimensionless: 1 means the perceived error
+is, in RMS, one threshold of perception on every channel).
 """
 
 from __future__ import annotations
@@ -26,6 +35,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from app.report import gross_false_cues as gross
+from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel
 from app.report.run_data import RunData, Series
 from app.robot import Limits
 
@@ -38,7 +49,6 @@ FORCE_THRESHOLD_MPS2 = 0.17
 RATE_THRESHOLD_RAD_S = math.radians(3.0)
 """Perception threshold of angular rate, rad/s (3°/s)."""
 FALSE_CUE_MIN_DURATION_S = 0.1
-CHANNELS = ("f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z")
 
 
 def compute_metrics(
@@ -68,6 +78,7 @@ def compute_metrics(
         },
         "cue": _cue_errors(run),
         "fidelity": fidelity(run, force_threshold_mps2, rate_threshold_rad_s, min_duration_s),
+        "perception": perception(run, min_duration_s),
         "tracking": _tracking_errors(run),
         "cell": _cell_attitude(run.state["q_WH"]) if len(run.state) else {},
         "solver": _solver(run),
@@ -142,10 +153,8 @@ def false_cue_intervals(
     """[start, end) index ranges, at least `min_duration_s` long, where the delivered cue has the
     opposite sign of the aircraft's and |delivered| > threshold."""
     false = (aircraft * delivered < 0.0) & (np.abs(delivered) > threshold)
-    edges = np.diff(np.concatenate([[0], false.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
     shortest = max(1, math.ceil(min_duration_s / dt - 1e-9)) if dt > 0 else 1
-    return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True) if b - a >= shortest]
+    return [(a, b) for a, b in gross.runs(false) if b - a >= shortest]
 
 
 def fidelity(
@@ -153,29 +162,63 @@ def fidelity(
 ) -> dict:
     """Per channel: RMS error, Pearson correlation and false cues of the head IMU against the
     aircraft cue (module docstring)."""
-    _, aircraft, delivered = cue_channels(run)
+    ticks, aircraft, delivered = cue_channels(run)
     dt = run.sample_time_s
+    thresholds = (force_threshold_mps2,) * 3 + (rate_threshold_rad_s,) * 3
     out: dict = {
         "thresholds": {
             "force_mps2": force_threshold_mps2,
             "rate_rad_s": rate_threshold_rad_s,
             "min_duration_s": min_duration_s,
-        }
+        },
+        **_channel_blocks(aircraft, delivered, thresholds, dt, min_duration_s),
     }
+    exempt = None
+    if len(ticks) and "negative_g_compensated" in run.reference.fields:
+        compensated = np.zeros(len(ticks), bool)
+        have = np.isin(ticks, run.reference.tick)
+        compensated[have] = run.reference.at(ticks[have], "negative_g_compensated") > 0.5
+        exempt = compensated & (aircraft[:, 2] < 0.0)
+    intervals = gross.gross_false_cue_intervals(aircraft[:, :3], delivered[:, :3], dt, exempt)
+    out["gross_false_cues"] = gross.summary(intervals, dt)
+    return out
+
+
+def perception(run: RunData, min_duration_s: float) -> dict:
+    """Per channel: RMS error, correlation and false cues of the perceived head IMU against the
+    perceived aircraft cue, and `total_error` (module docstring)."""
+    _, aircraft, delivered = cue_channels(run)
+    dt = run.sample_time_s
+    if len(aircraft) < 2 or dt <= 0.0:
+        return {name: {} for name in CHANNELS} | {"total_error": math.nan}
+    model = VestibularModel(dt)
+    p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
+    p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+    out: dict = _channel_blocks(p_a, p_d, THRESHOLDS, dt, min_duration_s)
+    for name, threshold in zip(CHANNELS, THRESHOLDS, strict=True):
+        out[name]["threshold"] = threshold
+    out["total_error"] = float(
+        np.mean([out[n]["rms_error"] / out[n]["threshold"] for n in CHANNELS])
+    )
+    return out
+
+
+def _channel_blocks(
+    aircraft: np.ndarray,
+    delivered: np.ndarray,
+    thresholds: tuple[float, ...],
+    dt: float,
+    min_duration_s: float,
+) -> dict:
+    """{channel: {rms_error, correlation, false_cues}} of two (n, 6) signals."""
+    out = {}
     for i, name in enumerate(CHANNELS):
         a, d = aircraft[:, i], delivered[:, i]
-        threshold = force_threshold_mps2 if i < 3 else rate_threshold_rad_s
-        lengths = [
-            (e - s) * dt for s, e in false_cue_intervals(a, d, threshold, dt, min_duration_s)
-        ]
+        intervals = false_cue_intervals(a, d, thresholds[i], dt, min_duration_s)
         out[name] = {
             "rms_error": float(np.sqrt(np.mean((d - a) ** 2))) if len(a) else math.nan,
             "correlation": pearson(a, d) if len(a) > 1 else math.nan,
-            "false_cues": {
-                "count": len(lengths),
-                "total_s": float(sum(lengths)),
-                "longest_s": float(max(lengths, default=0.0)),
-            },
+            "false_cues": gross.summary(intervals, dt),
         }
     return out
 
