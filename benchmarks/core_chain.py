@@ -41,7 +41,7 @@ def main() -> None:
         t1 = now()
         cue = m.from_core(m.Cue, out, k, t_s)
         t2 = now()
-        out = washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+        out = washout.step(cue.f_A, cue.omega_A, cue.q_LA)
         t3 = now()
         ref = m.from_core(m.Reference, out, k, t_s)
         t4 = now()

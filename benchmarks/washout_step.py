@@ -23,7 +23,7 @@ DT = 0.004
 
 
 def cues(steps: int) -> list[tuple]:
-    """(f_A, omega_A, q_LA, euler, euler_rate) per tick, numpy arrays as the service gives them."""
+    """(f_A, omega_A, q_LA) per tick, numpy arrays as the service gives them."""
     rng = np.random.default_rng(0)
     out = []
     for k in range(steps):
@@ -33,12 +33,11 @@ def cues(steps: int) -> list[tuple]:
         pitch = 0.3 * math.sin(0.25 * t)
         pitch_rate = 0.075 * math.cos(0.25 * t)
         euler = np.array([roll % (2 * math.pi), pitch, 0.1 * t])
-        rates = np.array([roll_rate, pitch_rate, 0.1])
         q_LA = np.array(quat.from_euler_zyx(*euler))
         g_A = np.array(quat.rotate(quat.conjugate(q_LA), (0.0, 0.0, -G0)))
         push = -2.0 * G0 * max(0.0, math.sin(0.1 * t)) ** 8  # a push-over now and then
         a_A = np.array([0.0, 0.3 * G0 * math.sin(0.2 * t), push]) + rng.normal(scale=0.2, size=3)
-        out.append((a_A - g_A, np.array([roll_rate, pitch_rate, 0.1]), q_LA, euler, rates))
+        out.append((a_A - g_A, np.array([roll_rate, pitch_rate, 0.1]), q_LA))
     return out
 
 

@@ -26,7 +26,7 @@ def test_defaults_are_the_papers() -> None:
     assert config.negative_g_compensation is True
     assert 0.0 < config.negative_g_eta < 1.0
     assert config.tilt_method == "quaternion"
-    assert config.tilt_rate_limit_rad_s == 0.0, "the paper has no tilt-rate limit"
+    assert 0.0 < config.max_false_tilt_deg < 90.0, "a deliberate false tilt is never gross"
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""Filter design and discretisation: edge frequency, complementarity, steady states, ℓ1 gain."""
+"""Filter design and discretisation: edge frequency, steady states, ℓ1 gain, the sigmoid."""
 
 from __future__ import annotations
 
@@ -7,13 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from app.washout.filters import (
-    LinearFilter,
-    high_pass_first_order,
-    high_pass_third_order,
-    low_pass_first_order,
-    sigmoid_limit,
-)
+from app.washout.filters import LinearFilter, high_pass_third_order, sigmoid_limit
 
 DT = 0.004
 OMEGA = 1.5
@@ -27,9 +21,8 @@ def _gain_db(filt: LinearFilter, omega: float, output: int = 0) -> float:
     return 20.0 * math.log10(np.max(np.abs(y[tail])))
 
 
-@pytest.mark.parametrize("design", [high_pass_first_order, high_pass_third_order])
-def test_high_pass_is_minus_3_db_at_omega_hp(design) -> None:
-    gain = _gain_db(LinearFilter(*design(OMEGA), DT, channels=1), OMEGA)
+def test_high_pass_is_minus_3_db_at_omega_hp() -> None:
+    gain = _gain_db(LinearFilter(*high_pass_third_order(OMEGA), DT, channels=1), OMEGA)
     assert gain == pytest.approx(-3.0, abs=0.5), f"high-pass gain at ω_HP: {gain:.2f} dB"
 
 
@@ -39,16 +32,13 @@ def test_high_pass_stops_low_and_passes_high_frequencies() -> None:
     assert _gain_db(LinearFilter(*design, DT, 1), OMEGA * 10) > -0.1
 
 
-def test_low_and_high_pass_are_complementary() -> None:
-    low = LinearFilter(*low_pass_first_order(OMEGA), DT, channels=2)
-    high = LinearFilter(*high_pass_first_order(OMEGA), DT, channels=2)
-    u = np.random.default_rng(1).normal(size=(500, 2))
-    for uk in u:
-        np.testing.assert_allclose(low.step(uk)[:, 0] + high.step(uk)[:, 0], uk, atol=1e-12)
+def _low_pass() -> tuple[np.ndarray, np.ndarray]:
+    """ω / (s + ω), a proper filter of DC gain 1 for the state-space checks."""
+    return np.array([OMEGA]), np.array([1.0, OMEGA])
 
 
 def test_reset_to_steady_state_holds_a_constant_input() -> None:
-    low = LinearFilter(*low_pass_first_order(OMEGA), DT, channels=3)
+    low = LinearFilter(*_low_pass(), DT, channels=3)
     low.reset([1.0, -2.0, 9.81])
     for _ in range(100):
         y = low.step([1.0, -2.0, 9.81])
@@ -58,7 +48,7 @@ def test_reset_to_steady_state_holds_a_constant_input() -> None:
 
 
 def test_impulse_l1_norm_of_a_low_pass_is_its_dc_gain() -> None:
-    low = LinearFilter(*low_pass_first_order(OMEGA), DT, channels=1)
+    low = LinearFilter(*_low_pass(), DT, channels=1)
     assert low.impulse_l1_norm(0, 40.0) == pytest.approx(1.0, abs=1e-9)
 
 

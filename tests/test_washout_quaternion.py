@@ -66,12 +66,24 @@ def test_euler_zyx_matches_pinocchio_rpy() -> None:
     )
 
 
-def test_slerp_halfway_and_angle_between() -> None:
+def test_slerp_along_the_arc_given_and_angles() -> None:
     a = quat.IDENTITY
     b = quat.from_axis_angle((0.0, 1.0, 0.0), 1.2)
-    mid = quat.slerp(a, b, 0.5)
+    mid = quat.slerp_arc(a, b, 0.5)
     assert quat.angle_between(a, mid) == pytest.approx(0.6, abs=1e-12)
     assert quat.angle_between(mid, b) == pytest.approx(0.6, abs=1e-12)
     flipped = tuple(-x for x in b)
     assert quat.angle_between(a, flipped) == pytest.approx(1.2, abs=1e-12)
+    assert quat.arc_angle(a, b) == pytest.approx(1.2)
+    assert quat.arc_angle(a, flipped) == pytest.approx(2.0 * math.pi - 1.2), "the long way"
+    long_mid = quat.slerp_arc(a, flipped, 0.5)  # halfway the long way: 2π − 1.2 about y … −y
+    assert quat.angle_between(a, long_mid) == pytest.approx(math.pi - 0.6, abs=1e-12)
     assert quat.same_hemisphere(flipped, a) == pytest.approx(b)
+
+
+@pytest.mark.parametrize("roll", [0.0, 0.7, -2.0, 3.0])
+def test_bank_and_felt_vertical_of_a_roll(roll: float) -> None:
+    q = quat.from_euler_zyx(roll, 0.0, 0.4)  # the heading does not change either
+    assert quat.bank(q) == pytest.approx(roll, abs=1e-12)
+    np.testing.assert_allclose(quat.felt_vertical(q), (0.0, math.sin(roll), math.cos(roll)),
+                               atol=1e-12)  # fmt: skip

@@ -162,7 +162,7 @@ def simulate(
     f_H, w_H, q_WH = np.empty((rows, 3)), np.empty((rows, 3)), np.empty((rows, 4))
     for k in range(n):
         cue = source.step()
-        ref = wash.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+        ref = wash.step(cue.f_A, cue.omega_A, cue.q_LA)
         cmd = plan.step(ref.p_WH, ref.q_WH, ref.v_WH, ref.omega_WH)
         out = robot_plant.step(cmd.q, cmd.qd, cmd.qdd)
         if k >= first:

@@ -2,14 +2,18 @@
 
 One tick, no I/O:
 
-1. Sign (DESIGN.md): the paper's specific force is −f; we keep f = a − g and gravity
+1. Sign (docs/conventions.md): the paper's specific force is −f; we keep f = a − g and gravity
    g_A = R_LA^T (0, 0, −g0) in A, so the aircraft's acceleration is a_A = f_A + g_A (eq. 37).
-2. Tilt input: f_A and g_A are low-passed (first order, ω_HP); a_LP = f_LP + g_LP is
-   compensated for negative G (eqs. 53–54) and f_tilt = a_LP − g_LP (eq. 39) gives Q_LP (43–48).
-3. Rotation: Q_HP from the high-passed Euler rates (49–51); Q_ref = Q_HP * Q_LP (52), kept in
-   the hemisphere of the previous tick so that it never flips sign.
+2. Tilt input: a_A compensated for negative G (eqs. 53–54, the share measured along the seat
+   axis) and f_tilt = a_A − g_A (eq. 39) give the tilt target Q_LP (43–48).
+3. Rotation: the cell turns with the aircraft's body rates and is drawn back to Q_LP along the
+   shortest rotation, a complementary filter at ω_HP (rotational.py; eqs. 49–52 generalised);
+   kept in the hemisphere of the previous tick so that it never flips sign.
 4. Translation: a_A shown in the cell's axes, limited and high-passed (section V-A) → p, v.
-5. Outputs: ω_WH from the change of Q_ref over the tick, f_H = R_WH^T (a_W − g_W).
+5. Outputs: ω_WH from the change of q_WH over the tick, f_H = R_WH^T (a_W − g_W).
+
+The first step starts every state at the steady state of its cue (the cell already tilted for
+it, the filters settled), so that a run in steady flight begins without a transient.
 """
 
 from __future__ import annotations
@@ -23,8 +27,7 @@ import numpy as np
 from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
-from app.washout.filters import LinearFilter, low_pass_first_order
-from app.washout.negative_g import compensate_negative_g
+from app.washout.negative_g import NegativeGCompensation
 from app.washout.rotational import RotationalChannel
 from app.washout.tilt_coordination import TiltCoordination
 from app.washout.translational import TranslationalChannel
@@ -50,6 +53,8 @@ class WashoutOutput:
     """(3,) its angular velocity in W axes, rad/s (over the last tick)."""
     f_H: np.ndarray
     """(3,) specific force the cell is meant to produce at the head, in H, m/s² (f = a − g)."""
+    negative_g_compensated: bool
+    """Negative-G compensation (eqs. 53–54) scaled the tilt input down on this tick."""
 
 
 class Washout:
@@ -64,61 +69,45 @@ class Washout:
         self.config = config
         self.dt = dt
         self.neutral_p_WH = neutral
-        num, den = low_pass_first_order(config.omega_hp_rad_s)
-        self._low_pass = LinearFilter(num, den, dt, channels=6)  # f_A and g_A
-        self._tilt = TiltCoordination(config, dt)
+        self._tilt = TiltCoordination(config)
+        self._negative_g = NegativeGCompensation(config.negative_g_eta)
         self._rotational = RotationalChannel(config, dt)
         self.translational = TranslationalChannel(config, dt)
         self.reset()
 
     def reset(self) -> None:
-        """Back to rest: the cell at neutral and upright, the filters in steady level flight."""
-        self._low_pass.reset((0.0, 0.0, G0) + _GRAVITY_L)
+        """Forget the run: the next step starts every state at the steady state of its cue."""
         self._tilt.reset()
-        self._rotational.reset()
-        self.translational.reset()
+        self._negative_g.reset()
+        self._started = False
         self._q: tuple[float, float, float, float] = quat.IDENTITY
 
     def step(
-        self,
-        f_A: Sequence[float],
-        omega_A: Sequence[float],
-        q_LA: Sequence[float],
-        euler_rad: Sequence[float],
-        euler_rate_rad_s: Sequence[float],
+        self, f_A: Sequence[float], omega_A: Sequence[float], q_LA: Sequence[float]
     ) -> WashoutOutput:
-        """Head reference for one cue (DESIGN.md units and frames).
+        """Head reference for one cue (docs/conventions.md units and frames).
 
-        f_A: specific force in A, m/s² (level flight (0, 0, +9.81)); omega_A: body rates in A,
-        rad/s (unused: the paper's rotational channel takes the Euler rates); q_LA: attitude
-        [w, x, y, z], A into L; euler_rad: the aircraft's Euler angles (roll φ right wing down,
-        pitch θ nose up, heading ψ clockwise from north: the FRD/NED convention of the cue, see
-        docs/conventions.md), rad; euler_rate_rad_s: their rates, rad/s.
-
-        The rotational channel works in the FLU/z-up frames of the cell, where the same attitude
-        has the ZYX angles (φ, −θ, −ψ): converted here, once.
-        """
-        del omega_A
-        f, q_LA = _floats(f_A), _floats(q_LA)
-        euler = (float(euler_rad[0]), -float(euler_rad[1]), -float(euler_rad[2]))
-        rates = (
-            float(euler_rate_rad_s[0]),
-            -float(euler_rate_rad_s[1]),
-            -float(euler_rate_rad_s[2]),
-        )
+        f_A: specific force in A, m/s² (level flight (0, 0, +9.81)); omega_A: angular velocity
+        of A in A, rad/s; q_LA: attitude [w, x, y, z], A into L."""
+        f, w, q_LA = _floats(f_A), _floats(omega_A), _floats(q_LA)
         g_A = quat.rotate(quat.conjugate(q_LA), _GRAVITY_L)
-        low = self._low_pass.step([*f, *g_A])[:, 0].tolist()
-        f_lp, g_lp = low[:3], low[3:]
-        a_lp = (f_lp[0] + g_lp[0], f_lp[1] + g_lp[1], f_lp[2] + g_lp[2])
+        a_A = (f[0] + g_A[0], f[1] + g_A[1], f[2] + g_A[2])
+        if not self._started:  # the steady state of this cue: the cell shows it as it is
+            self._started = True
+            self._q = self._tilt.step(f)[0]
+            self._rotational.reset(self._q)
+            self.translational.reset(a_A, self._q)
+        f_tilt, compensated = (f[0], f[1], f[2]), False  # (39)
         if self.config.negative_g_compensation:
-            a_lp = compensate_negative_g(a_lp, g_lp, self.config.negative_g_eta)  # (53, 54)
-        q_lp = self._tilt.step((a_lp[0] - g_lp[0], a_lp[1] - g_lp[1], a_lp[2] - g_lp[2]))  # (39)
-        q_hp, _ = self._rotational.step(euler, rates)
-        q = quat.same_hemisphere(quat.multiply(q_hp, q_lp), self._q)  # (52)
+            tau = self.config.k_rot / self.config.omega_hp_rad_s  # the onset's reach
+            ahead = quat.multiply(self._q, quat.exp((w[0] * tau, w[1] * tau, w[2] * tau)))
+            u, u_ahead = quat.felt_vertical(self._q), quat.felt_vertical(ahead)
+            f_tilt, compensated = self._negative_g.step(f, u, u_ahead)  # (53, 54)
+        q_lp, strength = self._tilt.step(f_tilt)
+        q = quat.same_hemisphere(self._rotational.step(w, q_lp, strength), self._q)
         omega = quat.log(quat.multiply(q, quat.conjugate(self._q)))
         self._q = q
 
-        a_A = (f[0] + g_A[0], f[1] + g_A[1], f[2] + g_A[2])
         y = self.translational.step(a_A, q)
         a_W = y[:, 2].tolist()
         f_H = quat.rotate(quat.conjugate(q), (a_W[0], a_W[1], a_W[2] + G0))
@@ -129,4 +118,5 @@ class Washout:
             v_WH=y[:, 1].copy(),
             omega_WH=np.array(omega) * inv_dt,
             f_H=np.array(f_H),
+            negative_g_compensated=compensated,
         )

@@ -14,16 +14,6 @@ import numpy as np
 from scipy import signal
 
 
-def high_pass_first_order(omega: float) -> tuple[np.ndarray, np.ndarray]:
-    """s / (s + ω): the rotational high-pass, −3 dB at ω (rad/s). Returns (num, den)."""
-    return np.array([1.0, 0.0]), np.array([1.0, omega])
-
-
-def low_pass_first_order(omega: float) -> tuple[np.ndarray, np.ndarray]:
-    """ω / (s + ω): the tilt low-pass, complementary to `high_pass_first_order` (sum is 1)."""
-    return np.array([omega]), np.array([1.0, omega])
-
-
 def high_pass_third_order(omega: float) -> tuple[np.ndarray, np.ndarray]:
     """Third-order Butterworth high-pass s³ / ((s + ω)(s² + ωs + ω²)), −3 dB at ω (rad/s).
 

@@ -84,16 +84,36 @@ def same_hemisphere(q: Vec, previous: Vec) -> tuple[float, float, float, float]:
     return (q[0], q[1], q[2], q[3])
 
 
-def slerp(a: Vec, b: Vec, fraction: float) -> tuple[float, float, float, float]:
-    """Point at `fraction` ∈ [0, 1] of the shorter great arc from a to b."""
-    b = same_hemisphere(b, a)
-    d = min(1.0, a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
+def slerp_arc(a: Vec, b: Vec, fraction: float) -> tuple[float, float, float, float]:
+    """Point at `fraction` ∈ [0, 1] of the great arc from a to b as given (b not flipped: if
+    a · b < 0 this is the rotation the longer way round)."""
+    d = max(-1.0, min(1.0, a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]))
     theta = math.acos(d)
     if theta < 1e-9:
         return (b[0], b[1], b[2], b[3])
     sa = math.sin((1.0 - fraction) * theta) / math.sin(theta)
     sb = math.sin(fraction * theta) / math.sin(theta)
     return tuple(sa * ai + sb * bi for ai, bi in zip(a, b, strict=True))  # type: ignore[return-value]
+
+
+def arc_angle(a: Vec, b: Vec) -> float:
+    """Rotation angle (rad, in [0, 2π]) along the great arc from a to b as given (beyond π: the
+    longer way round)."""
+    d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+    return 2.0 * math.acos(max(-1.0, min(1.0, d)))
+
+
+def felt_vertical(q: Vec) -> tuple[float, float, float]:
+    """W's up seen in H for the head orientation q (H into W): the direction of the gravity
+    reaction the pilot feels, unit."""
+    return rotate(conjugate(q), (0.0, 0.0, 1.0))
+
+
+def bank(q: Vec) -> float:
+    """Roll (rad, in (−π, π]) of H about its own x axis from upright: the angle of W's up in
+    H's y–z plane (positive right side down, as the aircraft's bank)."""
+    u = felt_vertical(q)
+    return math.atan2(u[1], u[2])
 
 
 def from_euler_zyx(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

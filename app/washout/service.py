@@ -25,7 +25,7 @@ def run(shell: ServiceShell, washout: Washout, scenario: Scenario, clock: RunClo
             break
         if not isinstance(msg, m.Cue):
             continue
-        out = washout.step(msg.f_A, msg.omega_A, msg.q_LA, msg.euler_rad, msg.euler_rate_rad_s)
+        out = washout.step(msg.f_A, msg.omega_A, msg.q_LA)
         shell.publish(m.from_core(m.Reference, out, msg.tick, msg.t_s))
         shell.last_tick = msg.tick
         shell.maybe_publish_stats(msg.tick, msg.t_s)

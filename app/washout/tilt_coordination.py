@@ -13,6 +13,20 @@ corrected about e_z so that the cell's x axis faces +x in the horizontal (eqs. 4
 σ = −atan2(R21, R11), the heading of the tilted x axis, where the paper prints atan2(R11, R12)).
 The result depends on f̂ only, so it is continuous through both degenerate directions; it is
 undefined only for f̂ = ±e_x (the cell's x axis vertical, where no heading exists).
+
+The tilt target is the cell's sustained attitude (docs/washout.md, "Tilt coordination"): the
+specific force of the aircraft, unfiltered (the rotational channel low-passes the way to it), held
+where the force vanishes. A weak force far from home leans toward it: an aircraft hanging
+inverted at −0.6 g is about to pull or roll out, and a cell that shows its force as 1 g upside
+down would have to turn half over in the fraction of a second the force takes to change sign,
+which the robot cannot. The target of a force of |f| = s g0 < g0 more than a quarter turn from
+home is turned toward home by
+
+    λ = min(arccos(s²), max_false_tilt_deg)                     (0 at 1 g, 60° below 0.71 g)
+
+on the side of its own bank (kept within `SIDE_MARGIN` of upside down, where the side is a matter
+of noise). The felt force keeps a component s² g0 ≤ |f| along the aircraft's, so the pilot is
+never pushed the other way, and the cell is that much nearer to where a change of sign takes it.
 """
 
 from __future__ import annotations
@@ -20,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
 
@@ -54,26 +69,42 @@ def tilt_euler(f: Sequence[float]) -> tuple[float, float, float, float]:
     return quat.from_euler_zyx(alpha, beta, 0.0)
 
 
-class TiltCoordination:
-    """Q_LP from the (compensated) low-passed specific force, held where that force vanishes and
-    optionally rate limited."""
+SIDE_MARGIN = math.radians(30.0)
+"""Within this of upside down the side a leaning target leans to is kept, rad."""
+_QUARTER = math.cos(math.pi / 4)
+"""|w| of a rotation by a quarter turn: targets nearer home than that do not lean."""
 
-    def __init__(self, config: WashoutConfig, dt: float) -> None:
+
+class TiltCoordination:
+    """The tilt target Q_LP from the (compensated) specific force: held where that force
+    vanishes, leaned toward home where it is weak and far from home (module docstring)."""
+
+    def __init__(self, config: WashoutConfig) -> None:
         self._method = tilt_quaternion if config.tilt_method == "quaternion" else tilt_euler
         self._hold_below = config.tilt_hold_below_mps2
-        self._max_step_rad = config.tilt_rate_limit_rad_s * dt
-        self._q: tuple[float, float, float, float] = quat.IDENTITY
+        self._max_lean = math.radians(config.max_false_tilt_deg)
+        self.reset()
 
     def reset(self) -> None:
-        self._q = quat.IDENTITY
+        self._q: tuple[float, float, float, float] = quat.IDENTITY
+        self._side = 1.0
 
-    def step(self, f_lp: Sequence[float]) -> tuple[float, float, float, float]:
-        """Q_LP (H into W) for the low-passed specific force f_lp (m/s², in A, our sign)."""
-        if math.sqrt(f_lp[0] ** 2 + f_lp[1] ** 2 + f_lp[2] ** 2) >= self._hold_below:
-            target = quat.same_hemisphere(self._method(f_lp), self._q)
-            if self._max_step_rad > 0.0:
-                angle = quat.angle_between(self._q, target)
-                if angle > self._max_step_rad:
-                    target = quat.slerp(self._q, target, self._max_step_rad / angle)
-            self._q = target
-        return self._q
+    def step(self, f_tilt: Sequence[float]) -> tuple[tuple[float, float, float, float], float]:
+        """(Q_LP, s): the target (H into W) for the tilt input f_tilt (m/s², in A, our sign) and
+        its strength s = |f_tilt| / g0."""
+        norm = math.sqrt(f_tilt[0] ** 2 + f_tilt[1] ** 2 + f_tilt[2] ** 2)
+        if norm >= self._hold_below:
+            self._q = quat.same_hemisphere(self._method(f_tilt), self._q)
+        q, strength = self._q, norm / G0
+        b = quat.bank(q)
+        if abs(b) < math.pi - SIDE_MARGIN:
+            self._side = 1.0 if b >= 0.0 else -1.0
+        if strength >= 1.0 or abs(q[0]) > _QUARTER:
+            return q, strength
+        lean = min(self._max_lean, math.acos(strength * strength))
+        for home in (quat.IDENTITY, (-1.0, 0.0, 0.0, 0.0)):  # the two ways home
+            arc = quat.arc_angle(q, home)
+            leaned = quat.slerp_arc(q, home, min(1.0, lean / arc))
+            if quat.bank(leaned) * self._side >= 0.0:
+                break
+        return leaned, strength

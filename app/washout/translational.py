@@ -45,14 +45,21 @@ class TranslationalChannel:
         self.acceleration_limit_mps2 = config.max_excursion_m / self.position_gain_s2
         """Sigmoid bound L of the transformed acceleration, m/s²."""
 
-    def reset(self) -> None:
-        self._filter.reset()
+    def reset(
+        self, a_A: Sequence[float] | None = None, q_WH: Sequence[float] = quat.IDENTITY
+    ) -> None:
+        """At rest, or in the steady state of a constant acceleration a_A (m/s², in A) shown in
+        the cell's orientation q_WH: then the head is at p_0 and still (s/den is zero at DC)."""
+        self._filter.reset(None if a_A is None else self._input(a_A, q_WH))
 
     def step(self, a_A: Sequence[float], q_WH: Sequence[float]) -> np.ndarray:
         """(3 axes × [position m, velocity m/s, acceleration m/s²]) offsets in W, a buffer
         overwritten by the next step, from the aircraft acceleration a_A (m/s², in A, without
         gravity) shown in the cell's orientation q_WH."""
+        return self._filter.step(self._input(a_A, q_WH))
+
+    def _input(self, a_A: Sequence[float], q_WH: Sequence[float]) -> tuple[float, float, float]:
+        """u_W = sigmoid(K_acc R_WH a_A, L), m/s²."""
         a_W = quat.rotate(q_WH, a_A)
         k = self._k_acc
-        u_W = sigmoid_limit((k * a_W[0], k * a_W[1], k * a_W[2]), self.acceleration_limit_mps2)
-        return self._filter.step(u_W)
+        return sigmoid_limit((k * a_W[0], k * a_W[1], k * a_W[2]), self.acceleration_limit_mps2)
