@@ -157,3 +157,17 @@ def test_construction_checks_its_arguments(robot: Robot) -> None:
     q0[2] = robot.limits.q_max[2] + 0.1
     with pytest.raises(ValueError, match="outside"):
         Plant(robot, PlantConfig(), DT, q0)
+
+
+def test_start_at_puts_the_robot_at_rest_there() -> None:
+    robot = load_robot()
+    plant = Plant(robot, PlantConfig(), DT)
+    q0 = robot.q_home + np.array([0.1, 0.05, -0.1, 0.1, 0.2, -0.1, 0.3])
+    plant.start_at(q0)
+    out = plant.step(q0, np.zeros(7), np.zeros(7))
+    assert plant.refused_commands == 0
+    np.testing.assert_allclose(out.q, q0, atol=1e-9)
+    assert np.abs(out.qd).max() < 1e-6
+    np.testing.assert_allclose(robot.head_pose(q0)[0], out.p_WH, atol=1e-6)
+    with pytest.raises(ValueError, match="outside"):
+        plant.start_at(robot.limits.q_max + 0.1)

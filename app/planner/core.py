@@ -155,6 +155,17 @@ class Planner:
 
     # ----------------------------------------------------------------------------- public
 
+    def start_at(self, q0: np.ndarray) -> None:
+        """Start the run at rest at q0 (7,), m | rad, inside the joint range (app/planner/start.py
+        finds the q0 of a head pose); clears the PID integral."""
+        q0 = np.asarray(q0, dtype=float)
+        if np.any(q0 < self.limits.q_min) or np.any(q0 > self.limits.q_max):
+            raise PlannerError(f"q0 = {q0}: outside the joint range")
+        self.q0 = q0.copy()
+        self.state.q[:] = q0
+        self.state.dq[:] = 0.0
+        self.restart()
+
     def restart(self) -> None:
         """Leave safe_stop and resume tracking from the current commanded state (at rest if the
         safe stop has finished). Clears the PID integral."""

@@ -17,6 +17,7 @@ from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
 from app.planner.core import Planner, PlannerOutput
+from app.planner.start import start_position
 from app.robot import load_robot
 from app.scenario import Scenario
 
@@ -60,6 +61,8 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if not isinstance(msg, m.Reference):
             continue
+        if not armed and tick == 0:  # the first reference: start at rest with the head there
+            planner.start_at(start_position(planner.robot, np.asarray(msg.p_WH), msg.q_WH))
         tick = msg.tick
         armed = tick < clock.steps  # after the run's last tick no reference is due
         out = planner.step(

@@ -75,28 +75,38 @@ class Plant:
             raise ValueError(
                 f"dt = {dt} s is not a whole number of plant.timestep_s = {config.timestep_s} s"
             )
-        q0 = np.array(robot.q_home if q0 is None else q0, dtype=float)
         limits = robot.limits
-        if q0.shape != limits.q_min.shape or not np.all(
-            (limits.q_min <= q0) & (q0 <= limits.q_max)
-        ):
-            raise ValueError(f"q0 = {q0.tolist()} is outside [q_min, q_max] or not of shape (7,)")
         self._robot = robot
         self._model = copy.deepcopy(robot.mj_model)
         self._model.opt.timestep = config.timestep_s
         self._data = mujoco.MjData(self._model)
-        self._data.qpos[:] = q0
-        mujoco.mj_forward(self._model, self._data)
         self._views = (self._data.qpos, self._data.qvel, self._data.ctrl, self._data.qfrc_applied)
         if np.any(self._model.actuator_gear[:, 0] != 1.0):
             raise ValueError("the plant drives each joint by a motor of gear 1 (ctrl = torque)")
         self._guard = CommandGuard(limits, dt, config.guard_tolerance)
-        self._reference = JointReference(
-            q0, dt, substeps, config.hold_deceleration * limits.qdd_max
-        )
+        self._reference_args = (dt, substeps, config.hold_deceleration * limits.qdd_max)
         self._controller = JointController(robot, config)
         self._imu = HeadImu(self._model)
-        self._zeros = np.zeros(q0.size)
+        self._zeros = np.zeros(robot.q_home.size)
+        self.start_at(robot.q_home if q0 is None else q0)
+
+    def start_at(self, q0: np.ndarray) -> None:
+        """The robot at rest at q0 (7,), m and rad, its reference holding there (the start of a
+        run: before the first `step`).
+
+        Raises:
+            ValueError: `q0` is outside the limits or not of shape (7,).
+        """
+        q0 = np.array(q0, dtype=float)
+        limits = self._robot.limits
+        if q0.shape != limits.q_min.shape or not np.all(
+            (limits.q_min <= q0) & (q0 <= limits.q_max)
+        ):
+            raise ValueError(f"q0 = {q0.tolist()} is outside [q_min, q_max] or not of shape (7,)")
+        self._data.qpos[:] = q0
+        self._data.qvel[:] = 0.0
+        mujoco.mj_forward(self._model, self._data)
+        self._reference = JointReference(q0, *self._reference_args)
 
     @property
     def refused_commands(self) -> int:

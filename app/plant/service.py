@@ -8,7 +8,10 @@ safety rules). A state carries its command's tick, or the next free tick if held
 
 from __future__ import annotations
 
+import contextlib
 import time
+
+import numpy as np
 
 from app import messages as m
 from app.bus.clock import RunClock
@@ -49,6 +52,9 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
                 break
             continue
         if isinstance(msg, m.Command):
+            if not started:  # the robot starts at rest where the first command's step begins
+                with contextlib.suppress(ValueError):  # outside the limits: at home, refused
+                    plant.start_at(np.subtract(msg.q, np.multiply(clock.dt, msg.qd)))  # (11)
             started, last_command = True, time.monotonic()
             tick = max(msg.tick, tick + 1)  # after held ticks that overran it, the next free one
             out = plant.step(msg.q, msg.qd, msg.qdd)
