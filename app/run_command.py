@@ -217,6 +217,8 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
             "angular velocity RMS error",
             f"{metrics['cue']['angular_velocity_rms_error_rad_s']:.3f} rad/s",
         ),
+        ("perceived error (total_error)", f"{metrics['perception']['total_error']:.2f}"),
+        ("gross false cues", _gross(metrics["fidelity"]["gross_false_cues"])),
         (
             "head tracking RMS error",
             f"{metrics['tracking']['position_rms_error_m'] * 1000:.1f} mm, "
@@ -249,6 +251,10 @@ def _print_summary(console: Console, scenario: Scenario, result: RunResult, metr
     for row in rows:
         table.add_row(*row)
     console.print(table)
+
+
+def _gross(block: dict) -> str:
+    return f"{block['count']} ({block['total_s']:.2f} s, longest {block['longest_s']:.2f} s)"
 
 
 def _counts(block: dict) -> str:

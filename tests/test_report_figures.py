@@ -15,7 +15,7 @@ def _is_png(path: Path) -> bool:
 
 def test_run_figures_of_the_lateral_step(headless_run, tmp_path: Path) -> None:
     paths = write_run_figures(headless_run("lateral_step"), tmp_path)
-    assert [p.name for p in paths] == ["overview.png", "fig6_lateral_step.png"]
+    assert [p.name for p in paths] == ["overview.png", "perception.png", "fig6_lateral_step.png"]
     assert all(_is_png(p) for p in paths)
 
 

@@ -3,6 +3,9 @@
 - `overview.png`, every run: the aircraft cue against what the washout asked for and what the
   head IMU delivered, channel by channel, and the joints' use of their position, speed and torque
   ranges (1 = at the limit).
+- `perception.png`, every run: the same channels as the pilots perceive them (the vestibular
+  model, app/report/perception.py), aircraft against cell, with the perception threshold around
+  the aircraft's trace and the gross false cues shaded.
 - `fig6_lateral_step.png` (scenario `lateral_step`, the paper's Fig. 6): the reference specific
   force step, the washout's reference and the robot's response.
 - `fig7_dive.png` (scenario `dive`, Fig. 7): the aircraft's specific force and the cell attitude;
@@ -27,7 +30,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from app.report.metrics import cell_roll_pitch_tilt_deg  # noqa: E402
+from app.report.metrics import cell_roll_pitch_tilt_deg, cue_channels, gross_false_cues  # noqa: E402
+from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel  # noqa: E402
 from app.report.run_data import RunData, load_run  # noqa: E402
 from app.robot import Limits, load_robot  # noqa: E402
 
@@ -110,6 +114,35 @@ def overview_figure(run: RunData, limits: Limits, title: str) -> Figure:
         ax.set_xlabel("time (s)")
         _finish(ax, ylabel, f"joint {label} against its limit")
     fig.suptitle(f"{title}: cues and joint usage")
+    return fig
+
+
+def perception_figure(run: RunData, title: str) -> Figure:
+    """Perceived specific force (row 1) and angular velocity (row 2), aircraft against cell."""
+    ticks, aircraft, delivered = cue_channels(run)
+    dt = run.sample_time_s
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7), sharex=True)
+    if len(ticks) < 2 or dt <= 0.0:
+        return fig
+    model = VestibularModel(dt)
+    p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
+    p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+    t = ticks * dt
+    gross = gross_false_cues(run, ticks, aircraft, delivered)
+    for i, (name, threshold) in enumerate(zip(CHANNELS, THRESHOLDS, strict=True)):
+        ax = axes[i // 3, i % 3]
+        scale, unit = (1.0, "m/s²") if i < 3 else (np.degrees(1.0), "°/s")
+        a, d = p_a[:, i] * scale, p_d[:, i] * scale
+        ax.fill_between(t, a - threshold * scale, a + threshold * scale, color=AIRCRAFT,
+                        alpha=0.15, lw=0, label="± threshold")  # fmt: skip
+        ax.plot(t, a, color=AIRCRAFT, lw=0.9, label="aircraft, perceived")
+        ax.plot(t, d, color=DELIVERED, lw=0.8, label="cell, perceived")
+        for start, end in gross:
+            ax.axvspan(t[start], t[end - 1], color="k", alpha=0.12, lw=0)
+        _finish(ax, f"{name} ({unit})", f"perceived {name}")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(f"{title}: perceived cues (gross false cues shaded)")
     return fig
 
 
@@ -241,7 +274,10 @@ def write_run_figures(run_dir: Path, out: Path | None = None) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     run = load_run(run_dir)
     name = _scenario_name(run_dir)
-    paths = [_save(overview_figure(run, load_robot().limits, name), out / "overview.png")]
+    paths = [
+        _save(overview_figure(run, load_robot().limits, name), out / "overview.png"),
+        _save(perception_figure(run, name), out / "perception.png"),
+    ]
     if name in SCENARIO_FIGURES:
         file_name, make = SCENARIO_FIGURES[name]
         paths.append(_save(make(run), out / file_name))

@@ -173,15 +173,23 @@ def fidelity(
         },
         **_channel_blocks(aircraft, delivered, thresholds, dt, min_duration_s),
     }
+    out["gross_false_cues"] = gross.summary(gross_false_cues(run, ticks, aircraft, delivered), dt)
+    return out
+
+
+def gross_false_cues(
+    run: RunData, ticks: np.ndarray, aircraft: np.ndarray, delivered: np.ndarray
+) -> list[tuple[int, int]]:
+    """Index ranges (into `ticks`) of the gross false cues of `cue_channels(run)`, the ticks of
+    the negative-G trade (the aircraft's f_z < 0, the washout compensating) exempt."""
     exempt = None
     if len(ticks) and "negative_g_compensated" in run.reference.fields:
         compensated = np.zeros(len(ticks), bool)
         have = np.isin(ticks, run.reference.tick)
         compensated[have] = run.reference.at(ticks[have], "negative_g_compensated") > 0.5
         exempt = compensated & (aircraft[:, 2] < 0.0)
-    intervals = gross.gross_false_cue_intervals(aircraft[:, :3], delivered[:, :3], dt, exempt)
-    out["gross_false_cues"] = gross.summary(intervals, dt)
-    return out
+    dt = run.sample_time_s
+    return gross.gross_false_cue_intervals(aircraft[:, :3], delivered[:, :3], dt, exempt)
 
 
 def perception(run: RunData, min_duration_s: float) -> dict:
