@@ -1,8 +1,13 @@
-"""Headless CI scenarios (issue 10): the paper's Figs. 6–8 as assertions on real runs.
+"""Headless CI scenarios: the paper's Figs. 6–8 and the aerobatic catalogue on real runs.
 
 Thresholds of the specific-force RMS error and correlation are set just beyond what the runs
 achieved when they were written (docs/fidelity.md lists the measured values), so a regression of
-the washout, planner or plant fails here.
+the washout, planner or plant fails here. No run may have a gross false cue (the delivered
+specific force more than 90° off the aircraft's, docs/fidelity.md): the paper's scenarios, the
+roll, and the catalogue — `sequence` flies the loop, barrel roll, Immelmann, split S and
+four-point roll in one flight, `cuban_eight` the sixth figure — as written, and the split S
+entered 15 % slower and the four-point roll 15 % faster, on other headings (docs/fidelity.md
+lists the wider sweep these were taken from, with the two entries that still fail).
 """
 
 from __future__ import annotations
@@ -16,14 +21,27 @@ from app.report.run_data import load_run
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
 SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",))
+CATALOGUE = (
+    ("roll",),
+    ("sequence",),
+    ("cuban_eight",),
+    ("split_s", "aircraft.initial.airspeed_kt=212.5", "aircraft.initial.heading_deg=90"),
+    ("four_point_roll", "aircraft.initial.airspeed_kt=437", "aircraft.initial.heading_deg=225"),
+)
+"""Runs that must be free of gross false cues besides SCENARIOS' (the uncompensated dive shows
+its push by turning over, the trade the compensation exists to avoid: it is not checked)."""
 
-# scenario: {channel: (max RMS error m/s², min Pearson correlation)}, measured values in the docs
+# scenario: {channel: (max RMS error m/s², min Pearson correlation or None)}, measured values in
+# the docs. The compensated dive holds the cell's f_z near +1 g by design (the paper's trade): its
+# f_z is checked for the size of the error only.
 FIDELITY_LIMITS = {
     "lateral_step": {"f_y": (0.40, 0.85)},
-    "dive": {"f_x": (2.2, 0.60), "f_z": (13.3, 0.32)},
-    "overhead": {"f_y": (2.3, 0.38), "f_z": (3.8, 0.89)},
+    "dive": {"f_x": (0.7, 0.65), "f_z": (13.6, None)},
+    "overhead": {"f_y": (2.5, 0.45), "f_z": (2.0, 0.97)},
 }
-SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 4.6}
+SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 3.3}
+TOTAL_ERROR_LIMIT = {"lateral_step": 1.2, "dive": 14.0, "overhead": 12.0}
+"""perception.total_error, just beyond the measured values."""
 
 
 def _cell_roll(run) -> tuple[np.ndarray, np.ndarray]:
@@ -64,7 +82,7 @@ def test_overhead_cell_rolls_over_and_the_pilot_hangs_in_the_straps(headless_run
     assert run.state["f_H"][held, 2].min() < 0.0
 
 
-@pytest.mark.parametrize("args", SCENARIOS, ids=lambda a: "-".join(a))
+@pytest.mark.parametrize("args", SCENARIOS + CATALOGUE, ids=lambda a: "-".join(a))
 def test_no_limit_violations(headless_run, args: tuple[str, ...]) -> None:
     violations = read_metrics(headless_run(*args))["limit_violations"]
     assert violations == {
@@ -80,4 +98,26 @@ def test_specific_force_fidelity(headless_run, scenario: str) -> None:
     for channel, (max_rms, min_correlation) in FIDELITY_LIMITS[scenario].items():
         block = metrics["fidelity"][channel]
         assert block["rms_error"] < max_rms, (channel, block)
-        assert block["correlation"] > min_correlation, (channel, block)
+        if min_correlation is not None:
+            assert block["correlation"] > min_correlation, (channel, block)
+    assert metrics["perception"]["total_error"] < TOTAL_ERROR_LIMIT[scenario]
+
+
+@pytest.mark.parametrize(
+    "args", [a for a in SCENARIOS if WITHOUT_COMPENSATION not in a] + list(CATALOGUE),
+    ids=lambda a: "-".join(a),
+)  # fmt: skip
+def test_no_gross_false_cues(headless_run, args: tuple[str, ...]) -> None:
+    gross = read_metrics(headless_run(*args))["fidelity"]["gross_false_cues"]
+    assert gross == {"count": 0, "total_s": 0.0, "longest_s": 0.0}, gross
+
+
+def test_no_false_cue_at_the_start(headless_run) -> None:
+    """Issue 24: the T-38 trimmed 3.4° nose up flies steadily for 3 s before the dive's push:
+    the cell leans back as much from the first tick, no ramp of f_x, no pitch rate."""
+    run = load_run(headless_run("dive"))
+    first = run.state.tick <= round(1.0 / run.sample_time_s)
+    ticks = run.state.tick[first]
+    f_x = run.state["f_H"][first, 0]
+    np.testing.assert_allclose(f_x[1:], run.cue.at(ticks[1:], "f_A")[:, 0], atol=0.1)
+    assert np.degrees(np.abs(run.state["omega_H"][first][1:, 1])).max() < 1.0
