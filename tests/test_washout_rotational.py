@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
-from app.washout.rotational import RotationalChannel
+from app.washout.rotational import FULL_DRAW_MPS2, RotationalChannel
 
 DT = 0.004
 UPRIGHT = quat.IDENTITY
@@ -90,14 +91,18 @@ def test_the_orientation_never_jumps_when_the_target_flips() -> None:
     assert quat.angle_between(qs[80], UPRIGHT) > math.pi / 2, "past the knife edge in 0.32 s"
 
 
-def test_a_weak_target_draws_weakly() -> None:
+def test_a_weak_target_draws_in_proportion_below_three_mps2() -> None:
+    """The draw-back rate is full for a force of 3 m/s² (0.31 g) and more, proportional below."""
     channel = RotationalChannel(WashoutConfig(), DT)
     target = quat.from_axis_angle((1.0, 0.0, 0.0), 0.2)
-    full = _run(channel, (0.0, 0.0, 0.0), target, 0.2)[-1]
+    strong = _run(channel, (0.0, 0.0, 0.0), target, 0.2, strength=0.31)[-1]
     channel.reset()
-    weak = _run(channel, (0.0, 0.0, 0.0), target, 0.2, strength=0.25)[-1]
-    assert quat.angle_between(full, UPRIGHT) == pytest.approx(0.2 * -math.expm1(-0.3), rel=0.01)
-    assert quat.angle_between(weak, UPRIGHT) == pytest.approx(0.2 * -math.expm1(-0.075), rel=0.01)
+    weak = _run(channel, (0.0, 0.0, 0.0), target, 0.2, strength=0.1)[-1]
+    share = 0.1 * G0 / FULL_DRAW_MPS2
+    assert quat.angle_between(strong, UPRIGHT) == pytest.approx(0.2 * -math.expm1(-0.3), rel=0.01)
+    assert quat.angle_between(weak, UPRIGHT) == pytest.approx(
+        0.2 * -math.expm1(-0.3 * share), rel=0.01
+    )
     channel.reset()
     assert _run(channel, (0.0, 0.0, 0.0), target, 1.0, strength=0.0)[-1] == UPRIGHT
 

@@ -14,8 +14,8 @@ q does both jobs, a complementary filter on the rotation group (docs/washout.md 
    (roll_fold.py), and only the share of it that keeps the cell's felt vertical within
    `max_false_tilt_deg` of the target's, or that turns it back (the rotation the specific force
    contradicts never accumulates).
-2. Draw-back: q ← slerp(q, Q_LP) by the angle ω_HP · 2 tan(θ/2) · min(1, s) ΔT, at most
-   `tilt_rate_limit_rad_s` ΔT, with θ the angle to the target and s its strength |f|/g0; a
+2. Draw-back: q ← slerp(q, Q_LP) by the angle ω_HP · 2 tan(θ/2) · min(1, |f|/3 m/s²) ΔT, at
+   most `tilt_rate_limit_rad_s` ΔT, with θ the angle to the target and |f| its force; a
    target more than a quarter turn away is approached the way that unwinds the cell's bank.
 
 Linearised about the target, step 2 is θ̇ = ω + ω_HP (θ_LP − θ), i.e. θ = s/(s + ω_HP) θ_A +
@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from app.constants import G0
 from app.washout import quaternion as quat
 from app.washout.config import WashoutConfig
 from app.washout.filters import sigmoid_limit
@@ -38,6 +39,11 @@ from app.washout.roll_fold import RollFold
 _WOUND = 4.0 * math.pi / 3.0
 """|bank| (rad) beyond which a far target is approached the other way round: 60° past upside
 down, so that a target just across the fold is still reached the short way."""
+FULL_DRAW_MPS2 = 3.0
+"""A target draws fully from this force on (m/s², 0.3 g; the gross-false-cue rule judges forces
+from the same magnitude on, docs/fidelity.md); a weaker one, whose direction is hardly felt,
+draws in proportion."""
+_FELT = G0 / FULL_DRAW_MPS2
 _NEAR_UPSIDE_DOWN = 3.1
 """Angle (rad) beyond which the draw-back law takes tan(θ/2) as at this angle (finite)."""
 
@@ -96,7 +102,7 @@ class RotationalChannel:
         if angle < 1e-12:
             return q
         rate = self._omega_hp * 2.0 * math.tan(0.5 * min(angle, _NEAR_UPSIDE_DOWN))
-        step = min(rate * self._dt, self._max_step_rad) * min(1.0, strength)
+        step = min(rate * self._dt, self._max_step_rad) * min(1.0, strength * _FELT)
         return quat.slerp_arc(q, target, min(1.0, step / angle))
 
 
