@@ -1,34 +1,68 @@
-"""The `rms` command line (DESIGN.md "Command line and outputs").
+"""The `rms` command line: one subcommand per job, errors as one line and an exit status.
 
-Exit status: 0 done, 1 the run failed, 2 bad input or usage (one line, no traceback).
+Exit statuses (app/errors.py): 0 done, 1 the run failed, 2 bad input or usage (one line naming
+what is wrong, no traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
-from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
-from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
-from app.scenario import REPO, ScenarioError, load, summary
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-
-
-class UsageError(Exception):
-    """Bad input or usage: printed as one line, exit status 2."""
+from app.bus.auth import RunKeyError, service_key
+from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
+from app.errors import EXIT_FAILED, EXIT_OK, RmsError, UsageError
+from app.scenario import REPO, load, summary
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse would print usage over several lines
         raise UsageError(f"{self.prog}: {message}")
+
+
+def port(text: str) -> int:
+    """`--port`: a TCP port number (0: any free one)."""
+    if not text.isdigit() or int(text) > 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port (allowed: 0…65535)")
+    return int(text)
+
+
+def host(text: str) -> str:
+    """`--host`: an address of this machine the viewer can listen on."""
+    import socket
+
+    from app.bus.config import bind_check
+
+    try:
+        family, _, _, _, address = socket.getaddrinfo(text, 0, type=socket.SOCK_STREAM)[0]
+        bind_check(family, address, socket.SOCK_STREAM)
+    except OSError as err:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: {err.strerror} (allowed: an address of this machine, e.g. 127.0.0.1)"
+        ) from None
+    return text
+
+
+def out_dir(text: str) -> Path:
+    """`--out`: a directory, created if missing, that can be written to."""
+    path = Path(text)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as err:
+        raise argparse.ArgumentTypeError(
+            f"{text}: cannot be created or written to ({err.strerror})"
+        ) from None
+    return path
 
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
@@ -46,6 +80,29 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. --set washout.k_acc=0.5 (repeatable)",
     )
+
+
+def add_executor_options(p: argparse.ArgumentParser, jobs: str) -> None:
+    """`--workers N` or `--scheduler ADDRESS`: where the independent `jobs` run
+    (app/sweep/executor.py)."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help=f"{jobs} at a time on this machine (default: its cores)",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help=f"run the {jobs} on this Dask cluster instead (its workers need rms installed)",
+    )
+
+
+def _positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, not {text!r}")
+    return int(text)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,9 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--out",
-        type=Path,
+        type=out_dir,
         metavar="DIR",
-        help="write metrics.json, run.mcap and the report figures here",
+        help="write metrics.json, run.mcap and the report figures here (created if missing)",
     )
     run.add_argument(
         "--layout",
@@ -80,7 +137,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="inline (default): one process, the pipeline services in one thread; processes: "
         "one process per service over TCP loopback; docs/runtime.md#layouts",
     )
-    run.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    run.add_argument("--port", type=port, default=8080, help="viewer port (default 8080)")
+    run.add_argument(
+        "--exit",
+        action="store_true",
+        help="leave when the run ends (scripts, CI); without it the viewer stays and replays the "
+        "run until Ctrl-C",
+    )
     run.add_argument(
         "--allow-controls",
         action="store_true",
@@ -118,20 +181,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     service.add_argument("--run", default=None, help="run name (topics rms/<run>/...)")
     service.add_argument("--realtime", action="store_true", help="real-time run")
-    service.add_argument("--port", type=int, default=8080, help="viewer: port (default 8080)")
-    service.add_argument("--host", default="127.0.0.1", help="viewer: address to bind")
+    service.add_argument("--port", type=port, default=8080, help="viewer: port (default 8080)")
+    service.add_argument("--host", type=host, default="127.0.0.1", help="viewer: address to bind")
     service.add_argument(
         "--allow-controls", action="store_true", help="viewer: allow start, stop and emergency stop"
     )
-    service.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
+    service.add_argument("--launcher-pipe", action="store_true", help=argparse.SUPPRESS)
 
     view = sub.add_parser("view", help="replay a recording in the browser viewer")
     view.add_argument(
         "recording", type=Path, help="a run directory (with run.mcap) or a .mcap file"
     )
-    view.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    view.add_argument("--port", type=port, default=8080, help="viewer port (default 8080)")
     view.add_argument(
-        "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
+        "--host",
+        type=host,
+        default="127.0.0.1",
+        help="address to bind (default 127.0.0.1: this machine only)",
     )
 
     report = sub.add_parser("report", help="write the report figures of one or more runs")
@@ -144,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
         "also get a comparison figure (e.g. Fig. 7)",
     )
     report.add_argument(
-        "--out", type=Path, metavar="DIR", help="write here (default: into each run directory)"
+        "--out", type=out_dir, metavar="DIR", help="write here (default: into each run directory)"
     )
 
     omct = sub.add_parser(
@@ -154,8 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     omct.add_argument(
         "--out",
-        type=Path,
-        default=Path("omct"),
+        type=out_dir,
+        default="omct",
         metavar="DIR",
         help="where omct.csv, omct.json and omct_bode.png go (default omct/)",
     )
@@ -164,6 +230,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="3 frequencies of p and f_y only (seconds instead of minutes)",
     )
+    add_executor_options(omct, "runs")
+
+    sweep = sub.add_parser(
+        "sweep", help="run a scenario over a grid, random draws or Optuna's proposals of values"
+    )
+    sweep.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep file")
+    sweep.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="where results.csv, best.toml, sweep.png and the trials' runs go",
+    )
+    add_executor_options(sweep, "trials")
 
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
@@ -192,30 +272,27 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_service(args: argparse.Namespace) -> int:
-    from app.run_command import service_names
-    from app.runtime import run_service
+    from app.runtime import run_service, service_names
 
     names = (
         None
         if args.name == "viewer"
         else service_names(args.name, "rms service", alone=("viewer",))
     )
-    scenario = load(args.scenario, args.overrides)
-    update: dict = {"connect": args.connect}
-    if args.listen:
-        update["listen"] = args.listen
-    if args.run:
-        update["run"] = args.run
+    bus_options = {"connect": args.connect, "listen": args.listen, "run": args.run}
+    given = [f"bus.{key}={json.dumps(value)}" for key, value in bus_options.items() if value]
+    scenario = load(args.scenario, [*args.overrides, *given])  # checked like the file's values
+    bus = scenario.bus
     try:
-        bus = BusConfig.model_validate({**scenario.bus.model_dump(), **update})
-    except ValidationError as err:
-        raise UsageError(f"rms service: {err.errors()[0]['msg']}") from None
+        key = service_key(bus.key_file)
+    except RunKeyError as err:
+        raise UsageError(f"rms service: {err}") from None
     if names is None:
         from app.viewer.service import run_viewer_service
 
-        run_viewer_service(bus, args.host, args.port, args.allow_controls, args.parent_pid)
+        run_viewer_service(bus, key, args.host, args.port, args.allow_controls, args.launcher_pipe)
         return EXIT_OK
-    run_service(names, scenario, bus, args.realtime)
+    run_service(names, scenario, bus, args.realtime, key)
     return EXIT_OK
 
 
@@ -256,9 +333,15 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_omct(args: argparse.Namespace) -> int:
     from app.report.omct import omct_command
 
-    for path in omct_command(args.out, quick=args.quick):
+    for path in omct_command(args.out, args.quick, args.workers, args.scheduler):
         print(path)
     return EXIT_OK
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from app.sweep.command import sweep_command
+
+    return sweep_command(args.sweep_file, args.out, args.workers, args.scheduler)
 
 
 COMMANDS = {
@@ -268,6 +351,7 @@ COMMANDS = {
     "view": cmd_view,
     "report": cmd_report,
     "omct": cmd_omct,
+    "sweep": cmd_sweep,
     "test": cmd_test,
 }
 
@@ -279,10 +363,10 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_test(argparse.Namespace(pytest_args=argv[1:]))
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, ScenarioError) as err:
+    except RmsError as err:
         for line in str(err).splitlines():
             print(line if line.startswith("rms") else f"rms: {line}", file=sys.stderr)
-        return EXIT_USAGE
+        return err.exit_status
     except KeyboardInterrupt:
         return EXIT_FAILED
 

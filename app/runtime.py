@@ -11,7 +11,10 @@ A run starts only when every core is built (JSBSim trimmed, models loaded) and e
 declared its liveliness token; then the launcher publishes `start`. It ends when the plant has
 reported the last tick, or when the planner has brought the robot to rest after a safe stop, or on
 a service failure; then it publishes `stop`, the recorder closes `run.mcap`, and the metrics are
-computed from that recording.
+computed from that recording. It has completed only if the plant reported the last tick while
+following the planner and refused none of its commands; every other end is a failure, said so in
+`RunResult.failures` (docs/runtime.md#how-a-run-ends). Paused time does not count in its wall
+time.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import gc
 import importlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -36,11 +38,16 @@ import zenoh
 
 from app import messages as m
 from app.bus import recorder
-from app.bus.clock import RunClock
+from app.bus.auth import RunKey, RunKeyError, launcher_key
+from app.bus.clock import Pauses, RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
+from app.bus.progress import Failure, RunProgress
 from app.bus.service import ServiceShell
-from app.bus.session import open_session
+from app.bus.session import free_port, open_session
+from app.errors import ConfigError, RunFailed, StartupError, UsageError
+from app.flight.config import FGNetFDMConfig
+from app.flight.live_service import end_reason
 from app.scenario import Scenario
 
 SERVICES = ("flight", "washout", "planner", "plant")
@@ -49,16 +56,10 @@ UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
 """Sessions of other processes: their tokens reach the launcher through its own links while the
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
+JOIN_S = 10.0
+"""How long the launcher waits for each service to end after the stop before it kills it."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
-
-
-class RunFailed(Exception):
-    """The run could not complete: a service died or failed, or the robot was safe-stopped."""
-
-
-class StartupError(Exception):
-    """The run refused to start (a core could not be built); the message says why."""
 
 
 @dataclass
@@ -70,11 +71,11 @@ class RunOptions:
     overrides: tuple[str, ...] = ()
     """The scenario overrides, passed on to service processes."""
     scenario_path: Path | None = None
-    on_progress: Callable[[m.Header], None] | None = None
-    """Called from the launcher thread with each plant state, cue and command it sees."""
     local: tuple[str, ...] = SERVICES
     """The services this launcher starts; the others run elsewhere (`rms service NAME`) and the
     run waits for their liveliness tokens."""
+    key: RunKey | None = None
+    """The run key; None: the one this process was given (`bus.key_file`), else a fresh one."""
     kill: dict[str, float] = field(default_factory=dict)
     """Fault injection (tests): service name → simulated time, s, at which it is SIGKILLed."""
 
@@ -83,10 +84,36 @@ class RunOptions:
 class RunResult:
     recording: Path
     completed: bool
-    """The plant reported the run's last tick."""
+    """Every pipeline service handled the run's last tick and reported it, the plant ended it
+    following the planner and refused nothing, and no service failed (`failure` is None)."""
     safe_stop: bool
     wall_time_s: float
+    """From `start` to the end, less the time paused, s."""
     failures: list[str]
+    """Why the run did not complete, one line each (empty when it did)."""
+    steps: int = 0
+    """The ticks the run was meant to have."""
+    failure: Failure | None = None
+    """Why the run did not complete: the first reason, with its service and tick."""
+
+
+class RunMonitor:
+    """Watches a run from the launcher: the terminal's progress bar, a test that acts at a given
+    simulated time. This base class ignores everything.
+
+    The launcher looks at the run `1 / MONITOR_PERIOD_S` times a second through a shell of its
+    own. Both methods run on the launcher's thread and must return quickly."""
+
+    def seen(self, msg: m.Header) -> None:
+        """At each look: the newest cue, command and plant state, and every control message."""
+
+    def finished(self, result: RunResult) -> None:
+        """The run is over (called once, after the recording is closed)."""
+
+
+WATCHED = (m.Cue, m.Reference, m.Command, m.PlantState, m.Control, m.ServiceStats)
+"""What the launcher's shell subscribes to: progress, phase, planner status, and how far each
+service got (app/bus/progress.py: completion, stalls)."""
 
 
 def freeze_heap() -> None:
@@ -98,23 +125,43 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
+def service_names(text: str, where: str, alone: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """The services a comma-separated list names, each once, or a UsageError naming `where`
+    (`alone`: other names `where` takes on their own, for the error's list)."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in SERVICES]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if unknown or twice or not names:
+        wrong = (
+            f"named twice: {', '.join(twice)}"
+            if twice and not unknown
+            else f"unknown service {', '.join(unknown) or '(none given)'}"
+        )
+        allowed = ", ".join(SERVICES) + "".join(f"; or {n} alone" for n in alone)
+        raise UsageError(f"{where} {text!r}: {wrong} (allowed: {allowed})")
+    return names
+
+
 def service_module(name: str) -> Any:
     """The module holding `make_core(scenario, clock)` and `run(shell, core, scenario, clock)`."""
     if name not in SERVICES:
-        raise ValueError(f"unknown service {name!r} (allowed: {', '.join(SERVICES)})")
+        raise ConfigError(f"unknown service {name!r} (allowed: {', '.join(SERVICES)})")
     return importlib.import_module(f"app.{name}.service")
 
 
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
+    """The run's clock; a live cue stream is real time whatever was asked."""
     return RunClock(
         dt=scenario.sample_time_s,
         steps=scenario.steps,
-        realtime=realtime,
+        realtime=realtime or scenario.live,
         window_ticks=scenario.bus.window_ticks,
     )
 
 
-def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool) -> None:
+def run_service(
+    names: tuple[str, ...], scenario: Scenario, bus: BusConfig, realtime: bool, key: RunKey
+) -> None:
     """Services alone in this process (`rms service NAME[,NAME…]`), until the run is stopped:
     one blocks its thread on its own queue; several share one session and take turns in one
     thread, as in layout `inline` (e.g. planner and plant together on the robot's machine)."""
@@ -124,11 +171,11 @@ def run_service(names: tuple[str, ...], scenario: Scenario, bus: BusConfig, real
     session = open_session(bus)
     if len(names) == 1:
         name = names[0]
-        shells = [ServiceShell(name, session, bus)]
+        shells = [ServiceShell(name, session, bus, key, clock)]
         loop = service_module(name).run(shells[0], cores[name], scenario, clock)
         run: Callable[[], None] = functools.partial(run_alone, shells[0], loop)
     else:
-        group, shells = cooperative_group(scenario, clock, session, bus, cores)
+        group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
         run = group.run
     try:
         run()
@@ -149,23 +196,28 @@ def cooperative_group(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     cores: dict[str, Any],
 ) -> tuple[Cooperative, list[ServiceShell]]:
     """The services of `cores` taking turns in one thread (driver.Cooperative), on `session`."""
     group = Cooperative()
     shells = []
     for name, core in cores.items():
-        shell = ServiceShell(name, session, bus, queue=group.queue)
+        shell = ServiceShell(name, session, bus, key, clock, queue=group.queue)
         group.add(shell, service_module(name).run(shell, core, scenario, clock))
         shells.append(shell)
     return group, shells
 
 
-def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
-    """Run every service, record, and return when the run is over (see the module docstring)."""
+def run_scenario(
+    scenario: Scenario, options: RunOptions, monitor: RunMonitor | None = None
+) -> RunResult:
+    """Run every service, record, and return when the run is over (see the module docstring);
+    `monitor` is told what the launcher sees."""
+    monitor = monitor or RunMonitor()
     layout = options.layout
     if layout not in LAYOUTS:
-        raise ValueError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
+        raise ConfigError(f"unknown layout {layout!r} (allowed: {', '.join(LAYOUTS)})")
     clock = run_clock(scenario, options.realtime)
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -174,23 +226,29 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
     if layout == "processes":
         port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    try:
+        key = options.key or launcher_key(bus.key_file, elsewhere=options.local != SERVICES)
+    except RunKeyError as err:
+        raise StartupError(str(err)) from None
     session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus)
-    watch = _Watch()
+    launcher = ServiceShell("launcher", session, bus, key, clock)
+    for cls in WATCHED:
+        launcher.subscribe(cls)
+    progress = RunProgress(clock.steps)
     workers: list[_Worker] = []
     try:
-        rec_shell = ServiceShell("recorder", session, bus)
+        rec_shell = ServiceShell("recorder", session, bus, key, clock)
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher"), watch),
+                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
                 [rec_shell],
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, port) for n in options.local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in options.local]
         else:
-            workers.append(_inline_worker(scenario, clock, session, bus, options.local))
+            workers.append(_inline_worker(scenario, clock, session, bus, key, options.local))
         workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
         _wait_ready(session, bus, workers)
         if layout == "processes" or len(options.local) < len(SERVICES):
@@ -198,84 +256,113 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> RunResult:
         freeze_heap()
         t0 = time.perf_counter()
         launcher.publish(_control(m.ControlAction.START))
-        completed, safe_stop = _supervise(launcher, watch, clock, workers, options)
-        wall = time.perf_counter() - t0
+        end = _supervise(launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor)
+        wall = time.perf_counter() - t0 - end.pauses.total_s()
     finally:
         launcher.publish(_control(m.ControlAction.STOP))
         launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
-        for w in workers:
-            w.join(timeout=10.0)
+        hung = progress.stall.service if progress.stall else None
+        for w in workers:  # a hung service will not answer the stop: no use waiting for it
+            w.join(timeout=0.0 if hung in w.names else JOIN_S)
+        for msg in launcher.drain():  # the services' final stats, after the stop
+            progress.observe(msg)
         launcher.close()
         session.close()
         gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
+    deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
+              for w in workers if w.failures()}  # fmt: skip
     failures = [f for w in workers for f in w.failures()]
-    return RunResult(recording, completed, safe_stop, wall, failures)
+    ended = _cue_stream_end(scenario.fgnetfdm, progress)
+    failures += [ended] if ended else []
+    failure = progress.verdict(deaths)
+    if failure is None and not end.completed:
+        failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
+    completed = failure is None and not failures
+    result = RunResult(recording, completed, end.safe_stop, wall, failures, clock.steps, failure)
+    monitor.finished(result)
+    return result
 
 
-class _Watch:
-    """The newest cue, command and plant state the recorder wrote, and whether the planner
-    reported a safe stop (written by the recorder's thread, read by the launcher's)."""
+def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
+    """Why the flight's live cue stream ended, if it did (app/flight/live_service.py)."""
+    stats = progress.stats.get("flight")
+    return end_reason(live, stats.counters) if stats is not None else None
 
-    def __init__(self) -> None:
-        self.latest: dict[type[m.Header], m.Header] = {}
-        self.safe_stop = False
 
-    def __call__(self, msg: m.Header) -> None:
-        if isinstance(msg, (m.Cue, m.Command, m.PlantState)):
-            self.latest[type(msg)] = msg
-        if isinstance(msg, m.Command) and msg.status is m.PlannerStatus.SAFE_STOP:
-            self.safe_stop = True
+@dataclass
+class _End:
+    """How `_supervise` saw the run end: the plant at the last tick (`completed`, to be
+    confirmed by `RunProgress.verdict`), a safe stop, the pauses."""
 
-    def news(self, seen: dict[type[m.Header], m.Header]) -> dict[type[m.Header], m.Header]:
-        """What changed since `seen` (updated in place)."""
-        new = {cls: msg for cls, msg in list(self.latest.items()) if seen.get(cls) is not msg}
-        seen.update(new)
-        return new
+    completed: bool
+    safe_stop: bool
+    pauses: Pauses
 
 
 def _supervise(
     launcher: ServiceShell,
-    watch: _Watch,
+    progress: RunProgress,
     clock: RunClock,
+    live: FGNetFDMConfig,
     workers: list[_Worker],
     options: RunOptions,
-) -> tuple[bool, bool]:
-    """Watch the run until it is over; return (completed, safe_stop).
+    monitor: RunMonitor,
+) -> _End:
+    """Watch the run through the launcher's shell until it is over; say how it ended.
 
     A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
-    service, or an upstream death the planner has not answered within UPSTREAM_GRACE_S, ends the
-    run as failed."""
+    service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
+    service that has hung (`RunProgress.stalled`) ends the run as failed. So does a live cue
+    stream that ended before the robot had moved (an ended stream after that is a safe stop: the
+    planner's watchdog brakes). A refused command or a plant holding at the end fails the run
+    too."""
     kill = dict(options.kill)
     first_death: float | None = None
-    seen: dict[type[m.Header], m.Header] = {}
+    pauses = Pauses()
+
+    def end(completed: bool) -> _End:
+        return _End(completed, progress.safe_stop_tick is not None, pauses)
+
     while True:
         time.sleep(MONITOR_PERIOD_S)
-        latest = watch.news(seen)
-        safe_stop = watch.safe_stop
+        t0 = time.perf_counter()
+        latest: dict[type[m.Header], m.Header] = {}
+        for msg in launcher.drain():
+            progress.observe(msg)
+            if isinstance(msg, m.Control):
+                pauses.see(msg)
+                monitor.seen(msg)
+            elif not isinstance(msg, m.ServiceStats):
+                latest[type(msg)] = msg
         for msg in latest.values():
-            if options.on_progress is not None:
-                options.on_progress(msg)
+            monitor.seen(msg)
+        launcher.counters.busy_s += time.perf_counter() - t0
+        safe_stop = progress.safe_stop_tick is not None
+        if progress.stalled(time.monotonic()) is not None:
+            return end(False)  # the stall is the verdict's (RunProgress.stall)
         state = latest.get(m.PlantState)
         if state is not None:
             launcher.last_tick = state.tick
             if state.tick >= clock.steps and not safe_stop:
-                return True, False
+                return end(True)  # following or not: the verdict's
             for name in [n for n, t in kill.items() if state.t_s >= t]:
                 next(w for w in workers if name in w.names).kill()
                 del kill[name]
+        if not progress.newest["planner"] and _cue_stream_end(live, progress):
+            return end(False)  # the reason is the stream's (_cue_stream_end)
         command = latest.get(m.Command)
         if safe_stop and command is not None and not any(command.qd):
             time.sleep(0.2)  # let the plant settle on the last command and report it
-            return False, True
+            return end(False)
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
-            return False, safe_stop
+            return end(False)
         if dead - {"flight", "washout"}:
-            return False, safe_stop
+            return end(False)
         if dead:
             first_death = first_death or time.monotonic()
             if time.monotonic() - first_death > UPSTREAM_GRACE_S:
-                return False, safe_stop
+                return end(False)
 
 
 def _control(action: m.ControlAction) -> m.Control:
@@ -298,12 +385,6 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
     raise StartupError(
         f"services not ready after {STARTUP_TIMEOUT_S:g} s: {', '.join(sorted(wanted))}"
     )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class _Worker:
@@ -359,11 +440,12 @@ def _inline_worker(
     clock: RunClock,
     session: zenoh.Session,
     bus: BusConfig,
+    key: RunKey,
     names: tuple[str, ...],
 ) -> _Worker:
     """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
     cores = build_cores(scenario, clock, names)
-    group, shells = cooperative_group(scenario, clock, session, bus, cores)
+    group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
     return _ThreadWorker("+".join(names), group.run, shells)
 
 
@@ -392,11 +474,13 @@ class _RemoteWorker(_Worker):
 
 
 class _ProcessWorker(_Worker):
-    def __init__(self, name: str, options: RunOptions, bus: BusConfig, port: int) -> None:
+    def __init__(
+        self, name: str, options: RunOptions, bus: BusConfig, key: RunKey, port: int
+    ) -> None:
         self.name = name
         self.names = (name,)
         if options.scenario_path is None:
-            raise ValueError("layout 'processes' needs the scenario file path")
+            raise ConfigError("layout 'processes' needs the scenario file path")
         cmd = [
             sys.executable,
             "-m",
@@ -406,6 +490,8 @@ class _ProcessWorker(_Worker):
             str(options.scenario_path),
             "--connect",
             f"tcp/127.0.0.1:{port}",
+            "--listen",
+            "tcp/127.0.0.1:0",  # not the scenario's own endpoints: those are the launcher's
             "--run",
             bus.run,
         ]
@@ -418,7 +504,7 @@ class _ProcessWorker(_Worker):
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env=dict(os.environ),
+            env={**os.environ, **key.environment()},  # not on the command line: `ps` shows it
         )
 
     def alive(self) -> bool:

@@ -1,4 +1,4 @@
-"""The scenario schema (DESIGN.md "Scenario files"): load, override, validate, explain errors.
+"""The scenario schema (docs/conventions.md#scenario-files): load, override, validate, explain.
 
 A scenario is one TOML file. Every table is a `Config` owned by the part it configures (flight,
 washout, planner, plant, bus); this module only composes them, applies `--set KEY=VALUE`
@@ -9,38 +9,58 @@ file, the field, the bad value and what is allowed.
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Annotated, Any, Literal, TypeVar, get_args, get_origin
 
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, Field, ValidationError, model_validator
 
 from app.bus.config import BusConfig
 from app.config import Config
-from app.flight.config import AircraftConfig, Segment, SyntheticConfig
+from app.errors import ScenarioError
+from app.flight.config import (
+    AircraftConfig,
+    FGNetFDMConfig,
+    Segment,
+    SyntheticConfig,
+    load_aircraft,
+)
 from app.planner.config import PlannerConfig
 from app.plant.config import PlantConfig
 from app.washout.config import WashoutConfig
 
 REPO = Path(__file__).resolve().parent.parent
+M = TypeVar("M", bound=BaseModel)
 AIRCRAFT_DIR = REPO / "aircraft"
 
 
+def _file_name_part(name: str) -> str:
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise ValueError("allowed: letters, digits, '_', '-' and '.', starting with a letter or "
+                         "digit (the name is part of file names)")  # fmt: skip
+    return name
+
+
 class Scenario(Config):
-    name: str = Field(min_length=1)
-    """Short name, used in file names and the terminal."""
+    name: Annotated[str, AfterValidator(_file_name_part)]
+    """Short name, used in file names and the terminal: letters, digits, `_`, `-`, `.`."""
     description: str = ""
     duration_s: float = Field(gt=0.0, le=3600.0)
     """Simulated time of the run, s."""
     sample_time_s: float = Field(0.004, ge=0.001, le=0.02)
-    """Base period ΔT of every service, s (DESIGN.md "Time"; 4 ms = 250 Hz)."""
-    cue_source: Literal["jsbsim", "synthetic"] = "jsbsim"
-    """Where the cue comes from: JSBSim flying the segments, or a synthetic signal."""
+    """Base period ΔT of every service, s (docs/conventions.md#time; 4 ms = 250 Hz)."""
+    cue_source: Literal["jsbsim", "synthetic", "fgnetfdm"] = "jsbsim"
+    """Where the cue comes from: JSBSim flying the segments, a synthetic signal, or an external
+    flight simulator over UDP (FlightGear's native FDM protocol; the run is then real time and
+    `duration_s` counts from its first packet)."""
     aircraft: AircraftConfig = AircraftConfig()
     segments: list[Segment] = []
     """Maneuver segments the autopilot flies in order (cue_source 'jsbsim')."""
     synthetic: SyntheticConfig | None = None
     """Synthetic cue signals (cue_source 'synthetic')."""
+    fgnetfdm: FGNetFDMConfig = FGNetFDMConfig()
+    """The live stream's address and timeouts (cue_source 'fgnetfdm')."""
     washout: WashoutConfig = WashoutConfig()
     planner: PlannerConfig = PlannerConfig()
     plant: PlantConfig = PlantConfig()
@@ -57,8 +77,27 @@ class Scenario(Config):
                     f"aircraft.model = {self.aircraft.model!r}: no aircraft/"
                     f"{self.aircraft.model}.toml (allowed: {', '.join(known) or 'none'})"
                 )
-        elif self.synthetic is None:
+            load_aircraft(self.aircraft.model, AIRCRAFT_DIR)
+        elif self.cue_source == "synthetic" and self.synthetic is None:
             raise ValueError("cue_source 'synthetic' needs a [synthetic] table")
+        if self.steps < 1:
+            raise ValueError(
+                f"duration_s = {self.duration_s}: shorter than one sample_time_s = "
+                f"{self.sample_time_s} (a run has at least one tick)"
+            )
+        for key, timeout in (
+            ("planner.watchdog_s", self.planner.watchdog_s),
+            ("plant.command_timeout_s", self.plant.command_timeout_s),
+        ):
+            if timeout <= self.sample_time_s:
+                raise ValueError(
+                    f"{key} = {timeout}: must be longer than sample_time_s = {self.sample_time_s} "
+                    "(one input is due per tick; a shorter timeout trips between any two)"
+                )
+        from app.planner.core import posture  # the robot model: only once the types are valid
+        from app.robot import load_robot
+
+        posture(load_robot(), self.planner)
         ratio = self.sample_time_s / self.plant.timestep_s
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError(
@@ -68,40 +107,53 @@ class Scenario(Config):
         return self
 
     @property
+    def live(self) -> bool:
+        """The cue comes from outside the run, as it happens: the run is real time."""
+        return self.cue_source == "fgnetfdm"
+
+    @property
     def steps(self) -> int:
         """Number of base periods in the run."""
         return round(self.duration_s / self.sample_time_s)
 
 
-class ScenarioError(Exception):
-    """Bad scenario or override: `str()` is the full message, one line per problem."""
-
-
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
     """Read, override and validate a scenario file; raise ScenarioError naming every problem."""
-    path = Path(path)
-    where = _display(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{where}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{where}: is a directory, not a scenario file") from None
-    except UnicodeDecodeError as err:
-        raise ScenarioError(f"{where}: not UTF-8 text ({err.reason})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{where}: not valid TOML: {err}") from None
+    where = display(Path(path))
+    data = read_toml(path)
     for item in overrides:
         apply_override(data, item, where)
     return validate(data, where)
 
 
+def read_toml(path: str | Path, kind: str = "scenario") -> dict[str, Any]:
+    """The parsed TOML file of a `kind` ('scenario', 'sweep'); ScenarioError when it cannot be
+    read or parsed."""
+    path = Path(path)
+    where = display(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{where}: no such {kind} file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{where}: is a directory, not a {kind} file") from None
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{where}: not UTF-8 text ({err.reason})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{where}: not valid TOML: {err}") from None
+
+
 def validate(data: dict[str, Any], where: str = "<scenario>") -> Scenario:
     """Validate a parsed scenario; raise ScenarioError with one line per problem."""
+    return validate_model(Scenario, data, where)
+
+
+def validate_model(model: type[M], data: dict[str, Any], where: str) -> M:
+    """Validate a parsed file against `model`; raise ScenarioError with one line per problem."""
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as err:
-        lines = [_explain(where, e, data) for e in err.errors(include_url=False)]
+        lines = [explain(where, e, model) for e in err.errors(include_url=False)]
         raise ScenarioError("\n".join(lines)) from None
 
 
@@ -116,7 +168,7 @@ def apply_override(data: dict[str, Any], item: str, where: str) -> None:
         raise ScenarioError(f"--set {item!r}: expected KEY=VALUE, e.g. washout.k_acc=0.5")
     dotted, raw = (s.strip() for s in item.split("=", 1))
     parts = dotted.split(".")
-    _check_key(parts, dotted)
+    check_key(dotted)
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -154,34 +206,38 @@ def field_names(model: type[BaseModel] = Scenario, prefix: str = "") -> list[str
     return names
 
 
-def _check_key(parts: list[str], dotted: str) -> None:
+def check_key(dotted: str, label: str | None = None) -> None:
+    """Raise ScenarioError unless `dotted` names a field of the schema (list entries by index);
+    the message starts with `label` (default `--set KEY`) and suggests the nearest valid key."""
+    label = label or f"--set {dotted}"
+    parts = dotted.split(".")
     model: type[BaseModel] | None = Scenario
     i = 0
     while i < len(parts):
         assert model is not None
         info = model.model_fields.get(parts[i])
         if info is None:
-            raise ScenarioError(_unknown_key(dotted))
+            raise ScenarioError(_unknown_key(dotted, label))
         sub = _submodel(info.annotation)
         i += 1
         if _is_list(info.annotation) and sub is not None and i < len(parts):
             if not parts[i].isdigit():
                 raise ScenarioError(
-                    f"--set {dotted}: {'.'.join(parts[:i])} is a list; index it with a number, "
+                    f"{label}: {'.'.join(parts[:i])} is a list; index it with a number, "
                     f"e.g. {'.'.join(parts[:i])}.0.{parts[i]}"
                 )
             i += 1
         if i < len(parts) and sub is None:
-            raise ScenarioError(_unknown_key(dotted))
+            raise ScenarioError(_unknown_key(dotted, label))
         model = sub
 
 
-def _unknown_key(dotted: str) -> str:
+def _unknown_key(dotted: str, label: str) -> str:
     valid = field_names()
     generic = ".".join("N" if p.isdigit() else p for p in dotted.split("."))
     near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
     hint = f"; did you mean {near[0]!r}?" if near else ""
-    return f"--set {dotted}: unknown key{hint}"
+    return f"{label}: unknown key{hint}"
 
 
 def _submodel(annotation: Any) -> type[BaseModel] | None:
@@ -200,12 +256,14 @@ def _is_list(annotation: Any) -> bool:
     )
 
 
-def _explain(where: str, error: dict[str, Any], data: dict[str, Any]) -> str:
-    loc = ".".join(str(p) for p in error["loc"])
+def explain(where: str, error: dict[str, Any], model: type[BaseModel] = Scenario) -> str:
+    """One line for one pydantic error of a file validated against `model`: the file, the
+    field, the bad value and what is allowed (or the nearest valid name of an unknown key)."""
+    loc = _dotted(error["loc"])
     kind = error["type"]
     if kind == "extra_forbidden":
-        parent = ".".join(str(p) for p in error["loc"][:-1])
-        valid = [n for n in field_names() if n.count(".") == loc.count(".")]
+        parent = _dotted(error["loc"][:-1])
+        valid = [n for n in field_names(model) if n.count(".") == len(error["loc"]) - 1]
         generic = ".".join("N" if str(p).isdigit() else str(p) for p in error["loc"])
         near = difflib.get_close_matches(generic, valid, n=1, cutoff=0.5)
         hint = f"; did you mean {near[0]!r}?" if near else ""
@@ -237,7 +295,14 @@ def _allowed(error: dict[str, Any]) -> str:
     return error["msg"][0].lower() + error["msg"][1:]
 
 
-def _display(path: Path) -> str:
+def _dotted(loc: tuple[Any, ...]) -> str:
+    """A field's location as a dotted key; a part holding a dot itself (a key of a table of
+    keys) is quoted."""
+    return ".".join(repr(p) if "." in str(p) else str(p) for p in loc)
+
+
+def display(path: Path) -> str:
+    """`path` as the user should read it: relative to the working directory when inside it."""
     try:
         return str(path.resolve().relative_to(Path.cwd()))
     except ValueError:
@@ -274,6 +339,16 @@ def summary(scenario: Scenario) -> list[tuple[str, str]]:
             else:  # ends on its condition: when the next one starts is not known ahead
                 rows.append((at, f"{name} ({seg.kind}, until {seg.until}, ≤ {seg.duration_s:g} s)"))
                 t = None
+    elif scenario.live:
+        live = scenario.fgnetfdm
+        rows.append(
+            (
+                "live input",
+                f"FlightGear native FDM (v24) on udp {live.listen}, real time; first packet "
+                f"within {live.wait_s:g} s, ends {live.timeout_s:g} s after the last, "
+                f"{live.delay_s * 1000:g} ms behind the sender",
+            )
+        )
     else:
         assert scenario.synthetic is not None
         for sig in scenario.synthetic.signals:

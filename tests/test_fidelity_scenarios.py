@@ -1,47 +1,95 @@
-"""Headless CI scenarios: the paper's Figs. 6–8 and the aerobatic catalogue on real runs.
+"""Headless CI scenarios: the paper's Figs. 6–8, a full roll and the aerobatic catalogue as
+assertions on real runs.
 
-Thresholds of the specific-force RMS error and correlation are set just beyond what the runs
-achieved when they were written (docs/fidelity.md lists the measured values), so a regression of
-the washout, planner or plant fails here. No run may have a gross false cue (the delivered
-specific force more than 90° off the aircraft's, docs/fidelity.md): the paper's scenarios and
-the catalogue — `sequence` flies the loop, barrel roll, Immelmann, split S and
+Regression bounds are the values the lockstep runs gave (they are deterministic), with at most
+`SLACK` (5 %) slack, each naming the paper's property it stands for; a regression of the washout,
+planner or plant beyond that fails here. Re-measure and copy them when a change of the cueing is
+meant to change them (docs/fidelity.md gives the figures). No run may have a gross false cue (the
+delivered specific force more than 90° off the aircraft's, docs/fidelity.md): the paper's
+scenarios and the catalogue — `sequence` flies the loop, barrel roll, Immelmann, split S and
 four-point roll in one flight, `cuban_eight` the sixth figure — as written, and the split S
 entered 15 % slower and the four-point roll 15 % faster, on other headings (docs/fidelity.md
-lists the wider sweep these were taken from, with the entries that still fail).
+lists the wider sweep these were taken from).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
-from conftest import read_metrics
+from runs import ZERO_VIOLATIONS, read_metrics
 
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.report.run_data import load_run
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
-SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",))
+SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",), ("roll",))
 CATALOGUE = (
     ("sequence",),
     ("cuban_eight",),
     ("split_s", "aircraft.initial.airspeed_kt=212.5", "aircraft.initial.heading_deg=90"),
     ("four_point_roll", "aircraft.initial.airspeed_kt=437", "aircraft.initial.heading_deg=225"),
 )
-"""Runs that must be free of gross false cues besides SCENARIOS' (the uncompensated dive shows
-its push by turning over, the trade the compensation exists to avoid: it is not checked). The
-roll is checked for limits only: it still has one of 0.32 s (docs/fidelity.md)."""
-
-# scenario: {channel: (max RMS error m/s², min Pearson correlation or None)}, measured values in
-# the docs. The compensated dive holds the cell's f_z near +1 g by design (the paper's trade): its
-# f_z is checked for the size of the error only.
-FIDELITY_LIMITS = {
-    "lateral_step": {"f_y": (0.40, 0.85)},
-    "dive": {"f_x": (0.7, 0.65), "f_z": (13.6, None)},
-    "overhead": {"f_y": (2.5, 0.45), "f_z": (2.0, 0.97)},
+"""Catalogue runs checked besides SCENARIOS: limits, and no gross false cue."""
+NOT_FREE_OF_GROSS_FALSE_CUES = {
+    ("dive", WITHOUT_COMPENSATION): "shows its push by turning over, the trade the compensation "
+    "exists to avoid",
+    ("roll",): "one of 0.32 s at the roll's end (docs/fidelity.md)",
 }
-SPECIFIC_FORCE_RMS_LIMIT = {"lateral_step": 0.45, "dive": 13.6, "overhead": 3.3}
-TOTAL_ERROR_LIMIT = {"lateral_step": 1.2, "dive": 14.0, "overhead": 12.0}
-"""perception.total_error, just beyond the measured values."""
+SLACK = 0.05
+"""Bounds: an RMS error at most 5 % above, a correlation at most 5 % below the measured one."""
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A figure of a scenario's metrics as measured (2026-12-15, this branch), and what it
+    stands for. `channel`: a `fidelity` channel, "specific_force" / "angular_velocity" for the
+    `cue` totals (RMS of the vector error), or "total_error" (`perception.total_error`, held in
+    `rms_error`)."""
+
+    scenario: str
+    channel: str
+    rms_error: float
+    correlation: float | None
+    paper: str
+
+
+MEASURED = (
+    Measured("lateral_step", "f_y", 0.3552, 0.8699,
+             "Fig. 6: tilt coordination shows the sustained lateral force (eqs. 43-48)"),
+    Measured("lateral_step", "omega_x", 0.05524, None,
+             "Fig. 6: the tilt that shows it turns the cell no faster than needed (sec. V-B)"),
+    Measured("lateral_step", "specific_force", 0.3955, None, "Fig. 6, all channels"),
+    Measured("lateral_step", "total_error", 1.130, None, "Fig. 6, as the pilot perceives it"),
+    Measured("dive", "f_x", 0.515, 0.7852,
+             "Fig. 7: the push's fore-aft cue kept with the cell upright (eqs. 53-54)"),
+    Measured("dive", "f_z", 13.33, None,
+             "Fig. 7: negative g not shown by tilting the cell over (eqs. 53-54): the cell's f_z "
+             "stays near +1 g by design, only the size of the error is checked"),
+    Measured("dive", "omega_y", 0.07946, 0.6923,
+             "Fig. 7: the pitch-over passed by the rotational channel (eqs. 49-52)"),
+    Measured("dive", "specific_force", 13.34, None, "Fig. 7, all channels"),
+    Measured("dive", "total_error", 13.22, None, "Fig. 7, as the pilot perceives it"),
+    Measured("overhead", "f_y", 2.225, 0.4956,
+             "Fig. 8: the roll's side force through the knife edge (eqs. 43-48)"),
+    Measured("overhead", "f_z", 1.882, 0.9837,
+             "Fig. 8: the cell rolls over, the pilot hangs in the straps (-1 g)"),
+    Measured("overhead", "omega_x", 0.7853, 0.05037,
+             "Fig. 8: the roll into inverted flight followed by the cell, the roll on folded "
+             "back (eqs. 49-52, the roll fold of docs/washout.md)"),
+    Measured("overhead", "specific_force", 3.032, None, "Fig. 8, all channels"),
+    Measured("overhead", "angular_velocity", 0.7895, None, "Fig. 8, all rotation channels"),
+    Measured("overhead", "total_error", 11.28, None, "Fig. 8, as the pilot perceives it"),
+    Measured("roll", "omega_x", 1.237, 0.1928,
+             "a full aileron roll: the cell rolls to inverted with it and folds back the second "
+             "half (eqs. 49-52, the roll fold of docs/washout.md)"),
+    Measured("roll", "f_z", 2.688, 0.9595,
+             "the roll's vertical force, -1 g when inverted, kept by rolling over"),
+    Measured("roll", "specific_force", 4.649, None, "the full roll, all channels"),
+    Measured("roll", "angular_velocity", 1.242, None, "the full roll, all rotation channels"),
+    Measured("roll", "total_error", 16.23, None, "the full roll, as the pilot perceives it"),
+)  # fmt: skip
 
 
 def _cell_roll(run) -> tuple[np.ndarray, np.ndarray]:
@@ -82,29 +130,33 @@ def test_overhead_cell_rolls_over_and_the_pilot_hangs_in_the_straps(headless_run
     assert run.state["f_H"][held, 2].min() < 0.0
 
 
-@pytest.mark.parametrize("args", SCENARIOS + CATALOGUE + (("roll",),), ids=lambda a: "-".join(a))
-def test_no_limit_violations(headless_run, args: tuple[str, ...]) -> None:
-    violations = read_metrics(headless_run(*args))["limit_violations"]
-    assert violations == {
-        side: dict.fromkeys(("position", "velocity", "acceleration", "torque"), 0)
-        for side in ("planner", "plant")
-    }
+@pytest.mark.parametrize("args", SCENARIOS + CATALOGUE, ids=lambda a: "-".join(a))
+def test_no_limit_violations_no_saturation_nothing_refused(
+    headless_run, args: tuple[str, ...]
+) -> None:
+    metrics = read_metrics(headless_run(*args))
+    assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
+    assert metrics["torque_saturation"]["ticks"] == 0, metrics["torque_saturation"]
+    assert metrics["refused_commands"] == 0 and metrics["completed"], metrics["failures"]
 
 
-@pytest.mark.parametrize("scenario", sorted(FIDELITY_LIMITS))
-def test_specific_force_fidelity(headless_run, scenario: str) -> None:
-    metrics = read_metrics(headless_run(scenario))
-    assert metrics["cue"]["specific_force_rms_error_mps2"] < SPECIFIC_FORCE_RMS_LIMIT[scenario]
-    for channel, (max_rms, min_correlation) in FIDELITY_LIMITS[scenario].items():
-        block = metrics["fidelity"][channel]
-        assert block["rms_error"] < max_rms, (channel, block)
-        if min_correlation is not None:
-            assert block["correlation"] > min_correlation, (channel, block)
-    assert metrics["perception"]["total_error"] < TOTAL_ERROR_LIMIT[scenario]
+@pytest.mark.parametrize("measured", MEASURED, ids=lambda m: f"{m.scenario}-{m.channel}")
+def test_cueing_fidelity_stays_where_it_was_measured(headless_run, measured: Measured) -> None:
+    metrics = read_metrics(headless_run(measured.scenario))
+    if measured.channel in ("specific_force", "angular_velocity"):
+        unit = "mps2" if measured.channel == "specific_force" else "rad_s"
+        block = {"rms_error": metrics["cue"][f"{measured.channel}_rms_error_{unit}"]}
+    elif measured.channel == "total_error":
+        block = {"rms_error": metrics["perception"]["total_error"]}
+    else:
+        block = metrics["fidelity"][measured.channel]
+    assert block["rms_error"] <= measured.rms_error * (1 + SLACK), (measured.paper, block)
+    if measured.correlation is not None:
+        assert block["correlation"] >= measured.correlation * (1 - SLACK), (measured.paper, block)
 
 
 @pytest.mark.parametrize(
-    "args", [a for a in SCENARIOS if WITHOUT_COMPENSATION not in a] + list(CATALOGUE),
+    "args", [a for a in SCENARIOS + CATALOGUE if a not in NOT_FREE_OF_GROSS_FALSE_CUES],
     ids=lambda a: "-".join(a),
 )  # fmt: skip
 def test_no_gross_false_cues(headless_run, args: tuple[str, ...]) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import read_metrics
+from runs import read_metrics
 
 from app.flight.config import load_aircraft
 from app.flight.core import JSBSimCueSource

@@ -5,8 +5,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner, PlannerError
+from app.planner.core import Planner
 from app.robot import load_robot
 
 DT = 0.004
@@ -65,8 +66,8 @@ def test_limits_hold_for_any_reference(start, jumps, quat):
     for k in range(ticks):
         direction, speed, distance, omega, w = jumps[k * len(jumps) // ticks]
         p_ref = p0 + distance * direction
-        q_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
-        outputs.append(planner.step(p_ref, q_ref, speed * direction, 3.0 * omega))
+        quat_ref = np.concatenate([[w], quat[1:]]) if k % 2 else quat
+        outputs.append(planner.step(p_ref, quat_ref, speed * direction, 3.0 * omega))
     counts = violations(outputs, ROBOT.new_pin_data(), q0)
     assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
 
@@ -158,7 +159,40 @@ def test_nan_free_garbage_reference_holds_pose():
 
 
 def test_bad_start_is_rejected():
-    with pytest.raises(PlannerError, match="q0"):
+    with pytest.raises(ConfigError, match="q0"):
         Planner(ROBOT, PlannerConfig(), DT, q0=LIM.q_max + 1.0)
-    with pytest.raises(PlannerError, match="dt"):
+    with pytest.raises(ConfigError, match="dt"):
         Planner(ROBOT, PlannerConfig(), 0.0)
+
+
+def test_rejoin_goes_on_from_rest_where_the_plant_holds_and_the_plant_follows():
+    """The planner's trajectory runs on past a plant that held; after `rejoin(q_track)` the
+    planner's commands start from rest there, and the plant's guard accepts every one of them."""
+    from app.plant.config import PlantConfig
+    from app.plant.core import Plant
+
+    planner, plant = Planner(ROBOT, PlannerConfig(), DT), Plant(ROBOT, PlantConfig(), DT)
+    p, quat = ROBOT.head_pose(ROBOT.q_home)
+    target = p + np.array([0.4, 0.3, -0.2])
+    for _ in range(100):
+        out = planner.step(target, quat, ZERO3, ZERO3)
+        plant.step(out.q, out.qd, out.qdd)
+    assert np.abs(out.qd).max() > 0.05, "the arm is moving when the plant holds"
+    for _ in range(300):  # the plant holds (its command timeout) while the planner plans on
+        planner.step(target, quat, ZERO3, ZERO3)
+        plant.step()
+    assert plant.status == "holding" and plant.refused_commands == 0
+    q_rest = plant.q_track.copy()
+    planner.rejoin(q_rest)
+    assert planner.rejoins == 1
+    outputs = []
+    for _ in range(1000):
+        out = planner.step(target, quat, ZERO3, ZERO3)
+        plant.step(out.q, out.qd, out.qdd)
+        outputs.append(out)
+    assert plant.refused_commands == 0 and plant.status == "following"
+    np.testing.assert_allclose(outputs[0].q - outputs[0].qd * DT, q_rest, atol=1e-12)  # eq. 4
+    counts = violations(outputs, ROBOT.new_pin_data(), None)
+    assert counts == dict(position=0, speed=0, acceleration=0, torque=0, predicted_torque=0)
+    errors = [np.linalg.norm(ROBOT.head_pose(o.q)[0] - target) for o in outputs[::100]]
+    assert errors[-1] < 0.05 * errors[0], f"not tracking again: head errors {errors} m"

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner, PlannerError
+from app.planner.core import Planner
 from app.planner.start import start_position
 from app.robot import load_robot
 from app.washout import quaternion as quat
@@ -44,7 +45,7 @@ def test_home_is_home_and_the_planner_starts_there_at_rest() -> None:
     p0, r0 = ROBOT.head_pose(q0)
     out = planner.step(p0, r0, np.zeros(3), np.zeros(3))
     assert np.abs(out.qd).max() < 0.05, "at rest where it started, the head already there"
-    with pytest.raises(PlannerError, match="outside the joint range"):
+    with pytest.raises(ConfigError, match="outside the joint range"):
         planner.start_at(ROBOT.limits.q_max + 0.1)
 
 

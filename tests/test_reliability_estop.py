@@ -3,41 +3,42 @@ the braking time, every joint within its limits."""
 
 from __future__ import annotations
 
+from runs import (
+    ZERO_VIOLATIONS,
+    OnceAt,
+    assert_braked_to_rest,
+    first_safe_stop_tick,
+    poisoner_and_overrides,
+    run_pipeline,
+    violations_from,
+)
+
 from app import messages as m
 from app.planner.config import PlannerConfig
 from app.robot import load_robot
-from tests.reliability_helpers import (
-    ZERO_VIOLATIONS,
-    assert_braked_to_rest,
-    faulted_run,
-    first_safe_stop_tick,
-    poisoner_and_overrides,
-    violations_from,
-)
 
 STOP_AT_S = 26.0
 
 
 def test_emergency_stop_during_roll_brakes_to_rest(tmp_path):
     poisoner, overrides = poisoner_and_overrides("estop")
-    pressed: list[int] = []
-
-    def on_progress(msg: m.Header) -> None:
-        if not pressed and isinstance(msg, m.PlantState) and msg.t_s >= STOP_AT_S:
-            poisoner.control(m.ControlAction.EMERGENCY_STOP, msg.tick, msg.t_s)
-            pressed.append(msg.tick)
-
+    press = OnceAt(
+        STOP_AT_S, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s)
+    )
     try:
-        run = faulted_run(tmp_path, "overhead", ("duration_s=30", *overrides),
-                          on_progress=on_progress)  # fmt: skip
+        run = run_pipeline(tmp_path, "overhead", ("duration_s=30", *overrides), monitor=press,
+                           key=poisoner.key)  # fmt: skip
     finally:
         poisoner.close()
-    assert run.result.safe_stop and not run.result.completed and not run.result.failures
+    assert run.result.safe_stop and not run.result.completed
+    failure = run.result.failure
+    assert (failure.service, failure.why) == ("planner", "safe stop (emergency_stop)"), failure
+    assert not run.result.failures, run.result.failures
     data = run.data
     assert data.stats["planner"].counters.get("safe_stop_reason_emergency_stop") == 1.0
     assert any(c.action is m.ControlAction.EMERGENCY_STOP for c in data.controls)
     # the planner stopped within a window of the press (lockstep: the flight leads by W ticks)
-    assert 0 < first_safe_stop_tick(data) - pressed[0] <= 64
+    assert 0 < first_safe_stop_tick(data) - press.done.tick <= 64
     assert_braked_to_rest(data, load_robot().limits, PlannerConfig().brake_share)
     after = violations_from(data, first_safe_stop_tick(data) - 1)
     assert after == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}

@@ -4,9 +4,12 @@ projects it, follow its motion, and raise no JavaScript error. Screenshots go to
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
+import signal
 import subprocess
+import sys
 import threading
 import time
 import uuid
@@ -16,16 +19,20 @@ import mujoco
 import numpy as np
 import pytest
 from matplotlib.colors import rgb_to_hsv
-from viewer_helpers import free_port, messages_at, write_recording
+from viewer_helpers import messages_at, write_recording
+from viser._viser import InitialCameraConfig
 
+from app.bus.auth import RunKey
 from app.bus.config import BusConfig
-from app.bus.session import open_session
-from app.messages import encode, key
+from app.bus.faults import Poisoner
+from app.bus.session import free_port
 from app.robot import load_robot
+from app.viewer.core import overview_camera
 from app.viewer.live import LiveViewer
 from app.viewer.replay import ReplayViewer
 
 pytestmark = pytest.mark.browser
+REPO = Path(__file__).resolve().parents[1]
 
 CHROMIUM = Path("/usr/lib/chromium/chromium")
 CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox",
@@ -40,6 +47,11 @@ test's temporary directory (a test run leaves the tracked files alone)."""
 ORANGE_HUE = (15 / 360, 40 / 360)
 """Hue band of the model's KUKA orange (0.96, 0.45, 0.05: 26°) under any shading."""
 MIN_ROBOT_PIXELS = 2000
+PAUSE_S = 1.5
+"""How long the user holds the run paused, s."""
+DURATION_S = 12.0
+"""The run the user pauses: long enough for a software-rendered page to come up and be pressed
+on a busy machine, s."""
 MOVE = np.array([-2.5, -0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
 """From home: 2.5 m back along the rail, A1 turned 40° away from the camera: the robot moves
 left on screen."""
@@ -177,14 +189,13 @@ def wait_for_shot(page: Page, box, timeout_s: float = 20.0) -> np.ndarray:
 
 class Publisher:
     """A run's plant, flight, washout and planner, as far as the viewer sees: messages of the
-    posture `q` at 100 Hz on a real Zenoh session, ticks going forward."""
+    posture `q` at 100 Hz on a real Zenoh session, ticks going forward, tagged with `key`."""
 
-    def __init__(self, robot, bus: BusConfig):
-        self.robot, self.run = robot, bus.run
-        self.session = open_session(bus)
+    def __init__(self, robot, bus: BusConfig, key: RunKey):
+        self.robot = robot
+        self.poisoner = Poisoner(bus, key=key)
         self.q = np.asarray(robot.q_home, float)
         self.tick, self.published = 0, 0
-        self._pubs: dict[str, object] = {}
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._loop, daemon=True)
         self.thread.start()
@@ -195,22 +206,20 @@ class Publisher:
             for msg in messages_at(
                 self.robot, self.q, self.tick, bank_rad=0.8 * np.sin(0.02 * self.tick)
             ):
-                topic = key(self.run, msg.topic)
-                if topic not in self._pubs:
-                    self._pubs[topic] = self.session.declare_publisher(topic)
-                self._pubs[topic].put(encode(msg))
+                self.poisoner.publish(msg)
             self.published += 1
 
     def close(self) -> None:
         self._stop.set()
         self.thread.join()
-        self.session.close()
+        self.poisoner.close()
 
 
 def test_live_page_shows_the_robot_and_follows_it(browser, robot, tmp_path):
     run, endpoint = f"view{uuid.uuid4().hex[:8]}", f"tcp/127.0.0.1:{free_port()}"
-    publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]))
-    viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), port=0, robot=robot)
+    key = RunKey.generate()
+    publisher = Publisher(robot, BusConfig(run=run, listen=[endpoint]), key)
+    viewer = LiveViewer(BusConfig(run=run, connect=[endpoint]), key, port=0, robot=robot)
     page = None
     try:
         page = Page(browser, viewer.url)
@@ -270,3 +279,108 @@ def test_replay_page_shows_the_recording(browser, robot, tmp_path):
         if page is not None:
             page.page.close()
         viewer.close()
+
+
+class RmsRun:
+    """`rms run SCENARIO` with the viewer, as a user starts it, its terminal read line by line."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "app", "run", *args], cwd=REPO,
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE, text=True)  # fmt: skip
+        self.lines: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self.lines.append(line.rstrip())
+
+    def wait_for_line(self, start: str, timeout_s: float) -> str:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            hit = next((line for line in self.lines if line.startswith(start)), None)
+            if hit is not None:
+                return hit
+            assert self.proc.poll() is None, "\n".join(self.lines[-20:])
+            time.sleep(0.1)
+        raise AssertionError(f"no line {start!r} within {timeout_s} s: {self.lines[-20:]}")
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def press(page: Page, label: str, until, timeout_s: float = 30.0) -> None:
+    """Click the page's button `label` until `until()` holds. The click event goes to the button
+    itself (a software-rendered page on a busy machine may not hold still long enough for a
+    pointer click), and is repeated while it has no effect: a page that has not (re)connected
+    yet drops it, as it would a user's, who would press again."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        page.page.get_by_role("button", name=label, exact=True).dispatch_event("click")
+        wait_until = time.monotonic() + 1.0
+        while time.monotonic() < wait_until:
+            if until():
+                return
+            time.sleep(0.05)
+        assert time.monotonic() < deadline, f"{label!r} pressed for {timeout_s} s to no effect"
+
+
+def replay_shown(page: Page) -> bool:
+    """The page shows the replay's controls (its time slider) and no longer the run's (Resume;
+    the replay's own play button reads Pause while it plays)."""
+    slider = page.page.get_by_text("time (s)").count()
+    return slider > 0 and page.page.get_by_role("button", name="Resume", exact=True).count() == 0
+
+
+def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot, tmp_path):
+    """`rms run` with the viewer, in real time, as a user runs it: Pause clicked on the page, a
+    second and a half, Resume clicked: the run holds together and goes on (no hold, no safe stop,
+    nothing refused, the paused time out of the wall time). When the run ends the page turns into
+    its replay, a tab opened after the end shows the replay too, the terminal says where, and
+    Ctrl-C ends it with the run's exit status."""
+    port = free_port()
+    run = RmsRun("scenarios/lateral_step.toml", "--set", f"duration_s={DURATION_S}", "--port",
+                 str(port), "--out", str(tmp_path))  # fmt: skip
+    pages: list[Page] = []
+    try:
+        url = run.wait_for_line("viewer: ", 120.0).removeprefix("viewer: ").strip()
+        assert url == f"http://127.0.0.1:{port}"
+        pages.append(Page(browser, url))
+        paused = pages[0].page.locator("strong", has_text="paused")
+        pressed = time.monotonic()
+        press(pages[0], "Pause", until=lambda: paused.count() == 1)
+        time.sleep(PAUSE_S)
+        press(pages[0], "Resume", until=lambda: paused.count() == 0)
+        held_s = time.monotonic() - pressed  # the pause lasted no longer than this
+        line = run.wait_for_line("finished — replay at ", 120.0)
+        assert line == f"finished — replay at {url}, Ctrl-C to quit"
+        assert run.proc.poll() is None, "rms run left although --exit was not given"
+        rail_mid = float(robot.limits.q_min[0] + robot.limits.q_max[0]) / 2
+        fov = InitialCameraConfig(lambda _message: None).fov  # viser's default, as the page's
+        box = robot_box(robot, robot.q_home, overview_camera(rail_mid), fov)
+        for late in (False, True):  # the tab open during the run, then one opened after it
+            if late:
+                pages.pop().page.close()  # one software-rendered page at a time
+                pages.append(Page(browser, url))
+            page = pages[-1]
+            deadline = time.monotonic() + 20.0
+            while not replay_shown(page) and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert replay_shown(page), f"the page (opened late: {late}) shows no replay"
+            check_robot_in_box(orange_mask(wait_for_shot(page, box)), box)
+            assert page.errors == [], page.errors
+        run.proc.send_signal(signal.SIGINT)
+        assert run.proc.wait(timeout=30) == 0, run.lines[-20:]
+    finally:
+        for page in pages:
+            page.page.close()
+        run.close()
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["completed"] and metrics["failures"] == [], metrics["failures"]
+    assert metrics["pauses"]["count"] == 1, metrics["pauses"]
+    assert PAUSE_S <= metrics["pauses"]["paused_s"] <= held_s, (metrics["pauses"], held_s)
+    assert metrics["plant"]["holds"] == 0 and metrics["refused_commands"] == 0
+    assert metrics["solver"]["safe_stop_steps"] == 0
+    assert metrics["wall_time_s"] < DURATION_S + 0.5 * PAUSE_S, metrics["wall_time_s"]  # pause out

@@ -1,14 +1,13 @@
 """The JSBSim aircraft: load quietly, trim, step at ΔT, read the flight state in SI.
 
 JSBSim works in ft, lbf and body axes FRD (x forward, y right, z down) over local NED; this module
-reads its properties and converts to SI once. Frames (DESIGN.md): `A` is FLU at the pilot eye
-point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NWU` with
+reads its properties and converts to SI once. Frames (docs/conventions.md): `A` is FLU at the
+pilot eye point, `L` is local level x north, y west, z up. `FRD = S·FLU` and `NED = S·NWU` with
 `S = diag(1, -1, -1)`, a half turn about x.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import tempfile
@@ -19,29 +18,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.constants import FT, KT
+from app.errors import ConfigError
+from app.flight.geodesy import LocalNED
 from app.flight.geometry import Vec
 
 os.environ["JSBSIM_DEBUG"] = "0"  # read once, when the first FGFDMExec is made: no banner
 import jsbsim  # noqa: E402
 
-FT = 0.3048
-"""m per ft."""
-KT = 1852.0 / 3600.0
-"""m/s per kt."""
 PSF = 47.880259
 """Pa per lbf/ft²."""
 SLUG_FT2 = 1.3558179
 """kg·m² per slug·ft²."""
 LBF_FT = 1.3558179
 """N·m per lbf·ft."""
-WGS84_A_M = 6378137.0
-"""WGS84 semi-major axis, m (JSBSim's default planet)."""
-WGS84_E2 = 6.69437999014e-3
-"""WGS84 first eccentricity squared."""
-
-
-class TrimError(RuntimeError):
-    """JSBSim could not trim the aircraft at the initial condition."""
 
 
 @dataclass
@@ -146,7 +136,7 @@ class FlightModel:
         dt_s: integration step, s.
         aileron_moments: the model's properties of the ailerons' rolling moments (lbf·ft).
     Raises:
-        TrimError: the trim did not converge.
+        ConfigError: JSBSim has no such model, or the trim did not converge.
     """
 
     def __init__(
@@ -178,9 +168,9 @@ class FlightModel:
                     trimmed = False
         said = "; ".join(line.strip() for line in console if line.strip())
         if not loaded:
-            raise TrimError(f"JSBSim has no aircraft model {jsbsim_model!r} ({said})")
+            raise ConfigError(f"JSBSim has no aircraft model {jsbsim_model!r} ({said})")
         if not trimmed:
-            raise TrimError(f"trim failed ({said or 'no convergence'})")
+            raise ConfigError(f"trim failed ({said or 'no convergence'})")
         self.fdm = fdm
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_airspeed_mps = fdm["velocities/vt-fps"] * FT
@@ -190,12 +180,9 @@ class FlightModel:
             fdm["metrics/bw-ft"] * FT,
         )
         self._propagate = fdm.get_propagate()
-        lat0 = fdm["position/lat-geod-rad"]
-        w = math.sqrt(1.0 - WGS84_E2 * math.sin(lat0) ** 2)
-        self._start = (lat0, fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT)
-        self._radii_m = (WGS84_A_M * (1.0 - WGS84_E2) / w**3, WGS84_A_M / w)
-        """Meridian and normal radii of curvature at the start, m."""
-        self._cos_lat0 = math.cos(lat0)
+        self._local = LocalNED(
+            fdm["position/lat-geod-rad"], fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT
+        )
         self.state = FlightState()
         self._read()
 
@@ -242,12 +229,8 @@ class FlightModel:
             fdm["velocities/v-east-fps"] * FT,
             fdm["velocities/v-down-fps"] * FT,
         )
-        lat0, lon0, h0 = self._start
-        h = s.altitude_m
-        s.position_ned_m = (
-            (fdm["position/lat-geod-rad"] - lat0) * (self._radii_m[0] + h),
-            (fdm["position/long-gc-rad"] - lon0) * (self._radii_m[1] + h) * self._cos_lat0,
-            h0 - h,
+        s.position_ned_m = self._local.offset(
+            fdm["position/lat-geod-rad"], fdm["position/long-gc-rad"], s.altitude_m
         )
 
 

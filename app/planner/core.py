@@ -9,9 +9,9 @@ Per tick, from its own commanded state `q^{i−1}, Δq^{i−1}` (never the plant
    Tikhonov regularisation.
 4. PIQP solves eq. 27; `q^i = q^{i−1} + Δq^i`, `q̇^i = Δq^i/ΔT`, `q̈^i = (Δq^i − Δq^{i−1})/ΔT²`.
 
-Status: `tracking` after a solved QP; `braking` when a hardware-stop bound brakes a joint or
-when the QP failed and the braking step was used; `safe_stop` from `safe_stop_step` until
-`restart`.
+Status, from the planner's state: `safe_stop` from `safe_stop_step` until `restart`; `braking`
+when the QP failed and the braking step was used, or when the solved step sits on a bound that
+the hardware-stop limit set (eqs. 22–26: that joint brakes toward its stop); `tracking` else.
 
 Fallback (any QP status but SOLVED, counted in `infeasible_steps`): the *braking step*, every
 joint decelerating at its `q̈_brake = brake_share · q̈_max` toward rest without reversing,
@@ -39,9 +39,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.errors import ConfigError
+from app.messages import PlannerStatus
 from app.planner.config import PlannerConfig
 from app.planner.constraints import (
     AccelerationLimit,
+    BoxLimit,
     HardwareStopLimit,
     PositionLimit,
     SpeedLimit,
@@ -65,16 +68,12 @@ class PlannerOutput:
     qdd: np.ndarray
     tau: np.ndarray
     """Expected motor torque of the commanded acceleration, (7,)."""
-    status: str
-    """'tracking' | 'braking' | 'safe_stop'."""
+    status: PlannerStatus
+    """tracking | braking | safe_stop (module docstring)."""
     active_constraints: list[str] = field(default_factory=list)
     """Rows at their bound, e.g. ["torque[2]", "speed[0]", "stop[3]"]."""
     solve_time_us: float = 0.0
     """Wall time of the whole tick, µs."""
-
-
-class PlannerError(ValueError):
-    """A planner parameter does not fit the robot (raised at construction)."""
 
 
 class Planner:
@@ -93,20 +92,19 @@ class Planner:
         limits = _planning_limits(robot.limits, config)
         n = robot.pin_model.nv
         if not (np.isfinite(dt) and 0.0 < dt <= 0.1):
-            raise PlannerError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
+            raise ConfigError(f"dt = {dt}: expected 0 < dt ≤ 0.1 s")
         for name in ("qd_max", "qdd_max", "tau_max"):
             value = getattr(limits, name)
             if value.shape != (n,) or not np.all(np.isfinite(value)) or np.any(value <= 0.0):
-                raise PlannerError(f"robot limit {name} = {value}: expected {n} positive values")
+                raise ConfigError(f"robot limit {name} = {value}: expected {n} positive values")
         if np.any(limits.q_min >= limits.q_max):
-            raise PlannerError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
-        q_ref = robot.q_home if config.q_ref is None else np.asarray(config.q_ref, dtype=float)
+            raise ConfigError(f"joint range q_min {limits.q_min} ≥ q_max {limits.q_max}")
+        q_posture = posture(robot, config)
         q0 = robot.q_home if q0 is None else np.asarray(q0, dtype=float)
-        for name, value in (("q_ref", q_ref), ("q0", q0)):
-            if np.any(value < limits.q_min) or np.any(value > limits.q_max):
-                raise PlannerError(
-                    f"{name} = {value}: outside the joint range [{limits.q_min}, {limits.q_max}]"
-                )
+        if np.any(q0 < limits.q_min) or np.any(q0 > limits.q_max):
+            raise ConfigError(
+                f"q0 = {q0}: outside the joint range [{limits.q_min}, {limits.q_max}]"
+            )
         self.robot, self.config, self.dt, self.n = robot, config, float(dt), n
         self.limits = limits
         self.q0 = q0.copy()
@@ -128,7 +126,7 @@ class Planner:
         self.criteria = [
             self.tracking,
             NullspaceDamping(config.k2),
-            PostureTask(q_ref, config.k3),
+            PostureTask(q_posture, config.k3),
             Regularization(config.regularization, n),
         ]
         m = sum(c.size for c in self.criteria)
@@ -149,6 +147,8 @@ class Planner:
         self.safe_stop_steps = 0
         """Ticks spent in safe_stop."""
         self.in_safe_stop = False
+        self.rejoins = 0
+        """Times the planner went on from where the plant held (`rejoin`)."""
         self.timing_us = np.zeros(3)
         """Last `step`: Pinocchio terms, QP assembly (bounds, rows, criteria), solve, µs."""
         self.restart()
@@ -160,7 +160,9 @@ class Planner:
         finds the q0 of a head pose); clears the PID integral."""
         q0 = np.asarray(q0, dtype=float)
         if np.any(q0 < self.limits.q_min) or np.any(q0 > self.limits.q_max):
-            raise PlannerError(f"q0 = {q0}: outside the joint range")
+            raise ConfigError(
+                f"q0 = {q0}: outside the joint range [{self.limits.q_min}, {self.limits.q_max}]"
+            )
         self.q0 = q0.copy()
         self.state.q[:] = q0
         self.state.dq[:] = 0.0
@@ -172,20 +174,27 @@ class Planner:
         self.in_safe_stop = False
         self.tracking.reset()
 
+    def rejoin(self, q: np.ndarray) -> None:
+        """Go on from rest at `q` (7,), where the plant came to rest in a hold: the commanded
+        state becomes `(q, Δq = 0)` and the PID integral is cleared. The plant brakes harder than
+        the planner plans to (hold_deceleration ≥ brake_share), so `q` lies inside the range the
+        hardware-stop limit kept the commanded state in."""
+        self.state.q[:] = q
+        self.state.dq[:] = 0.0
+        self.tracking.reset()
+        self.rejoins += 1
+
     def step(
-        self,
-        p_ref_WH: np.ndarray,
-        q_ref_WH: np.ndarray,
-        v_ref_WH: np.ndarray,
-        omega_ref_WH: np.ndarray,
+        self, p_WH: np.ndarray, q_WH: np.ndarray, v_WH: np.ndarray, omega_WH: np.ndarray
     ) -> PlannerOutput:
-        """One tick toward the head reference: position (m), quaternion [w, x, y, z], velocity
-        (m/s) and angular velocity (rad/s), all in W. In safe_stop this is `safe_stop_step`."""
+        """One tick toward the head reference (the washout's): position `p_WH` (m), orientation
+        `q_WH` ([w, x, y, z], H into W), velocity `v_WH` (m/s) and angular velocity `omega_WH`
+        (rad/s), all in W. In safe_stop this is `safe_stop_step`."""
         if self.in_safe_stop:
             return self.safe_stop_step()
         t0 = time.perf_counter()
         self._prepare()
-        self.tracking.set_reference(p_ref_WH, q_ref_WH, v_ref_WH, omega_ref_WH)
+        self.tracking.set_reference(p_WH, q_WH, v_WH, omega_WH)
         stack_criteria(self.criteria, self.state, self.A, self.b)
         t_assembled = time.perf_counter()
         solved = self.qp.solve(self.A, self.b, self.G, self.h_l, self.h_u, self.lower, self.upper)
@@ -193,10 +202,11 @@ class Planner:
         self.timing_us[2] = self.qp.solve_time_us
         if solved:
             step, active = self.qp.step, self._active(self.qp)
-            status = "braking" if any(a.startswith("stop") for a in active) else "tracking"
+            stopping = self._on_bound_of(self.stop, self.qp)
+            status = PlannerStatus.BRAKING if stopping else PlannerStatus.TRACKING
         else:
             self.infeasible_steps += 1
-            step, active, status = self._braking_step(), [], "braking"
+            step, active, status = self._braking_step(), [], PlannerStatus.BRAKING
         self.tracking.integrate = solved and not active  # anti-windup
         return self._commit(step, status, active, t0)
 
@@ -232,7 +242,7 @@ class Planner:
                     target[rest] = 0.0
                 else:
                     self.infeasible_steps += 1
-        return self._commit(target, "safe_stop", active, t0)
+        return self._commit(target, PlannerStatus.SAFE_STOP, active, t0)
 
     # ---------------------------------------------------------------------------- private
 
@@ -254,13 +264,27 @@ class Planner:
         slowed = np.maximum(np.abs(d) - self.qdd_brake * self.dt**2, 0.0)
         return np.copysign(slowed, d)
 
+    def _bound_sources(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each joint, the index in `box_limits` of the limit that set its lower bound and of
+        the one that set its upper bound this tick."""
+        return np.argmax(self._lowers, axis=0), np.argmin(self._uppers, axis=0)
+
+    def _on_bound_of(self, limit: BoxLimit, qp: QpSolver) -> bool:
+        """True if the last solve left some joint on a bound that `limit` set."""
+        if not qp.any_active:
+            return False
+        k = self.box_limits.index(limit)
+        lower_src, upper_src = self._bound_sources()
+        return bool(np.any(qp.active_lower & (lower_src == k))) or bool(
+            np.any(qp.active_upper & (upper_src == k))
+        )
+
     def _active(self, qp: QpSolver) -> list[str]:
         """Names of the rows at their bound; a box bound is named after the limit that set it."""
         if not qp.any_active:
             return []
         names = []
-        lower_src = np.argmax(self._lowers, axis=0)
-        upper_src = np.argmin(self._uppers, axis=0)
+        lower_src, upper_src = self._bound_sources()
         for j in np.flatnonzero(qp.active_lower):
             names.append(f"{self.box_limits[lower_src[j]].name}[{j}]")
         for j in np.flatnonzero(qp.active_upper):
@@ -268,7 +292,9 @@ class Planner:
         names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows))
         return names
 
-    def _commit(self, step: np.ndarray, status: str, active: list[str], t0: float) -> PlannerOutput:
+    def _commit(
+        self, step: np.ndarray, status: PlannerStatus, active: list[str], t0: float
+    ) -> PlannerOutput:
         """Integrate the step (eqs. 4, 11) and report it."""
         state, dt = self.state, self.dt
         tau = self.torque.predicted_torque(state, step)
@@ -287,6 +313,29 @@ class Planner:
             active_constraints=active,
             solve_time_us=(time.perf_counter() - t0) * 1e6,
         )
+
+
+def posture(robot: Robot, config: PlannerConfig) -> np.ndarray:
+    """The preferred posture of eq. 33 (`planner.q_posture`, else the robot's home pose), (7,);
+    ConfigError naming each joint outside the range the planner plans in (the joint range less
+    `position_margin`), checked when a scenario is loaded."""
+    if config.q_posture is None:
+        return robot.q_home.copy()
+    q = np.asarray(config.q_posture, dtype=float)
+    limits = _planning_limits(robot.limits, config)
+    outside = [
+        f"{name} = {value:g} not in {lo:g} … {hi:g}"
+        for name, value, lo, hi in zip(
+            robot.joint_names, q, limits.q_min, limits.q_max, strict=True
+        )
+        if not lo <= value <= hi
+    ]
+    if outside:
+        raise ConfigError(
+            f"planner.q_posture = {config.q_posture}: {'; '.join(outside)} (each joint's range "
+            f"less planner.position_margin = {config.position_margin:g}; m, then rad)"
+        )
+    return q
 
 
 def _planning_limits(limits: Limits, config: PlannerConfig) -> Limits:

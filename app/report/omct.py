@@ -1,8 +1,9 @@
 """Objective motion cueing test (OMCT), in the manner of ICAO 9625 Attachment F.
 
 One sine per test and frequency drives the cores directly, no bus: the synthetic cue source
-(`app.flight.synthetic`, level 1 g flight plus the sine) → `Washout` → `Planner` → `Plant`, one
-tick of ΔT each, from rest at the home position. Inputs (aircraft channels, A frame, FLU):
+(`app.flight.synthetic`, level 1 g flight plus the sine) → the cueing chain (`app.chain.CoreChain`:
+washout → planner → plant), one tick of ΔT each, from rest at the home position. Inputs
+(aircraft channels, A frame, FLU):
 
 - rotations p, q, r (rad/s; ω_A = (p, −q, −r)): a rate sine of amplitude Φ ω, i.e. an attitude
   swing of Φ = min(`ROTATION_ANGLE_RAD`, `ROTATION_RATE_RAD_S` / ω); the specific force stays
@@ -27,7 +28,8 @@ a window of whole periods (at least `min_window_s`): input u and output y by lea
 |H| and phase arg H (deg, negative: the output lags).
 
 The 12 frequencies are 0.1 · 10^(0.2 k) rad/s, k = 0 … 11 (0.1 … 15.85 rad/s). Runs are
-independent and spread over a process pool (`workers`, default the machine's cores).
+independent and spread over the executor of `rms sweep` (app/sweep/executor.py): a local process
+pool (`workers`, default the machine's cores) or a Dask cluster (`scheduler`).
 """
 
 from __future__ import annotations
@@ -36,24 +38,20 @@ import csv
 import functools
 import json
 import math
-import multiprocessing
-import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from app.chain import CoreChain
 from app.flight.config import SyntheticConfig, SyntheticSignal
 from app.flight.synthetic import SyntheticCueSource
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner
 from app.plant.config import PlantConfig
-from app.plant.core import Plant
 from app.report.metrics import cell_roll_pitch_tilt_deg
 from app.robot import Robot, load_robot
+from app.sweep.executor import executor
 from app.washout.config import WashoutConfig
-from app.washout.core import Washout
 
 FREQUENCIES_RAD_S = tuple(0.1 * 10 ** (0.2 * k) for k in range(12))
 QUICK_FREQUENCIES_RAD_S = (FREQUENCIES_RAD_S[8], FREQUENCIES_RAD_S[10], FREQUENCIES_RAD_S[11])
@@ -137,7 +135,6 @@ def simulate(
     plant: PlantConfig,
 ) -> dict[str, np.ndarray]:
     """Run the cores on one sine and return the fit window's signals by name (module table)."""
-    robot = _robot()
     source = SyntheticCueSource(
         SyntheticConfig(
             signals=[
@@ -152,9 +149,7 @@ def simulate(
         ),
         dt,
     )
-    wash = Washout(washout, dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
-    plan = Planner(robot, planner, dt)
-    robot_plant = Plant(robot, plant, dt)
+    chain = CoreChain(washout, planner, plant, dt, _robot())
     first = round(settle_s / dt)
     n = first + round(window_s / dt)
     rows = n - first
@@ -162,9 +157,7 @@ def simulate(
     f_H, w_H, q_WH = np.empty((rows, 3)), np.empty((rows, 3)), np.empty((rows, 4))
     for k in range(n):
         cue = source.step()
-        ref = wash.step(cue.f_A, cue.omega_A, cue.q_LA)
-        cmd = plan.step(ref.p_WH, ref.q_WH, ref.v_WH, ref.omega_WH)
-        out = robot_plant.step(cmd.q, cmd.qd, cmd.qdd)
+        out = chain.step(cue).state
         if k >= first:
             i = k - first
             f_A[i], w_A[i], euler[i] = cue.f_A, cue.omega_A, cue.euler_rad
@@ -222,8 +215,10 @@ def run_omct(
     planner: PlannerConfig | None = None,
     plant: PlantConfig | None = None,
     workers: int | None = None,
+    scheduler: str | None = None,
 ) -> list[OmctResult]:
-    """Every test of `channels` at every frequency, sorted by test and frequency."""
+    """Every test of `channels` at every frequency, sorted by test and frequency; the runs on
+    `workers` local processes (default: the cores) or the Dask cluster at `scheduler`."""
     configs = (washout or WashoutConfig(), planner or PlannerConfig(), plant or PlantConfig())
     jobs = [
         (c, w, dt, *windows(w, settle_periods, min_window_s), configs)
@@ -231,14 +226,8 @@ def run_omct(
         for w in frequencies_rad_s
     ]
     jobs.sort(key=lambda job: -(job[3] + job[4]))  # longest first: the pool finishes together
-    workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        batches = [_run_one(job) for job in jobs]
-    else:
-        # forkserver: a fork of this (multi-threaded) process could deadlock in the child
-        context = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
-            batches = list(pool.map(_run_one, jobs))
+    with executor(workers, scheduler) as pool:
+        batches = list(pool.map(_run_one, jobs))
     order = list(TESTS)
     results = [r for batch in batches for r in batch]
     return sorted(results, key=lambda r: (order.index(r.test), r.frequency_rad_s))
@@ -286,11 +275,14 @@ def bode_plot(results: list[OmctResult], path: Path) -> Path:
     return path
 
 
-def omct_command(out: Path, quick: bool = False) -> list[Path]:
-    """`rms omct [--out DIR] [--quick]`: the full test (or 3 frequencies of p and f_y) into
-    `out`; returns the files written."""
+def omct_command(
+    out: Path, quick: bool = False, workers: int | None = None, scheduler: str | None = None
+) -> list[Path]:
+    """`rms omct [--out DIR] [--quick] [--workers N | --scheduler ADDRESS]`: the full test (or 3
+    frequencies of p and f_y) into `out`; returns the files written."""
+    where = {"workers": workers, "scheduler": scheduler}
     if quick:
-        results = run_omct(QUICK_CHANNELS, QUICK_FREQUENCIES_RAD_S, min_window_s=2.0)
+        results = run_omct(QUICK_CHANNELS, QUICK_FREQUENCIES_RAD_S, min_window_s=2.0, **where)
     else:
-        results = run_omct()
+        results = run_omct(**where)
     return write_omct(results, Path(out))

@@ -85,7 +85,7 @@ class Washout:
     def step(
         self, f_A: Sequence[float], omega_A: Sequence[float], q_LA: Sequence[float]
     ) -> WashoutOutput:
-        """Head reference for one cue (docs/conventions.md units and frames).
+        """Head reference for one cue (units and frames of docs/conventions.md).
 
         f_A: specific force in A, m/s² (level flight (0, 0, +9.81)); omega_A: angular velocity
         of A in A, rad/s; q_LA: attitude [w, x, y, z], A into L."""
