@@ -10,18 +10,26 @@ service shells (one core each, between bus messages), the objective motion cuein
 - `washout_step`, `planner_step`, `plant_step`: one core's tick from what the stage before it
   produced. A core's output and the bus message made from it carry the same field names
   (app/messages.py `from_core`), so each takes either.
+- `start_planner`, `start_plant`: the start of a run (docs/planner.md#start-position). The
+  washout starts at the steady state of its first cue, the cell already tilted for it
+  (docs/washout.md); the planner starts at rest with the head at the first reference
+  (app/planner/start.py), and the plant at rest where the first command's step begins. Called
+  once, before the first `planner_step` and `plant_step`.
 - `CoreChain`: the three cores after a cue source, one tick each, no bus.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from app.errors import ConfigError
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner, PlannerOutput
+from app.planner.start import start_position
 from app.plant.config import PlantConfig
 from app.plant.core import Plant, PlantOutput
 from app.robot import Robot, load_robot
@@ -35,8 +43,6 @@ class AircraftCue(Protocol):
     f_A: np.ndarray | tuple[float, ...]
     omega_A: np.ndarray | tuple[float, ...]
     q_LA: np.ndarray | tuple[float, ...]
-    euler_rad: np.ndarray | tuple[float, ...]
-    euler_rate_rad_s: np.ndarray | tuple[float, ...]
 
 
 class HeadReference(Protocol):
@@ -70,7 +76,7 @@ def make_plant(config: PlantConfig, dt: float, robot: Robot | None = None) -> Pl
 
 
 def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
-    return washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+    return washout.step(cue.f_A, cue.omega_A, cue.q_LA)
 
 
 def planner_step(planner: Planner, reference: HeadReference) -> PlannerOutput:
@@ -79,6 +85,19 @@ def planner_step(planner: Planner, reference: HeadReference) -> PlannerOutput:
 
 def plant_step(plant: Plant, command: JointCommand) -> PlantOutput:
     return plant.step(command.q, command.qd, command.qdd)
+
+
+def start_planner(planner: Planner, reference: HeadReference) -> None:
+    """The planner at rest at the joint position whose head pose is `reference`'s."""
+    q0 = start_position(planner.robot, np.asarray(reference.p_WH), np.asarray(reference.q_WH))
+    planner.start_at(q0)
+
+
+def start_plant(plant: Plant, command: JointCommand, dt: float) -> None:
+    """The robot at rest where `command`'s step begins, q − ΔT·q̇ (eq. 11: q̇ is the mean speed
+    over the tick). A command outside the limits leaves it at home, for the guard to refuse."""
+    with contextlib.suppress(ConfigError):
+        plant.start_at(np.subtract(command.q, np.multiply(dt, command.qd)))
 
 
 @dataclass
@@ -105,8 +124,16 @@ class CoreChain:
         self.washout = make_washout(washout, dt, robot)
         self.planner = make_planner(planner, dt, robot)
         self.plant = make_plant(plant, dt, robot)
+        self.dt = dt
+        self._started = False
 
     def step(self, cue: AircraftCue) -> ChainTick:
+        """One tick; the first starts planner and plant at the washout's first reference."""
         reference = washout_step(self.washout, cue)
+        if not self._started:
+            start_planner(self.planner, reference)
         command = planner_step(self.planner, reference)
+        if not self._started:
+            start_plant(self.plant, command, self.dt)
+            self._started = True
         return ChainTick(reference, command, plant_step(self.plant, command))

@@ -1,9 +1,15 @@
-"""Headless CI scenarios: the paper's Figs. 6–8 and a full roll as assertions on real runs.
+"""Headless CI scenarios: the paper's Figs. 6–8, a full roll and the aerobatic catalogue as
+assertions on real runs.
 
 Regression bounds are the values the lockstep runs gave (they are deterministic), with at most
 `SLACK` (5 %) slack, each naming the paper's property it stands for; a regression of the washout,
 planner or plant beyond that fails here. Re-measure and copy them when a change of the cueing is
-meant to change them (docs/fidelity.md gives the figures).
+meant to change them (docs/fidelity.md gives the figures). No run may have a gross false cue (the
+delivered specific force more than 90° off the aircraft's, docs/fidelity.md): the paper's
+scenarios and the catalogue — `sequence` flies the loop, barrel roll, Immelmann, split S and
+four-point roll in one flight, `cuban_eight` the sixth figure — as written, and the split S
+entered 15 % slower and the four-point roll 15 % faster, on other headings (docs/fidelity.md
+lists the wider sweep these were taken from).
 """
 
 from __future__ import annotations
@@ -19,6 +25,18 @@ from app.report.run_data import load_run
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
 SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",), ("roll",))
+CATALOGUE = (
+    ("sequence",),
+    ("cuban_eight",),
+    ("split_s", "aircraft.initial.airspeed_kt=212.5", "aircraft.initial.heading_deg=90"),
+    ("four_point_roll", "aircraft.initial.airspeed_kt=437", "aircraft.initial.heading_deg=225"),
+)
+"""Catalogue runs checked besides SCENARIOS: limits, and no gross false cue."""
+NOT_FREE_OF_GROSS_FALSE_CUES = {
+    ("dive", WITHOUT_COMPENSATION): "shows its push by turning over, the trade the compensation "
+    "exists to avoid",
+    ("roll",): "one of 0.32 s at the roll's end (docs/fidelity.md)",
+}
 SLACK = 0.05
 """Bounds: an RMS error at most 5 % above, a correlation at most 5 % below the measured one."""
 
@@ -26,8 +44,9 @@ SLACK = 0.05
 @dataclass(frozen=True)
 class Measured:
     """A figure of a scenario's metrics as measured (2026-12-15, this branch), and what it
-    stands for. `channel`: a `fidelity` channel, or "specific_force" / "angular_velocity" for
-    the `cue` totals (RMS of the vector error)."""
+    stands for. `channel`: a `fidelity` channel, "specific_force" / "angular_velocity" for the
+    `cue` totals (RMS of the vector error), or "total_error" (`perception.total_error`, held in
+    `rms_error`)."""
 
     scenario: str
     channel: str
@@ -37,32 +56,39 @@ class Measured:
 
 
 MEASURED = (
-    Measured("lateral_step", "f_y", 0.3535, 0.871,
+    Measured("lateral_step", "f_y", 0.3552, 0.8699,
              "Fig. 6: tilt coordination shows the sustained lateral force (eqs. 43-48)"),
-    Measured("lateral_step", "omega_x", 0.05544, None,
+    Measured("lateral_step", "omega_x", 0.05524, None,
              "Fig. 6: the tilt that shows it turns the cell no faster than needed (sec. V-B)"),
-    Measured("lateral_step", "specific_force", 0.394, None, "Fig. 6, all channels"),
-    Measured("dive", "f_x", 2.105, 0.6217,
+    Measured("lateral_step", "specific_force", 0.3955, None, "Fig. 6, all channels"),
+    Measured("lateral_step", "total_error", 1.130, None, "Fig. 6, as the pilot perceives it"),
+    Measured("dive", "f_x", 0.515, 0.7852,
              "Fig. 7: the push's fore-aft cue kept with the cell upright (eqs. 53-54)"),
-    Measured("dive", "f_z", 13.03, 0.3398,
-             "Fig. 7: negative g not shown by tilting the cell over (eqs. 53-54)"),
-    Measured("dive", "omega_y", 0.1212, 0.7431,
+    Measured("dive", "f_z", 13.33, None,
+             "Fig. 7: negative g not shown by tilting the cell over (eqs. 53-54): the cell's f_z "
+             "stays near +1 g by design, only the size of the error is checked"),
+    Measured("dive", "omega_y", 0.07946, 0.6923,
              "Fig. 7: the pitch-over passed by the rotational channel (eqs. 49-52)"),
-    Measured("dive", "specific_force", 13.2, None, "Fig. 7, all channels"),
-    Measured("overhead", "f_y", 2.062, 0.4251,
+    Measured("dive", "specific_force", 13.34, None, "Fig. 7, all channels"),
+    Measured("dive", "total_error", 13.22, None, "Fig. 7, as the pilot perceives it"),
+    Measured("overhead", "f_y", 2.225, 0.4956,
              "Fig. 8: the roll's side force through the knife edge (eqs. 43-48)"),
-    Measured("overhead", "f_z", 3.57, 0.9053,
+    Measured("overhead", "f_z", 1.882, 0.9837,
              "Fig. 8: the cell rolls over, the pilot hangs in the straps (-1 g)"),
-    Measured("overhead", "omega_x", 0.6803, 0.5281,
-             "Fig. 8: the roll into inverted flight followed by the cell (eqs. 49-52)"),
-    Measured("overhead", "specific_force", 4.26, None, "Fig. 8, all channels"),
-    Measured("overhead", "angular_velocity", 0.697, None, "Fig. 8, all rotation channels"),
-    Measured("roll", "omega_x", 1.173, 0.7107,
-             "a full aileron roll followed by the cell through 360° (eqs. 49-52)"),
-    Measured("roll", "f_z", 6.315, 0.718,
+    Measured("overhead", "omega_x", 0.7853, 0.05037,
+             "Fig. 8: the roll into inverted flight followed by the cell, the roll on folded "
+             "back (eqs. 49-52, the roll fold of docs/washout.md)"),
+    Measured("overhead", "specific_force", 3.032, None, "Fig. 8, all channels"),
+    Measured("overhead", "angular_velocity", 0.7895, None, "Fig. 8, all rotation channels"),
+    Measured("overhead", "total_error", 11.28, None, "Fig. 8, as the pilot perceives it"),
+    Measured("roll", "omega_x", 1.237, 0.1928,
+             "a full aileron roll: the cell rolls to inverted with it and folds back the second "
+             "half (eqs. 49-52, the roll fold of docs/washout.md)"),
+    Measured("roll", "f_z", 2.688, 0.9595,
              "the roll's vertical force, -1 g when inverted, kept by rolling over"),
-    Measured("roll", "specific_force", 7.68, None, "the full roll, all channels"),
-    Measured("roll", "angular_velocity", 1.234, None, "the full roll, all rotation channels"),
+    Measured("roll", "specific_force", 4.649, None, "the full roll, all channels"),
+    Measured("roll", "angular_velocity", 1.242, None, "the full roll, all rotation channels"),
+    Measured("roll", "total_error", 16.23, None, "the full roll, as the pilot perceives it"),
 )  # fmt: skip
 
 
@@ -104,7 +130,7 @@ def test_overhead_cell_rolls_over_and_the_pilot_hangs_in_the_straps(headless_run
     assert run.state["f_H"][held, 2].min() < 0.0
 
 
-@pytest.mark.parametrize("args", SCENARIOS, ids=lambda a: "-".join(a))
+@pytest.mark.parametrize("args", SCENARIOS + CATALOGUE, ids=lambda a: "-".join(a))
 def test_no_limit_violations_no_saturation_nothing_refused(
     headless_run, args: tuple[str, ...]
 ) -> None:
@@ -120,8 +146,30 @@ def test_cueing_fidelity_stays_where_it_was_measured(headless_run, measured: Mea
     if measured.channel in ("specific_force", "angular_velocity"):
         unit = "mps2" if measured.channel == "specific_force" else "rad_s"
         block = {"rms_error": metrics["cue"][f"{measured.channel}_rms_error_{unit}"]}
+    elif measured.channel == "total_error":
+        block = {"rms_error": metrics["perception"]["total_error"]}
     else:
         block = metrics["fidelity"][measured.channel]
     assert block["rms_error"] <= measured.rms_error * (1 + SLACK), (measured.paper, block)
     if measured.correlation is not None:
         assert block["correlation"] >= measured.correlation * (1 - SLACK), (measured.paper, block)
+
+
+@pytest.mark.parametrize(
+    "args", [a for a in SCENARIOS + CATALOGUE if a not in NOT_FREE_OF_GROSS_FALSE_CUES],
+    ids=lambda a: "-".join(a),
+)  # fmt: skip
+def test_no_gross_false_cues(headless_run, args: tuple[str, ...]) -> None:
+    gross = read_metrics(headless_run(*args))["fidelity"]["gross_false_cues"]
+    assert gross == {"count": 0, "total_s": 0.0, "longest_s": 0.0}, gross
+
+
+def test_no_false_cue_at_the_start(headless_run) -> None:
+    """Issue 24: the T-38 trimmed 3.4° nose up flies steadily for 3 s before the dive's push:
+    the cell leans back as much from the first tick, no ramp of f_x, no pitch rate."""
+    run = load_run(headless_run("dive"))
+    first = run.state.tick <= round(1.0 / run.sample_time_s)
+    ticks = run.state.tick[first]
+    f_x = run.state["f_H"][first, 0]
+    np.testing.assert_allclose(f_x[1:], run.cue.at(ticks[1:], "f_A")[:, 0], atol=0.1)
+    assert np.degrees(np.abs(run.state["omega_H"][first][1:, 1])).max() < 1.0

@@ -163,6 +163,19 @@ def test_construction_checks_its_arguments(robot: Robot) -> None:
         Plant(robot, PlantConfig(), DT, q0)
 
 
+def test_start_at_puts_the_robot_at_rest_there(robot: Robot) -> None:
+    plant = Plant(robot, PlantConfig(), DT)
+    q0 = robot.q_home + np.array([0.1, 0.05, -0.1, 0.1, 0.2, -0.1, 0.3])
+    plant.start_at(q0)
+    out = plant.step(q0, np.zeros(7), np.zeros(7))
+    assert plant.refused_commands == 0
+    np.testing.assert_allclose(out.q, q0, atol=1e-9)
+    assert np.abs(out.qd).max() < 1e-6
+    np.testing.assert_allclose(robot.head_pose(q0)[0], out.p_WH, atol=1e-6)
+    with pytest.raises(ValueError, match="outside"):
+        plant.start_at(robot.limits.q_max + 0.1)
+
+
 def test_a_hold_counts_up_brakes_rests_and_ends_only_on_an_accepted_command(robot: Robot) -> None:
     traj = trajectory(robot, 0.3)
     plant = Plant(robot, PlantConfig(), DT)

@@ -22,7 +22,7 @@ import numpy as np
 from app import messages as m
 from app.bus.clock import RESUME_GRACE_S, RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
-from app.chain import make_planner, planner_step
+from app.chain import make_planner, planner_step, start_planner
 from app.planner.core import Planner, PlannerOutput
 from app.scenario import Scenario
 
@@ -80,6 +80,8 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if not isinstance(msg, m.Reference):
             continue
+        if not armed and tick == 0:  # the first reference: start at rest with the head there
+            start_planner(planner, msg)
         tick = msg.tick
         armed = tick < clock.steps  # after the run's last tick no reference is due
         deadline = time.monotonic() + watchdog_s

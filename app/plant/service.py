@@ -21,7 +21,7 @@ import time
 from app import messages as m
 from app.bus.clock import RESUME_GRACE_S, RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
-from app.chain import make_plant, plant_step
+from app.chain import make_plant, plant_step, start_plant
 from app.plant.core import Plant, PlantOutput
 from app.scenario import Scenario
 
@@ -67,6 +67,8 @@ def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) 
                 expect_by = time.monotonic() + timeout_s + RESUME_GRACE_S
             continue
         if isinstance(msg, m.Command):
+            if not started:
+                start_plant(plant, msg, clock.dt)
             stale = msg.hold_epoch < plant.hold_epoch  # planned before this hold began
             if stale:
                 counts["stale_commands"] += 1
