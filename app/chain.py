@@ -10,26 +10,35 @@ service shells (one core each, between bus messages), the objective motion cuein
 - `washout_step`, `planner_step`, `plant_step`: one core's tick from what the stage before it
   produced. A core's output and the bus message made from it carry the same field names
   (app/messages.py `from_core`), so each takes either.
+- `start_planner`, `start_plant`: the start of a run (docs/planner.md#start-position). The
+  washout starts at the steady state of its first cue, the cell already tilted for it
+  (docs/washout.md); the planner starts at rest with the head at the first reference
+  (app/planner/start.py), and the plant at rest where the first command's step begins. Called
+  once, before the first `planner_step` and `plant_step`.
 - `CoreChain`: the three cores after a cue source, one tick each, no bus.
-- `make_mpc`, `MpcChain` (`planner.kind = "mpc"`): the MPC of a scenario, and the chain with the
-  planner following its plans exactly as the services do in headless lockstep (each tick's plan
-  the one due, docs/planner.md#mpc), so a bus-free run repeats a headless run's trajectory.
+- `make_mpc`, `start_mpc`, `MpcChain` (`planner.kind = "mpc"`): the MPC of a scenario, its
+  first plans from where the planner starts, and the chain with the planner following its plans
+  exactly as the services do in headless lockstep (each tick's plan the one due,
+  docs/planner.md#mpc), so a bus-free run repeats a headless run's trajectory.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
 from app.constants import G0
+from app.errors import ConfigError
 from app.flight.core import make_cue_source
 from app.mpc.core import Mpc
-from app.mpc.plan import PlanSchedule
+from app.mpc.plan import Plan, PlanSchedule
 from app.mpc.preview import ConstantPreview, OraclePreview, cue_channels
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner, PlannerOutput
+from app.planner.start import start_position
 from app.plant.config import PlantConfig
 from app.plant.core import Plant, PlantOutput
 from app.robot import Robot, load_robot
@@ -44,8 +53,6 @@ class AircraftCue(Protocol):
     f_A: np.ndarray | tuple[float, ...]
     omega_A: np.ndarray | tuple[float, ...]
     q_LA: np.ndarray | tuple[float, ...]
-    euler_rad: np.ndarray | tuple[float, ...]
-    euler_rate_rad_s: np.ndarray | tuple[float, ...]
 
 
 class HeadReference(Protocol):
@@ -95,7 +102,7 @@ def make_mpc(scenario: Scenario, dt: float, robot: Robot | None = None) -> Mpc:
 
 
 def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
-    return washout.step(cue.f_A, cue.omega_A, cue.q_LA, cue.euler_rad, cue.euler_rate_rad_s)
+    return washout.step(cue.f_A, cue.omega_A, cue.q_LA)
 
 
 def planner_step(planner: Planner, reference: HeadReference) -> PlannerOutput:
@@ -104,6 +111,27 @@ def planner_step(planner: Planner, reference: HeadReference) -> PlannerOutput:
 
 def plant_step(plant: Plant, command: JointCommand) -> PlantOutput:
     return plant.step(command.q, command.qd, command.qdd)
+
+
+def start_planner(planner: Planner, reference: HeadReference) -> None:
+    """The planner at rest at the joint position whose head pose is `reference`'s."""
+    q0 = start_position(planner.robot, np.asarray(reference.p_WH), np.asarray(reference.q_WH))
+    planner.start_at(q0)
+
+
+def start_plant(plant: Plant, command: JointCommand, dt: float) -> None:
+    """The robot at rest where `command`'s step begins, q − ΔT·q̇ (eq. 11: q̇ is the mean speed
+    over the tick). A command outside the limits leaves it at home, for the guard to refuse."""
+    with contextlib.suppress(ConfigError):
+        plant.start_at(np.subtract(command.q, np.multiply(dt, command.qd)))
+
+
+def start_mpc(mpc: Mpc, reference: HeadReference) -> list[Plan]:
+    """The MPC's plans 0 and 1, from rest where the planner starts (`start_planner`): at the
+    joint position whose head pose is `reference`'s, the run's first. With the oracle preview
+    that is the preview's own first reference (known before the run, the same as the run's)."""
+    q0 = start_position(mpc.robot, np.asarray(reference.p_WH), np.asarray(reference.q_WH))
+    return mpc.start(q0)
 
 
 @dataclass
@@ -130,40 +158,53 @@ class CoreChain:
         self.washout = make_washout(washout, dt, robot)
         self.planner = make_planner(planner, dt, robot)
         self.plant = make_plant(plant, dt, robot)
+        self.dt = dt
+        self._started = False
 
     def step(self, cue: AircraftCue) -> ChainTick:
+        """One tick; the first starts planner and plant at the washout's first reference."""
         reference = washout_step(self.washout, cue)
+        if not self._started:
+            start_planner(self.planner, reference)
         command = planner_step(self.planner, reference)
+        if not self._started:
+            start_plant(self.plant, command, self.dt)
+            self._started = True
         return ChainTick(reference, command, plant_step(self.plant, command))
 
 
 class MpcChain:
     """Washout, MPC, planner and plant of a scenario with `planner.kind = "mpc"`, one tick each
     per cue (no bus): every tick follows the plan due for it, every update tick makes the next
-    plan, as the services do in headless lockstep. The washout's reference is computed as in a
-    run (it is recorded there) but not tracked."""
+    plan, as the services do in headless lockstep; the first tick starts planner, MPC and plant
+    at the washout's first reference. The washout's reference is computed as in a run (it is
+    recorded there) but not tracked."""
 
     def __init__(self, scenario: Scenario, robot: Robot | None = None) -> None:
         robot = robot or load_robot()
-        dt = scenario.sample_time_s
+        self.dt = dt = scenario.sample_time_s
         self.steps = scenario.steps
         self.washout = make_washout(scenario.washout, dt, robot)
         self.mpc = make_mpc(scenario, dt, robot)
         self.planner = make_planner(scenario.planner, dt, robot)
         self.plant = make_plant(scenario.plant, dt, robot)
         self.schedule = PlanSchedule(self.mpc.period)
-        for plan in self.mpc.start():
-            self.schedule.add(plan)
         self.tick = 0
 
     def step(self, cue: AircraftCue) -> ChainTick:
         self.tick = tick = self.tick + 1
-        self.mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
+        mpc = self.mpc
+        mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
         reference = washout_step(self.washout, cue)
-        self.mpc.preview.observe_reference(tick, reference.q_WH)
+        mpc.preview.observe_reference(tick, reference.q_WH)
+        if tick == 1:
+            start_planner(self.planner, reference)
+            for plan in start_mpc(mpc, reference):
+                self.schedule.add(plan)
         points = self.schedule.points(tick)
         command = self.planner.brake() if points is None else self.planner.follow(*points)
-        mpc = self.mpc
+        if tick == 1:
+            start_plant(self.plant, command, self.dt)
         mpc.observe(tick, command.q, command.qd, command.qdd)
         if mpc.is_update_tick(tick) and mpc.next_start() < self.steps:
             self.schedule.add(mpc.update())

@@ -18,7 +18,7 @@ import numpy as np
 from _common import REPO, figure, header, parser
 
 from app import messages as m
-from app.chain import planner_step, plant_step, washout_step
+from app.chain import planner_step, plant_step, start_planner, start_plant, washout_step
 from app.runtime import run_clock, scenario_services, service_module
 from app.scenario import load
 
@@ -47,10 +47,14 @@ def main() -> None:
         t3 = now()
         ref = m.from_core(m.Reference, out, k, t_s)
         t4 = now()
+        if k == 1:  # the start of a run, as the shells do
+            start_planner(planner, ref)
         out = planner_step(planner, ref)
         t5 = now()
         cmd = m.from_core(m.Command, out, k, t_s)
         t6 = now()
+        if k == 1:
+            start_plant(plant, cmd, clock.dt)
         out = plant_step(plant, cmd)
         t7 = now()
         m.from_core(m.PlantState, out, k, t_s)

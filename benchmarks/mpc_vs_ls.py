@@ -18,14 +18,13 @@ import json
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from _common import REPO, figure, header, parser
 
-from app.report.compare import CHANNELS, Comparison, mean_ratio, perceived_rms_errors
+from app.report.compare import CHANNELS, Comparison, mean_ratio
 from app.report.figures import write_report
 from app.report.metrics import run_metrics
 from app.report.perception import THRESHOLDS
-from app.report.planners import channels
-from app.report.run_data import load_run
 from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
@@ -46,10 +45,9 @@ def run(name: str, kind: str, extra: tuple[str, ...], out: Path) -> tuple[dict, 
     return metrics, run_dir
 
 
-def perceived(run_dir: Path) -> object:
-    data = load_run(run_dir)
-    _, aircraft, delivered = channels(data)
-    return perceived_rms_errors(aircraft, delivered, data.sample_time_s)
+def perceived(metrics: dict) -> np.ndarray:
+    """The perceived RMS error per channel (6,) of a run's `perception` block."""
+    return np.array([metrics["perception"][ch]["rms_error"] for ch in CHANNELS])
 
 
 def main() -> None:
@@ -65,7 +63,7 @@ def main() -> None:
     for name in names:
         ls_metrics, ls_dir = run(name, "ls", extra, out)
         mpc_metrics, mpc_dir = run(name, "mpc", extra, out)
-        c = Comparison(name, perceived(ls_dir), perceived(mpc_dir))
+        c = Comparison(name, perceived(ls_metrics), perceived(mpc_metrics))
         comparisons.append(c)
         write_report([ls_dir, mpc_dir], out / name)
         print(f"{name}: perceived RMS error / threshold (ls → mpc, ratio)")

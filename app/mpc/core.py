@@ -63,6 +63,7 @@ class Mpc:
         q0: np.ndarray | None = None,
     ) -> None:
         mpc = config.mpc
+        self.robot = robot
         limits = planning_limits(robot.limits, config)
         self.qp = HorizonQp(
             mpc,
@@ -124,8 +125,14 @@ class Mpc:
 
     # ----------------------------------------------------------------------------- public
 
-    def start(self) -> list[Plan]:
-        """Plans 0 and 1, from rest at `q0` (made before the run)."""
+    def start(self, q0: np.ndarray | None = None) -> list[Plan]:
+        """Plans 0 and 1, from rest at `q0` (where the planner starts, app/chain.py `start_mpc`;
+        default the constructor's), made before the run's first tick."""
+        if q0 is not None:
+            self.q0 = np.array(q0, dtype=float)
+            self.q_cmd[:] = self.q0
+            rest = np.zeros(self.n)
+            self.xi = self.perception.steady_state(self._cue_error(1, self.q0, rest, rest))
         rest = self._rest(-1, 0, self.q0)
         self.last = self._solve(0, 0, self.q0, np.zeros(self.n), self.xi, rest)
         return [self.last, self.update()]  # plan 1 as if the command of tick 0 were at q0

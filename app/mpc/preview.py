@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from app.flight.core import CueSource
-from app.washout.core import Washout
+from app.washout.core import Washout, WashoutOutput
 
 
 def cue_channels(f_A: object, omega_A: object) -> np.ndarray:
@@ -67,10 +67,14 @@ class OraclePreview:
     def __init__(self, source: CueSource, steps: int, washout: Washout) -> None:
         self.cues = np.zeros((steps + 1, 6))
         self.attitudes = np.zeros((steps + 1, 3, 3))
+        self.first: WashoutOutput | None = None
+        """The washout's reference of tick 1, where the run starts (app/chain.py `start_mpc`)."""
         for k in range(1, steps + 1):
             out = source.step()
             self.cues[k] = cue_channels(out.f_A, out.omega_A)
-            ref = washout.step(out.f_A, out.omega_A, out.q_LA, out.euler_rad, out.euler_rate_rad_s)
+            ref = washout.step(out.f_A, out.omega_A, out.q_LA)
+            if self.first is None:
+                self.first = ref
             self.attitudes[k] = rotation(ref.q_WH)
         self.cues[0] = self.cues[min(1, steps)]
         self.attitudes[0] = self.attitudes[min(1, steps)] if steps else np.eye(3)

@@ -1,6 +1,8 @@
 """MPC service shell: the planner's commands (and the aircraft cue) in, plans out.
 
-At `start` it publishes plans 0 and 1 (made from rest before the run); then it observes every
+At `start` it publishes plans 0 and 1, from rest where the planner starts (the head at the first
+reference, app/chain.py `start_mpc`: the oracle's own first reference, made before the run; with
+`preview = "constant"` once the run's first reference has come); then it observes every
 command in tick order and, at each update tick (every `planner.mpc.update_ticks`), publishes
 the next plan (docs/planner.md#mpc). Whatever queued up during a solve is taken first, so a
 `stop` behind a backlog (an mpc that was stalled) ends it at once, its final stats counting the
@@ -23,7 +25,7 @@ import numpy as np
 from app import messages as m
 from app.bus.clock import RunClock
 from app.bus.service import Inputs, ServiceShell
-from app.chain import make_mpc
+from app.chain import make_mpc, start_mpc
 from app.mpc.core import Mpc
 from app.mpc.plan import Plan
 from app.mpc.preview import cue_channels
@@ -41,14 +43,18 @@ def run(shell: ServiceShell, mpc: Mpc, scenario: Scenario, clock: RunClock) -> I
     if constant:
         shell.subscribe(m.Reference)
     shell.subscribe(m.Control)
-    first = mpc.start()  # plans 0 and 1, from rest: made before the run starts
+    # plans 0 and 1 from where the planner starts: the oracle knows the first reference before
+    # the run; a live run's is the first that comes
+    first = None if constant else start_mpc(mpc, mpc.preview.first)  # type: ignore[attr-defined]
     shell.ready()
     inbox = _Inbox(mpc, constant)
     shell.extra_stats = lambda: statistics(mpc) | {"skipped_updates": inbox.skipped}
-    while not inbox.started:
+    while not inbox.started or (first is None and inbox.first_reference is None):
         inbox.take((yield None))
         if inbox.stopped:
             return
+    if first is None:
+        first = start_mpc(mpc, inbox.first_reference)
     for plan in first:
         shell.publish(_message(plan, mpc))
     while not inbox.stopped:
@@ -72,6 +78,7 @@ class _Inbox:
         self.commands: collections.deque[m.Command] = collections.deque()
         self.cue_tick = self.reference_tick = 0
         self.started = self.stopped = False
+        self.first_reference: m.Reference | None = None
         self.skipped = 0
         """Real time: update ticks passed over because a newer one had come before the solve."""
 
@@ -83,6 +90,7 @@ class _Inbox:
             self.mpc.preview.observe(msg.tick, cue_channels(msg.f_A, msg.omega_A))
             self.cue_tick = msg.tick
         elif isinstance(msg, m.Reference):
+            self.first_reference = self.first_reference or msg
             self.mpc.preview.observe_reference(msg.tick, msg.q_WH)
             self.reference_tick = msg.tick
         elif isinstance(msg, m.Command):

@@ -31,7 +31,7 @@ import numpy as np
 from app import messages as m
 from app.bus.clock import HEADLESS_WATCHDOG_S, RESUME_GRACE_S, RunClock
 from app.bus.service import STOP_RACE_S, Inputs, ServiceShell
-from app.chain import make_planner, planner_step
+from app.chain import make_planner, planner_step, start_planner
 from app.mpc.plan import Plan, PlanSchedule
 from app.planner.core import Planner, PlannerOutput
 from app.scenario import Scenario
@@ -108,6 +108,8 @@ def run(shell: ServiceShell, planner: Planner, scenario: Scenario, clock: RunClo
             continue
         if not isinstance(msg, m.Reference):
             continue
+        if not armed and tick == 0:  # the first reference: start at rest with the head there
+            start_planner(planner, msg)
         armed = msg.tick < clock.steps  # after the run's last tick no reference is due
         deadline = time.monotonic() + watchdog_s
         if follower is None:

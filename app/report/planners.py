@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from app.report.metrics import cue_channels  # noqa: E402
 from app.report.perception import THRESHOLDS, VestibularModel  # noqa: E402
 from app.report.run_data import RunData  # noqa: E402
 from app.robot import Limits  # noqa: E402
@@ -32,20 +33,12 @@ def planner_kind(run: RunData) -> str:
     return "mpc" if run.plans or "mpc" in run.stats else "ls"
 
 
-def channels(run: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Time (s) of the ticks both the cue and the head IMU have, and the aircraft's and the
-    delivered six channels there, (n, 6): f_x, f_y, f_z (m/s²), ω_x, ω_y, ω_z (rad/s)."""
-    ticks = run.common_ticks(run.cue, run.state)
-    aircraft = np.hstack([run.cue.at(ticks, "f_A"), run.cue.at(ticks, "omega_A")])
-    delivered = np.hstack([run.state.at(ticks, "f_H"), run.state.at(ticks, "omega_H")])
-    return ticks * run.sample_time_s, aircraft, delivered
-
-
 def planners_figure(runs: dict[str, RunData], limits: Limits, title: str) -> Figure:
     """`runs`: {'ls': …, 'mpc': …}, two runs of one scenario (module docstring)."""
     fig, axes = plt.subplots(5, 2, figsize=(14, 15), sharex=True, sharey="row")
     for col, (kind, run) in enumerate(runs.items()):
-        t, aircraft, delivered = channels(run)
+        ticks, aircraft, delivered = cue_channels(run)
+        t = ticks * run.sample_time_s
         model = VestibularModel(run.sample_time_s)
         p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
         p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
