@@ -3,7 +3,7 @@
     τ = τ_motor(q_r, q̇_r, q̈_r) + K_P·(q_r − q) + K_D·(q̇_r − q̇)
 
 is what the controller asks of the motor; the motor delivers it saturated at ±τ_max (MuJoCo's
-actuator `ctrlrange`, set from the robot's limits at load). The plant reports both, so that a
+actuator `forcerange`, set from the robot's limits at load). The plant reports both, so that a
 demand beyond the limit shows (`PlantState.tau_demand`) where the saturated output never could.
 
 with `(q_r, q̇_r, q̈_r)` the reference, `(q, q̇)` the measured state and τ_motor the robot model's
@@ -14,12 +14,23 @@ per joint from the mass matrix at the home pose:
     K_P,i = M_ii(q_home)·ω²,   K_D,i = 2ζω·M_ii(q_home),   ω = 2π·bandwidth_hz
 
 so every joint's error obeys ë + 2ζω·ė + ω²·e ≈ 0 near home, like a robot's position interface.
+
+The law is split where it is evaluated. The part that depends on the reference only,
+
+    u = τ_motor(q_r, q̇_r, q̈_r) + K_P·q_r + K_D·q̇_r                     (`command`)
+
+is computed for all of a tick's substeps at once; the part that depends on the measured state,
+−K_P·q − K_D·q̇, is MuJoCo's own: `drive` makes each motor an affine actuator of force
+u − K_P·q − K_D·q̇ (gain 1, bias (0, −K_P, −K_D)), evaluated at every substep's state inside
+`mj_step` and saturated there by the actuator's `forcerange`. The integrator is explicit
+(Euler), so the velocity term acts exactly as the explicit PD did.
 """
 
 from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 
@@ -43,25 +54,44 @@ class JointController:
         omega = 2.0 * math.pi * config.bandwidth_hz
         self.kp = inertia * omega**2
         self.kd = inertia * 2.0 * config.damping_ratio * omega
-        self._error = np.zeros(robot.q_home.size)
+        self._feedback = np.zeros(robot.q_home.size)
 
-    def torque(
-        self, q: np.ndarray, qd: np.ndarray, reference: np.ndarray, out: np.ndarray
-    ) -> np.ndarray:
-        """Write the torque demand (before the motor's saturation) into `out` (7,), return it.
+    def drive(self, model: mujoco.MjModel) -> None:
+        """Make `model`'s motors apply u − K_P·q − K_D·q̇ for the control u, saturated at their
+        `forcerange` (the control itself unlimited): the PD's measured-state part in MuJoCo."""
+        model.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
+        model.actuator_gainprm[:] = 0.0
+        model.actuator_gainprm[:, 0] = 1.0
+        model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+        model.actuator_biasprm[:] = 0.0
+        model.actuator_biasprm[:, 1] = -self.kp
+        model.actuator_biasprm[:, 2] = -self.kd
+        model.actuator_ctrllimited[:] = 0
+        model.actuator_forcelimited[:] = 1
+
+    def command(self, reference: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Write the controls u = τ_motor + K_P·q_r + K_D·q̇_r of each reference row into `out`.
 
         Args:
-            q: Measured position, (7,), m and rad.
-            qd: Measured speed, (7,), m/s and rad/s.
-            reference: Rows (q_r, q̇_r, q̈_r), shape (3, 7).
+            reference: Rows (q_r, q̇_r, q̈_r) of each substep, shape (n, 3, 7).
+            out: The controls, shape (n, 7), N and N·m.
         """
-        q_r, qd_r, qdd_r = reference
-        error = self._error
-        out[:] = self._robot.motor_torque(self._data, q_r, qd_r, qdd_r)
-        np.subtract(q_r, q, out=error)
-        error *= self.kp
-        out += error
-        np.subtract(qd_r, qd, out=error)
-        error *= self.kd
-        out += error
+        for row, u in zip(reference, out, strict=True):
+            q_r, qd_r, qdd_r = row
+            u[:] = self._robot.motor_torque(self._data, q_r, qd_r, qdd_r)
+        out += self.kp * reference[:, 0]
+        out += self.kd * reference[:, 1]
+        return out
+
+    def torque(self, u: np.ndarray, q: np.ndarray, qd: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Write the torque demand u − K_P·q − K_D·q̇ (before the motor's saturation) into `out`.
+
+        Args:
+            u: Controls from `command`, shape (…, 7).
+            q: Measured positions, shape (…, 7), m and rad.
+            qd: Measured speeds, shape (…, 7), m/s and rad/s.
+        """
+        np.multiply(self.kp, q, out=out)
+        out += self.kd * qd
+        np.subtract(u, out, out=out)
         return out

@@ -7,11 +7,12 @@ One `Plant.step` is one sample time ΔT = n·h of n MuJoCo substeps of h = `time
    its state to q − ΔT·q̇/2 with speed q̇ at the tick's end, the planner's motion delayed by half
    a tick, within the speed and acceleration limits. No command or a refused one holds (brake to
    standstill within the acceleration limit, then hold the position; docs/conventions.md);
-2. at each substep the joint controllers (`controller.py`) compute the torque demand from the
-   measured state and the reference, the motors deliver it saturated at ±τ_max (MuJoCo's
-   actuator range), the A2 counterbalance acts as a generalised force at the measured position,
-   and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new state's kinematics and
-   position/velocity sensors);
+2. the joint controllers (`controller.py`) compute the reference's share of every substep's
+   torque demand at once (the feed-forward and the PD's reference terms); at each substep MuJoCo's
+   actuators add the PD's measured-state terms and deliver the demand saturated at ±τ_max (the
+   actuator's force range), the A2 counterbalance acts as a generalised force at the measured
+   position, and MuJoCo integrates one step (`mj_step2`, then `mj_step1` for the new state's
+   kinematics and position/velocity sensors);
 3. the output is the measured state at the end of the tick, the torque the motors applied in the
    last substep, the largest demand of the tick's substeps (above τ_max: the motor saturated) and
    the head IMU (`imu.py`).
@@ -41,7 +42,7 @@ from app.plant.controller import JointController
 from app.plant.guard import CommandGuard
 from app.plant.imu import HeadImu
 from app.plant.reference import JointReference
-from app.robot import Robot
+from app.robot import A2, Robot
 
 
 @dataclass(frozen=True)
@@ -102,16 +103,18 @@ class Plant:
         mujoco.mj_forward(self._model, self._data)
         self._views = (self._data.qpos, self._data.qvel, self._data.ctrl, self._data.qfrc_applied)
         if np.any(self._model.actuator_gear[:, 0] != 1.0):
-            raise ConfigError("the plant drives each joint by a motor of gear 1 (ctrl = torque)")
+            raise ConfigError("the plant drives each joint by a motor of gear 1 (force = torque)")
         self._guard = CommandGuard(limits, dt, config.guard_tolerance)
         self._reference = JointReference(
             q0, dt, substeps, config.hold_deceleration * limits.qdd_max
         )
         self._controller = JointController(robot, config)
+        self._controller.drive(self._model)
         self._imu = HeadImu(self._model)
         self._zeros = np.zeros(q0.size)
-        self._demand = np.zeros(q0.size)
-        self._magnitude = np.zeros(q0.size)
+        self._control = np.zeros((substeps, q0.size))
+        self._measured = np.zeros((2, substeps, q0.size))  # q, q̇ at each substep's start
+        self._demand = np.zeros((substeps, q0.size))
         self.status = PlantStatus.FOLLOWING
         self.hold_epoch = 0
         """Holds entered so far."""
@@ -165,22 +168,24 @@ class Plant:
             self.status = PlantStatus.HOLDING if at_rest else PlantStatus.BRAKING
         model, data = self._model, self._data
         qpos, qvel, ctrl, applied = self._views
-        torque, counterbalance = self._controller.torque, self._robot.counterbalance_torque
-        demand, magnitude = self._demand, self._magnitude
-        demand[:] = 0.0
-        for row in reference.substeps:
-            torque(qpos, qvel, row, out=ctrl)  # the demand; the actuator saturates it
-            np.abs(ctrl, out=magnitude)
-            np.maximum(demand, magnitude, out=demand)
-            counterbalance(qpos, out=applied)
+        control, (q_meas, qd_meas), demand = self._control, self._measured, self._demand
+        counterbalance = self._robot.counterbalance.torque
+        self._controller.command(reference.substeps, out=control)
+        for j, u in enumerate(control):
+            ctrl[:] = u  # the motor adds −K_P·q − K_D·q̇ and saturates
+            q_meas[j] = qpos
+            qd_meas[j] = qvel
+            applied[A2] = counterbalance(qpos[A2])
             mujoco.mj_step2(model, data)
             mujoco.mj_step1(model, data)
+        self._controller.torque(control, q_meas, qd_meas, out=demand)
+        np.abs(demand, out=demand)
         p_WH, q_WH = self._imu.pose(data)
         return PlantOutput(
             q=data.qpos.copy(),
             qd=data.qvel.copy(),
             tau=data.qfrc_actuator.copy(),
-            tau_demand=demand.copy(),
+            tau_demand=demand.max(axis=0),
             p_WH=p_WH,
             q_WH=q_WH,
             f_H=self._imu.specific_force(data),
