@@ -1,16 +1,20 @@
 """Run every benchmark, one after the other, and write the Markdown table of docs/performance.md.
 
-    .venv/bin/python benchmarks/run_all.py [--quick] [--only SCRIPT ...] [--out docs/performance.md]
+    .venv/bin/python benchmarks/run_all.py [--quick] [--only SCRIPT ...] [--soak-s 600]
+        [--out docs/performance.md] [--readme README.md]
 
-Each script runs in its own process (`python benchmarks/<script>.py`, `--quick` passed on); its
-output is echoed and its figure lines (`name = value unit`, benchmarks/_common.py) collected. The
-targets (issue 12, this 2-core machine) are checked against them: the table gives the CPU, the
-date, each figure's target, the measured value and whether it is met or missed, and by how much.
+Each script runs in its own process (`python benchmarks/<script>.py`, `--quick` passed on; the
+soak gets `--duration-s`, 10 minutes unless told); its output is echoed and its figure lines
+(`name = value unit`, benchmarks/_common.py) collected. The targets (issues 12 and 22, this
+2-core machine) are checked against them: the table gives the CPU, the date, each figure's
+target, the measured value and whether it is met or missed, and by how much.
 
 The table is written between the markers `<!-- run_all:begin -->` and `<!-- run_all:end -->` of
 the output file (the text around them, e.g. the notes on how to close a missed target, is kept);
-a new file gets a title and the markers. Exit status: 0 every script ran, 1 one failed (its
-figures are then missing from the table and marked "not measured").
+a new file gets a title and the markers. The README gets the machine and the targets' table
+between `<!-- run_all:targets:begin -->` and `<!-- run_all:targets:end -->` (if it has them).
+Exit status: 0 every script ran, 1 one failed (its figures are then missing from the table and
+marked "not measured").
 """
 
 from __future__ import annotations
@@ -35,9 +39,11 @@ SCRIPTS = (
     "speed_factor",
     "realtime_lateness",
     "peak_rss",
+    "soak",
 )
-"""Quick micro-benchmarks first; the whole runs (the real-time one most sensitive) after."""
+"""Quick micro-benchmarks first; the whole runs (the real-time ones most sensitive) after."""
 BEGIN, END = "<!-- run_all:begin -->", "<!-- run_all:end -->"
+README_BEGIN, README_END = "<!-- run_all:targets:begin -->", "<!-- run_all:targets:end -->"
 
 
 @dataclass(frozen=True)
@@ -81,18 +87,21 @@ TARGETS = (
     Target("live cue tick p99", 100.0, "µs"),
     Target("bus hop in-process p99", 50.0, "µs"),
     Target("bus hop TCP loopback p99", 300.0, "µs"),
-    Target("speed factor overhead inline", 20.0, "×", at_least=True),
+    Target("headless speed factor overhead inline", 15.0, "×", at_least=True),
+    Target("headless wall per tick / libraries per tick", 2.5, "×"),
     Target("real-time run completed", 1.0, "", at_least=True, label="1 (60 s, no safe stop)"),
     Target("real-time deadline misses", 0.0, "ticks"),
     Target("real-time lateness p99", 1000.0, "µs"),
     Target("peak RSS overhead inline process tree", 600.0, "MB"),
     Target("peak PSS overhead processes process tree", 600.0, "MB"),
+    Target("soak deadline misses per minute", 1.0, "", label="≤ 1 (10 min real time)"),
 )
 
 
-def run_script(name: str, quick: bool) -> tuple[list[Figure], str | None]:
-    """Run one benchmark, echoing its output; its figures, and an error line if it failed."""
-    cmd = [sys.executable, str(REPO / "benchmarks" / f"{name}.py"), *(["--quick"] if quick else [])]
+def run_script(name: str, args: list[str]) -> tuple[list[Figure], str | None]:
+    """Run one benchmark with `args`, echoing its output; its figures, and an error line if it
+    failed."""
+    cmd = [sys.executable, str(REPO / "benchmarks" / f"{name}.py"), *args]
     print(f"\n$ {shlex.join(cmd)}", flush=True)
     proc = subprocess.Popen(
         cmd,
@@ -120,19 +129,7 @@ def table(
     figures: list[Figure], errors: list[str], command: str, wall_s: float, quick: bool
 ) -> str:
     """The Markdown block: machine, command, targets with verdicts, then every figure."""
-    by_name = {f.name: f for f in figures}
-    out = [BEGIN, ""]
-    out += [f"- {key}: {value}" for key, value in machine().items()]
-    out += [f"- command: `{command}` ({wall_s:.0f} s)"]
-    if quick:
-        out += ["- **--quick: a smoke test of the scripts; these figures measure nothing**"]
-    out += [""]
-    out += ["| figure | target | measured | verdict |", "|---|---|---|---|"]
-    for t in TARGETS:
-        f = by_name.get(t.figure)
-        measured = _value(f) if f else "—"
-        verdict = t.verdict(f.value) if f else "not measured"
-        out.append(f"| {t.figure} | {t.text()} | {measured} | {verdict} |")
+    out = [BEGIN, "", *targets(figures, command, wall_s, quick)]
     out += ["", "Every figure:", "", "| script | figure | value |", "|---|---|---|"]
     out += [f"| {f.script} | {f.name} | {_value(f)} |" for f in figures]
     if errors:
@@ -140,16 +137,33 @@ def table(
     return "\n".join([*out, "", END])
 
 
+def targets(figures: list[Figure], command: str, wall_s: float, quick: bool) -> list[str]:
+    """The machine, the command and the targets' table with verdicts, as Markdown lines."""
+    by_name = {f.name: f for f in figures}
+    out = [f"- {key}: {value}" for key, value in machine().items()]
+    out += [f"- command: `{command}` ({wall_s:.0f} s)"]
+    if quick:
+        out += ["- **--quick: a smoke test of the scripts; these figures measure nothing**"]
+    out += ["", "| figure | target | measured | verdict |", "|---|---|---|---|"]
+    for t in TARGETS:
+        f = by_name.get(t.figure)
+        measured = _value(f) if f else "—"
+        verdict = t.verdict(f.value) if f else "not measured"
+        out.append(f"| {t.figure} | {t.text()} | {measured} | {verdict} |")
+    return out
+
+
 def _value(f: Figure) -> str:
     return f"{f.value:g} {f.unit}".rstrip()
 
 
-def write(path: Path, block: str) -> None:
-    """Put `block` between the markers of `path`, keeping the rest; create the file if needed."""
+def write(path: Path, block: str, begin: str = BEGIN, end: str = END) -> None:
+    """Put `block` (which starts with `begin` and ends with `end`) between the markers of
+    `path`, keeping the rest; create the file if needed."""
     text = path.read_text() if path.is_file() else ""
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + block + rest.split(END, 1)[1]
+    if begin in text and end in text:
+        head, rest = text.split(begin, 1)
+        text = head + block + rest.split(end, 1)[1]
     else:
         text = (text or "# Performance\n\nMeasured by `benchmarks/run_all.py`.\n") + "\n" + block
         text += "\n"
@@ -167,17 +181,25 @@ def main() -> int:
         metavar="SCRIPT",
         help=f"run these only (of {', '.join(SCRIPTS)})",
     )
+    p.add_argument("--soak-s", type=float, default=600.0, help="the soak's wall time, s")
     p.add_argument("--out", type=Path, default=REPO / "docs" / "performance.md")
+    p.add_argument("--readme", type=Path, default=REPO / "README.md")
     args = p.parse_args()
     command = shlex.join([".venv/bin/python", "benchmarks/run_all.py", *sys.argv[1:]])
     t0 = time.perf_counter()
     figures, errors = [], []
     for name in (s for s in SCRIPTS if s in args.only):
-        found, error = run_script(name, args.quick)
+        extra = ["--duration-s", f"{args.soak_s:g}"] if name == "soak" else []
+        found, error = run_script(name, (["--quick"] if args.quick else []) + extra)
         figures += found
         errors += [error] if error else []
-    block = table(figures, errors, command, time.perf_counter() - t0, args.quick)
+    wall_s = time.perf_counter() - t0
+    block = table(figures, errors, command, wall_s, args.quick)
     write(args.out, block)
+    if args.readme.is_file() and README_BEGIN in args.readme.read_text():
+        lines = targets(figures, command, wall_s, args.quick)
+        write(args.readme, "\n".join([README_BEGIN, "", *lines, "", README_END]),
+              README_BEGIN, README_END)  # fmt: skip
     print(f"\nwrote {args.out}\n\n{block}")
     return 1 if errors else 0
 

@@ -29,7 +29,15 @@ FIGURES = {
         "planner same QPs quadprog p99",
     ],
     "plant_tick": ["plant tick median", "plant tick p99"],
-    "core_chain": ["chain planner median", "chain tick median", "chain speed factor ceiling"],
+    "core_chain": [
+        "chain planner median",
+        "chain tick median",
+        "chain speed factor ceiling",
+        "libraries MuJoCo per tick",
+        "libraries per tick",
+        "headless speed factor overhead inline",
+        "headless wall per tick / libraries per tick",
+    ],
     "bus_hop": [
         "bus hop in-process median",
         "bus hop in-process p99",
@@ -59,6 +67,9 @@ FIGURES = {
         "soak RSS start",
         "soak RSS end",
         "soak deadline misses",
+        "soak deadline misses per minute",
+        "soak late ticks from host steal",
+        "soak late ticks from our code",
         "soak dropped messages",
         "soak plant limit violations",
     ],
@@ -107,7 +118,16 @@ def test_run_all_writes_the_table_between_its_markers(tmp_path: Path) -> None:
         "# Performance\n\nnotes before\n\n<!-- run_all:begin -->\nold\n"
         "<!-- run_all:end -->\n\nnotes after\n"
     )
-    lines = run("run_all", "--quick", "--only", "washout_step", "bus_hop", "--out", str(out))
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        "# rms\n\n<!-- run_all:targets:begin -->\nold\n<!-- run_all:targets:end -->\n\nafter\n"
+    )
+    lines = run("run_all", "--quick", "--only", "washout_step", "bus_hop", "--out", str(out),
+                "--readme", str(readme))  # fmt: skip
+    summary = readme.read_text()
+    assert summary.startswith("# rms\n\n<!-- run_all:targets:begin -->\n\n- CPU: ")
+    assert summary.endswith("<!-- run_all:targets:end -->\n\nafter\n") and "\nold\n" not in summary
+    assert "| bus hop TCP loopback p99 | ≤ 300 µs | " in summary and "Every figure" not in summary
     text = out.read_text()
     assert text.startswith("# Performance\n\nnotes before\n") and text.endswith("notes after\n")
     assert "\nold\n" not in text and lines[-1] == "<!-- run_all:end -->"

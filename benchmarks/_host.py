@@ -1,0 +1,152 @@
+"""What the host and the interpreter did around a real-time run's deadline misses.
+
+`HostWatch` starts a sampler process (this file run as a script) that reads, every `PERIOD_S`,
+the machine's CPU counters from /proc/stat (the busy time of all CPUs and the *steal* time: time
+the hypervisor gave this VM's CPUs to other guests) and the watched process's own CPU time from
+/proc/<pid>/stat, each line stamped with the wall clock (`time.time_ns`, the clock of the
+messages' `stamp_ns`). A separate process, so that sampling costs the watched interpreter
+nothing. In the watched process it logs every garbage collection (`gc.callbacks`), start and end.
+
+`attribute` finds the late ticks of a run from its recording (a cue published more than one
+period ΔT after its due time t0 + k·ΔT, t0 the earliest stamp − k·ΔT, less the median delay of
+a publish), groups consecutive ones
+into stalls, and gives each stall the cause that explains at least half of its lateness, in this
+order: garbage collection (collections overlapping the stall), host steal time (of all CPUs),
+other processes of this machine (the CPU time they took beyond what one CPU fewer than all could
+give them: all CPUs' busy time minus the watched process's minus (n − 1)·window, the time they
+must have taken from its CPU); otherwise our own code.
+The counters tick in jiffies (10 ms), so a window is widened to the samples around it.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+PERIOD_S = 0.01
+CAUSES = ("garbage collection", "host steal", "other processes", "our code")
+_HZ = os.sysconf("SC_CLK_TCK")
+_CPUS = os.cpu_count() or 1
+
+
+@dataclass(frozen=True)
+class Stall:
+    """Consecutive late ticks: when, how late at worst, what explains it."""
+
+    t_ns: int
+    """Due time of the first late tick, wall clock."""
+    ticks: int
+    lateness_s: float
+    gc_s: float
+    steal_s: float
+    other_s: float
+    own_s: float
+    cause: str
+
+
+class HostWatch:
+    """Samples the host (a child process) and logs this interpreter's collections until `stop`."""
+
+    def __init__(self) -> None:
+        self._file = tempfile.NamedTemporaryFile(prefix="rms-host-", suffix=".txt", delete=False)
+        self._file.close()
+        self._proc = subprocess.Popen(
+            [sys.executable, __file__, str(os.getpid()), self._file.name],
+            stdin=subprocess.DEVNULL,
+        )
+        self.collections: list[tuple[int, int]] = []
+        """(start, end) of every collection, wall-clock ns."""
+        self._started = 0
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._started = time.time_ns()
+        else:
+            self.collections.append((self._started, time.time_ns()))
+
+    def samples(self) -> np.ndarray:
+        """Rows (stamp ns, steal s, busy s of all CPUs, own CPU s) so far."""
+        text = Path(self._file.name).read_text()
+        rows = [line.split() for line in text.splitlines()]
+        return np.array([[float(v) for v in r] for r in rows if len(r) == 4]).reshape(-1, 4)
+
+    def stop(self) -> None:
+        gc.callbacks.remove(self._on_gc)
+        self._proc.terminate()
+        self._proc.wait()
+
+    def close(self) -> None:
+        Path(self._file.name).unlink(missing_ok=True)
+
+
+def late_ticks(stamp_ns: np.ndarray, ticks: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
+    """Lateness (s) of each cue, and the schedule's t0 (ns). A cue is stamped after the flight
+    core's step that follows its due time: the median lateness (that step, as a rule) is taken
+    off, so that a tick counts as late as the flight service counts it (late before its step)."""
+    due = ticks * dt * 1e9
+    t0 = float(np.min(stamp_ns - due))
+    lateness = (stamp_ns - due - t0) * 1e-9
+    return lateness - float(np.median(lateness)), int(t0)
+
+
+def attribute(
+    stamp_ns: np.ndarray,
+    ticks: np.ndarray,
+    dt: float,
+    samples: np.ndarray,
+    collections: list[tuple[int, int]],
+) -> list[Stall]:
+    """The stalls of one run (its cues' publish stamps and ticks), each with its cause."""
+    lateness, t0 = late_ticks(stamp_ns, ticks, dt)
+    late = np.flatnonzero(lateness > dt)
+    stalls: list[Stall] = []
+    if late.size == 0:
+        return stalls
+    groups = np.split(late, np.flatnonzero(np.diff(late) > 1) + 1)
+    for g in groups:
+        due_first = t0 + ticks[g[0]] * dt * 1e9
+        begin, end = due_first - dt * 1e9, stamp_ns[g[-1]]
+        worst = float(lateness[g].max())
+        gc_s = sum(max(0, min(b, end) - max(a, begin)) for a, b in collections) * 1e-9
+        steal_s = busy_s = own_s = 0.0
+        if len(samples) > 1:
+            i = max(0, int(np.searchsorted(samples[:, 0], begin, side="right")) - 1)
+            j = min(len(samples) - 1, int(np.searchsorted(samples[:, 0], end)))
+            steal_s, busy_s, own_s = (samples[j, 1:] - samples[i, 1:]).tolist()
+        window_s = (samples[j, 0] - samples[i, 0]) * 1e-9 if len(samples) > 1 else 0.0
+        other_s = max(0.0, busy_s - own_s - (_CPUS - 1) * window_s)
+        explained = {CAUSES[0]: gc_s, CAUSES[1]: steal_s, CAUSES[2]: other_s}
+        cause = next((c for c, s in explained.items() if s >= 0.5 * worst), CAUSES[3])
+        stalls.append(Stall(int(due_first), len(g), worst, gc_s, steal_s, other_s, own_s, cause))
+    return stalls
+
+
+def _sample(pid: int, path: str) -> None:
+    """The sampler process: a line per `PERIOD_S` until the watched process is gone."""
+    with open(path, "w") as out:
+        while True:
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                with open("/proc/stat") as f:
+                    cpu = [int(v) for v in f.readline().split()[1:9]]
+            except OSError:
+                return
+            own = int(fields[11]) + int(fields[12])  # utime, stime
+            busy = sum(cpu[:3]) + sum(cpu[5:7])  # user nice system, irq softirq
+            out.write(f"{time.time_ns()} {cpu[7] / _HZ} {busy / _HZ} {own / _HZ}\n")
+            out.flush()
+            time.sleep(PERIOD_S)
+
+
+if __name__ == "__main__":
+    _sample(int(sys.argv[1]), sys.argv[2])
