@@ -105,6 +105,16 @@ _READ = (
 )
 
 
+_CONTROLS = (
+    "fcs/elevator-cmd-norm",
+    "fcs/aileron-cmd-norm",
+    "fcs/rudder-cmd-norm",
+    "fcs/throttle-cmd-norm",
+    "fcs/throttle-cmd-norm[1]",
+)
+"""The pilot inputs `step` sets: elevator, aileron, rudder, and the throttle of both engines."""
+
+
 @dataclass(frozen=True)
 class Airframe:
     """What the roll law needs of the JSBSim model's airframe, SI."""
@@ -184,17 +194,23 @@ class FlightModel:
             fdm["position/lat-geod-rad"], fdm["position/long-gc-rad"], fdm["position/h-sl-ft"] * FT
         )
         self.state = FlightState()
+        node = fdm.get_property_manager().get_node
+        self._set_controls = tuple(node(name, True).set_double_value for name in _CONTROLS)
+        self._vectors = tuple(
+            (getattr(self.state, name), tuple(node(p, False).get_double_value for p in ps), scale)
+            for name, ps, scale in _READ
+        )  # the state's arrays, filled in place from the property nodes
         self._read()
 
     def step(self, controls: Controls) -> FlightState:
         """Apply `controls`, advance one step, return the (reused) state."""
-        fdm = self.fdm
-        fdm["fcs/elevator-cmd-norm"] = controls.elevator
-        fdm["fcs/aileron-cmd-norm"] = controls.aileron
-        fdm["fcs/rudder-cmd-norm"] = controls.rudder
-        fdm["fcs/throttle-cmd-norm"] = controls.throttle
-        fdm["fcs/throttle-cmd-norm[1]"] = controls.throttle
-        fdm.run()
+        elevator, aileron, rudder, throttle, throttle_1 = self._set_controls
+        elevator(controls.elevator)
+        aileron(controls.aileron)
+        rudder(controls.rudder)
+        throttle(controls.throttle)
+        throttle_1(controls.throttle)
+        self.fdm.run()
         self._read()
         return self.state
 
@@ -207,10 +223,8 @@ class FlightModel:
     def _read(self) -> None:
         fdm, s = self.fdm, self.state
         s.t_s = fdm.get_sim_time()
-        for name, props, scale in _READ:
-            out = getattr(s, name)
-            for i, prop in enumerate(props):
-                out[i] = fdm[prop] * scale
+        for out, (x, y, z), scale in self._vectors:
+            out[:] = (x() * scale, y() * scale, z() * scale)
         s.altitude_m = fdm["position/h-sl-ft"] * FT
         s.climb_rate_mps = fdm["velocities/h-dot-fps"] * FT
         s.airspeed_mps = fdm["velocities/vt-fps"] * FT
