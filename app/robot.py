@@ -60,8 +60,8 @@ class Counterbalance:
     torque_horizontal: float
     """Counterbalance torque with the upper arm horizontal, N·m (≥ 0)."""
 
-    def torque(self, theta2: float) -> float:
-        """Generalized force on A2 at angle ``theta2`` (rad), N·m."""
+    def torque(self, theta2: float | np.ndarray) -> float | np.ndarray:
+        """Generalized force on A2 at angle ``theta2`` (rad; or an array of angles), N·m."""
         return -self.torque_horizontal * np.cos(theta2)
 
 
@@ -113,9 +113,16 @@ class Robot:
     ) -> np.ndarray:
         """(7,) force/torque the drives must deliver (N, N·m):
         ``rnea(q, q̇, q̈) − tau_cb(q)`` (eq. 10, armature included)."""
-        tau = pin.rnea(self.pin_model, data, q, qd, qdd).copy()
-        tau[A2] -= self.counterbalance.torque(q[A2])
-        return tau
+        return self.motor_torques(data, np.stack([q, qd, qdd])[None], np.empty((1, q.size)))[0]
+
+    def motor_torques(self, data: pin.Data, rows: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """`motor_torque` of each state (q, q̇, q̈) of `rows`, shape (n, 3, 7), written into `out`,
+        shape (n, 7), and returned."""
+        model = self.pin_model
+        for j in range(len(out)):
+            out[j] = pin.rnea(model, data, rows[j, 0], rows[j, 1], rows[j, 2])
+        out[:, A2] -= self.counterbalance.torque(rows[:, 0, A2])
+        return out
 
 
 def _read_limits(joint_names: tuple[str, ...], q_min: np.ndarray, q_max: np.ndarray) -> Limits:

@@ -76,9 +76,7 @@ class JointController:
             reference: Rows (q_r, q̇_r, q̈_r) of each substep, shape (n, 3, 7).
             out: The controls, shape (n, 7), N and N·m.
         """
-        for row, u in zip(reference, out, strict=True):
-            q_r, qd_r, qdd_r = row
-            u[:] = self._robot.motor_torque(self._data, q_r, qd_r, qdd_r)
+        self._robot.motor_torques(self._data, reference, out)
         out += self.kp * reference[:, 0]
         out += self.kd * reference[:, 1]
         return out
