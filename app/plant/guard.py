@@ -45,15 +45,17 @@ class CommandGuard:
         qd_max = (1.0 + tolerance) * limits.qd_max
         qdd_max = (1.0 + tolerance) * limits.qdd_max
         step_max = qd_max * dt
-        # rows: q, q̇, q̈, (q − ΔT·q̇/2) − q_track
-        self._upper = np.stack([limits.q_max + slack, qd_max, qdd_max, step_max])
-        self._lower = np.stack([limits.q_min - slack, -qd_max, -qdd_max, -step_max])
+        inf = np.full_like(qd_max, np.inf)
+        # rows: q, q̈, Δ = (q − ΔT·q̇/2) − q_track, q̇, qd_track, a(0), a(ΔT); the last three only
+        # with qd_track, whose own row is unbounded (it only feeds the re-join rows)
+        self._upper = np.stack([limits.q_max + slack, qdd_max, step_max, qd_max, inf, qdd_max,
+                                qdd_max])  # fmt: skip
+        self._lower = np.stack([limits.q_min - slack, -qdd_max, -step_max, -qd_max, -inf,
+                                -qdd_max, -qdd_max])  # fmt: skip
+        # [a(0), a(ΔT)] = rejoin @ [Δ, q̇, qd_track] (module docstring)
+        self._rejoin = np.array([[6.0, -2.0 * dt, -4.0 * dt], [-6.0, 4.0 * dt, 2.0 * dt]]) / dt**2
         self._rows = np.zeros_like(self._upper)
         self._half_dt = 0.5 * dt
-        self._dt = dt
-        self._qdd_max = qdd_max
-        self._step = np.zeros_like(qdd_max)
-        self._a = np.zeros_like(qdd_max)
         self._inside = np.zeros(self._upper.shape, dtype=bool)
         self.refused = 0
 
@@ -74,27 +76,19 @@ class CommandGuard:
         ok = q.shape == qd.shape == qdd.shape == q_track.shape
         if ok:
             rows[0] = q
-            rows[1] = qd
-            rows[2] = qdd
-            np.multiply(qd, -self._half_dt, out=rows[3])
-            rows[3] += q
-            rows[3] -= q_track
-            np.less_equal(self._lower, rows, out=inside)
-            ok = bool(inside.all())
-            np.less_equal(rows, self._upper, out=inside)
-            ok = ok and bool(inside.all())
-        if ok and qd_track is not None:
-            ok = self._rejoin_within_limits(rows[3], qd, qd_track)
+            rows[1] = qdd
+            np.multiply(qd, -self._half_dt, out=rows[2])
+            rows[2] += q
+            rows[2] -= q_track
+            rows[3] = qd
+            n = 4
+            if qd_track is not None:
+                rows[4] = qd_track
+                np.matmul(self._rejoin, rows[2:5], out=rows[5:7])
+                n = 7
+            ok = bool(np.less_equal(self._lower[:n], rows[:n], out=inside[:n]).all()) and bool(
+                np.less_equal(rows[:n], self._upper[:n], out=inside[:n]).all()
+            )
         if not ok:
             self.refused += 1
         return ok
-
-    def _rejoin_within_limits(self, step: np.ndarray, qd: np.ndarray, qd_track: np.ndarray) -> bool:
-        """|a(0)| and |a(ΔT)| of the re-join cubic within q̈_max (module docstring)."""
-        dt, a, six_step = self._dt, self._a, self._step
-        np.multiply(step, 6.0 / dt**2, out=six_step)
-        a[:] = six_step - (4.0 * qd_track + 2.0 * qd) / dt
-        if np.any(np.abs(a) > self._qdd_max):
-            return False
-        a[:] = (2.0 * qd_track + 4.0 * qd) / dt - six_step
-        return not np.any(np.abs(a) > self._qdd_max)
