@@ -1,7 +1,8 @@
 """Recorder service: subscribes to every topic of the run and writes the MCAP recording.
 
 It records until the run is stopped, then waits briefly for every service's final stats so the
-recording holds the run's counters too.
+recording holds the run's counters too. It checks and decodes what arrives and makes the JSON of
+each message; a process of its own writes the MCAP file (`recording_process.py`).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from app import messages as m
 from app.bus.clock import RunClock
-from app.bus.recording import RecordingWriter
+from app.bus.recording_process import RecordingProcess
 from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
@@ -25,7 +26,7 @@ def run(
     clock: RunClock,
     services: tuple[str, ...],
 ) -> None:
-    writer = RecordingWriter(path)
+    writer = RecordingProcess(path)
     for cls in m.MESSAGE_TYPES:
         shell.subscribe(cls)
     shell.ready()
@@ -44,6 +45,7 @@ def run(
                 elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
                     final.add(msg.service)
                 shell.last_tick = max(shell.last_tick, msg.tick)
+            writer.flush()
             shell.counters.busy_s += time.perf_counter() - t0
         shell.counters.extra["recorded_messages"] = float(writer.count)
         writer.write(shell.stats(shell.last_tick, clock.t_s(shell.last_tick)))
