@@ -84,14 +84,23 @@ def test_a_slow_roll_against_a_fixed_force_turns_false_past_ninety_degrees() -> 
     }
 
 
-def _run(f_A: np.ndarray, f_H: np.ndarray, compensated: np.ndarray | None) -> RunData:
+def _run(
+    f_A: np.ndarray,
+    f_H: np.ndarray,
+    compensated: np.ndarray | None,
+    meant: np.ndarray | None = None,
+) -> RunData:
+    """A recording of the cue f_A, the head IMU f_H and, if given, the reference's trade flags
+    `compensated` and the specific force it meant, `meant` (n, 3)."""
     n = len(f_A)
     tick = np.arange(1, n + 1)
     zeros = np.zeros((n, 3))
     cue = Series(tick, {"t_s": tick * DT, "f_A": f_A, "omega_A": zeros}, {})
     state = Series(tick, {"f_H": f_H, "omega_H": zeros}, {})
     fields = {} if compensated is None else {"negative_g_compensated": compensated.astype(float)}
-    reference = Series(tick if compensated is not None else tick[:0], fields, {})
+    if meant is not None:
+        fields["f_H"] = meant
+    reference = Series(tick if fields else tick[:0], fields, {})
     empty = Series(np.zeros(0, dtype=np.int64), {}, {})
     return RunData(cue=cue, reference=reference, command=empty, state=state)
 
@@ -111,3 +120,17 @@ def test_fidelity_block_reports_them_and_honours_the_recorded_trade() -> None:
     # the trade covers only negative g: the same cell against a seat-ward aircraft is false
     flipped = fidelity(_run(upright, -upright, np.ones(n, bool)), 0.17, math.radians(3.0), 0.1)
     assert flipped["gross_false_cues"]["count"] == 1
+
+
+def test_the_reference_s_own_gross_false_cues_are_told_apart_from_the_robot_s() -> None:
+    """The washout meant the aircraft's force, the robot delivered the other way: a gross false
+    cue of the head IMU, none of the reference; a reference that means it itself has one."""
+    n = 500
+    upright = _turning(np.zeros(n))
+    rolled = _turning(np.full(n, 120.0))
+    no_trade = np.zeros(n, bool)
+    robot = fidelity(_run(upright, rolled, no_trade, meant=upright), 0.17, math.radians(3.0), 0.1)
+    assert robot["gross_false_cues"]["count"] == 1
+    assert robot["reference_gross_false_cues"] == {"count": 0, "total_s": 0.0, "longest_s": 0.0}
+    meant = fidelity(_run(upright, rolled, no_trade, meant=rolled), 0.17, math.radians(3.0), 0.1)
+    assert meant["reference_gross_false_cues"]["total_s"] == pytest.approx(2.0)

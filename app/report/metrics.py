@@ -26,7 +26,9 @@ both the cue and the plant state have, with a the aircraft cue and d the deliver
   perception threshold (`force_threshold_mps2`, `rate_threshold_rad_s`): `count`, `total_s`,
   `longest_s`;
 - `gross_false_cues` {`count`, `total_s`, `longest_s`}: the delivered specific force more than 90°
-  away from the aircraft's (app/report/gross_false_cues.py).
+  away from the aircraft's (app/report/gross_false_cues.py); `reference_gross_false_cues` the same
+  of the washout's reference `f_H` (what the cell is meant to produce), over the ticks the cue
+  and the reference have: those the washout makes, the rest are the robot's following.
 
 Perceived fidelity (`perception` block): the same channels after the vestibular model
 (app/report/perception.py) of both the aircraft cue and the head IMU, p_a and p_d: per channel
@@ -283,6 +285,14 @@ def fidelity(
         **_channel_blocks(aircraft, delivered, thresholds, dt, min_duration_s),
     }
     out["gross_false_cues"] = gross.summary(gross_false_cues(run, ticks, aircraft, delivered), dt)
+    ref_ticks = run.common_ticks(run.cue, run.reference)
+    if "f_H" not in run.reference.fields:
+        ref_ticks = ref_ticks[:0]
+    meant = run.reference.at(ref_ticks, "f_H") if len(ref_ticks) else np.zeros((0, 3))
+    aircraft_at_ref = run.cue.at(ref_ticks, "f_A") if len(ref_ticks) else np.zeros((0, 3))
+    out["reference_gross_false_cues"] = gross.summary(
+        gross_false_cues(run, ref_ticks, aircraft_at_ref, meant), dt
+    )
     return out
 
 
