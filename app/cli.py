@@ -232,6 +232,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_executor_options(omct, "runs")
 
+    catalogue = sub.add_parser(
+        "catalogue",
+        help="gross false cues of every catalogue figure, entry speed and heading varied "
+        "(27 headless runs)",
+    )
+    catalogue.add_argument(
+        "--out",
+        type=out_dir,
+        default="runs/catalogue",
+        metavar="DIR",
+        help="where the runs, catalogue.json and catalogue.md go (default runs/catalogue/)",
+    )
+    add_executor_options(catalogue, "runs")
+
     sweep = sub.add_parser(
         "sweep", help="run a scenario over a grid, random draws or Optuna's proposals of values"
     )
@@ -338,6 +352,14 @@ def cmd_omct(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_catalogue(args: argparse.Namespace) -> int:
+    from app.report.catalogue import catalogue_command
+
+    for path in catalogue_command(args.out, args.workers, args.scheduler):
+        print(path)
+    return EXIT_OK
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from app.sweep.command import sweep_command
 
@@ -351,6 +373,7 @@ COMMANDS = {
     "view": cmd_view,
     "report": cmd_report,
     "omct": cmd_omct,
+    "catalogue": cmd_catalogue,
     "sweep": cmd_sweep,
     "test": cmd_test,
 }
