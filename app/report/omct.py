@@ -2,7 +2,8 @@
 
 One sine per test and frequency drives the cores directly, no bus: the synthetic cue source
 (`app.flight.synthetic`, level 1 g flight plus the sine) → the cueing chain (`app.chain.CoreChain`:
-washout → planner → plant), one tick of ΔT each, from rest at the home position. Inputs
+washout → planner → plant), one tick of ΔT each, started as every run is (app/chain.py): at rest
+at the steady state of level flight, the home position. Inputs
 (aircraft channels, A frame, FLU):
 
 - rotations p, q, r (rad/s; ω_A = (p, −q, −r)): a rate sine of amplitude Φ ω, i.e. an attitude
