@@ -16,6 +16,10 @@ service shells (one core each, between bus messages), the objective motion cuein
   (app/planner/start.py), and the plant at rest where the first command's step begins. Called
   once, before the first `planner_step` and `plant_step`.
 - `CoreChain`: the three cores after a cue source, one tick each, no bus.
+- `make_mpc`, `start_mpc`, `MpcChain` (`planner.kind = "mpc"`): the MPC of a scenario, its
+  first plans from where the planner starts, and the chain with the planner following its plans
+  exactly as the services do in headless lockstep (each tick's plan the one due,
+  docs/planner.md#mpc), so a bus-free run repeats a headless run's trajectory.
 """
 
 from __future__ import annotations
@@ -26,13 +30,19 @@ from typing import Protocol
 
 import numpy as np
 
+from app.constants import G0
 from app.errors import ConfigError
+from app.flight.core import make_cue_source
+from app.mpc.core import Mpc
+from app.mpc.plan import Plan, PlanSchedule
+from app.mpc.preview import ConstantPreview, OraclePreview, cue_channels
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner, PlannerOutput
 from app.planner.start import start_position
 from app.plant.config import PlantConfig
 from app.plant.core import Plant, PlantOutput
 from app.robot import Robot, load_robot
+from app.scenario import Scenario
 from app.washout.config import WashoutConfig
 from app.washout.core import Washout, WashoutOutput
 
@@ -75,6 +85,22 @@ def make_plant(config: PlantConfig, dt: float, robot: Robot | None = None) -> Pl
     return Plant(robot or load_robot(), config, dt)
 
 
+LEVEL_FLIGHT_CUE = np.array([0.0, 0.0, G0, 0.0, 0.0, 0.0])
+"""(f_A, ω_A) of steady level flight: the constant preview before any cue has come."""
+
+
+def make_mpc(scenario: Scenario, dt: float, robot: Robot | None = None) -> Mpc:
+    """The scenario's MPC; with `preview = "oracle"` it flies its own copy of the scenario's cue
+    source and its washout over the whole run first (app/mpc/preview.py)."""
+    robot = robot or load_robot()
+    if scenario.planner.mpc.preview == "oracle":
+        washout = make_washout(scenario.washout, dt, robot)
+        preview = OraclePreview(make_cue_source(scenario), scenario.steps, washout)
+    else:
+        preview = ConstantPreview(LEVEL_FLIGHT_CUE)
+    return Mpc(robot, scenario.planner, dt, preview)
+
+
 def washout_step(washout: Washout, cue: AircraftCue) -> WashoutOutput:
     return washout.step(cue.f_A, cue.omega_A, cue.q_LA)
 
@@ -98,6 +124,14 @@ def start_plant(plant: Plant, command: JointCommand, dt: float) -> None:
     over the tick). A command outside the limits leaves it at home, for the guard to refuse."""
     with contextlib.suppress(ConfigError):
         plant.start_at(np.subtract(command.q, np.multiply(dt, command.qd)))
+
+
+def start_mpc(mpc: Mpc, reference: HeadReference) -> list[Plan]:
+    """The MPC's plans 0 and 1, from rest where the planner starts (`start_planner`): at the
+    joint position whose head pose is `reference`'s, the run's first. With the oracle preview
+    that is the preview's own first reference (known before the run, the same as the run's)."""
+    q0 = start_position(mpc.robot, np.asarray(reference.p_WH), np.asarray(reference.q_WH))
+    return mpc.start(q0)
 
 
 @dataclass
@@ -136,4 +170,42 @@ class CoreChain:
         if not self._started:
             start_plant(self.plant, command, self.dt)
             self._started = True
+        return ChainTick(reference, command, plant_step(self.plant, command))
+
+
+class MpcChain:
+    """Washout, MPC, planner and plant of a scenario with `planner.kind = "mpc"`, one tick each
+    per cue (no bus): every tick follows the plan due for it, every update tick makes the next
+    plan, as the services do in headless lockstep; the first tick starts planner, MPC and plant
+    at the washout's first reference. The washout's reference is computed as in a run (it is
+    recorded there) but not tracked."""
+
+    def __init__(self, scenario: Scenario, robot: Robot | None = None) -> None:
+        robot = robot or load_robot()
+        self.dt = dt = scenario.sample_time_s
+        self.steps = scenario.steps
+        self.washout = make_washout(scenario.washout, dt, robot)
+        self.mpc = make_mpc(scenario, dt, robot)
+        self.planner = make_planner(scenario.planner, dt, robot)
+        self.plant = make_plant(scenario.plant, dt, robot)
+        self.schedule = PlanSchedule(self.mpc.period)
+        self.tick = 0
+
+    def step(self, cue: AircraftCue) -> ChainTick:
+        self.tick = tick = self.tick + 1
+        mpc = self.mpc
+        mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
+        reference = washout_step(self.washout, cue)
+        mpc.preview.observe_reference(tick, reference.q_WH)
+        if tick == 1:
+            start_planner(self.planner, reference)
+            for plan in start_mpc(mpc, reference):
+                self.schedule.add(plan)
+        points = self.schedule.points(tick)
+        command = self.planner.brake() if points is None else self.planner.follow(*points)
+        if tick == 1:
+            start_plant(self.plant, command, self.dt)
+        mpc.observe(tick, command.q, command.qd, command.qdd)
+        if mpc.is_update_tick(tick) and mpc.next_start() < self.steps:
+            self.schedule.add(mpc.update())
         return ChainTick(reference, command, plant_step(self.plant, command))

@@ -29,6 +29,7 @@ from app.runtime import (
     RunOptions,
     RunResult,
     run_scenario,
+    scenario_services,
     service_names,
 )
 from app.scenario import Scenario, load
@@ -38,7 +39,8 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     local = _local_services(args.only)
     try:
-        key = launcher_key(scenario.bus.key_file, elsewhere=local != SERVICES)
+        elsewhere = bool(set(scenario_services(scenario)) - set(local))
+        key = launcher_key(scenario.bus.key_file, elsewhere=elsewhere)
     except RunKeyError as err:
         raise UsageError(f"rms run: {err}") from None
     console = Console(stderr=True)

@@ -42,15 +42,16 @@ from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.bus.clock import Pauses, RunClock
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS, BusConfig
 from app.bus.driver import Cooperative, run_alone
-from app.bus.progress import Failure, RunProgress
+from app.bus.progress import OUTPUTS, Failure, RunProgress
 from app.bus.service import ServiceShell
 from app.bus.session import free_port, open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
 from app.flight.config import FGNetFDMConfig
 from app.flight.live_service import end_reason
+from app.planner.service import UPSTREAM
 from app.scenario import Scenario
 
-SERVICES = ("flight", "washout", "planner", "plant")
+SERVICES = ("flight", "washout", "planner", "plant", "mpc")
 STARTUP_TIMEOUT_S = 120.0
 UPSTREAM_GRACE_S = 10.0
 MESH_SETTLE_S = 0.5
@@ -149,6 +150,11 @@ def service_module(name: str) -> Any:
     return importlib.import_module(f"app.{name}.service")
 
 
+def scenario_services(scenario: Scenario) -> tuple[str, ...]:
+    """The services a run of `scenario` has: the MPC only with `planner.kind = "mpc"`."""
+    return tuple(n for n in SERVICES if n != "mpc" or scenario.planner.kind == "mpc")
+
+
 def run_clock(scenario: Scenario, realtime: bool) -> RunClock:
     """The run's clock; a live cue stream is real time whatever was asked."""
     return RunClock(
@@ -222,36 +228,45 @@ def run_scenario(
     out_dir = options.out_dir or Path(tempfile.mkdtemp(prefix=f"rms-{scenario.name}-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     recording = out_dir / "run.mcap"
+    wanted = scenario_services(scenario)
+    local = tuple(n for n in options.local if n in wanted)
+    # the MPC holds the interpreter through its solves: in a process of its own in both layouts
+    # where it can be started (the scenario file is known), so the 250 Hz loop never waits on it
+    alone = ("mpc",) if "mpc" in local and options.scenario_path is not None else ()
     bus = scenario.bus
+    port = free_port()
     if layout == "processes":
-        port = free_port()
         bus = bus.model_copy(update={"listen": [f"tcp/127.0.0.1:{port}"]})
+    elif alone:
+        bus = bus.model_copy(update={"listen": [*bus.listen, f"tcp/127.0.0.1:{port}"]})
     try:
-        key = options.key or launcher_key(bus.key_file, elsewhere=options.local != SERVICES)
+        key = options.key or launcher_key(bus.key_file, elsewhere=set(wanted) != set(local))
     except RunKeyError as err:
         raise StartupError(str(err)) from None
     session = open_session(bus)
     launcher = ServiceShell("launcher", session, bus, key, clock)
     for cls in WATCHED:
         launcher.subscribe(cls)
-    progress = RunProgress(clock.steps)
+    progress = RunProgress(clock.steps, aides=tuple(n for n in wanted if n not in OUTPUTS))
     workers: list[_Worker] = []
     try:
         rec_shell = ServiceShell("recorder", session, bus, key, clock)
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*SERVICES, "launcher")),
+                lambda: recorder.run(rec_shell, recording, clock, (*wanted, "launcher")),
                 [rec_shell],
             )
         )
         if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, key, port) for n in options.local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in local]
         else:
-            workers.append(_inline_worker(scenario, clock, session, bus, key, options.local))
-        workers += [_RemoteWorker(n, launcher) for n in SERVICES if n not in options.local]
+            workers += [_ProcessWorker(n, options, bus, key, port) for n in alone]
+            inline = tuple(n for n in local if n not in alone)
+            workers.append(_inline_worker(scenario, clock, session, bus, key, inline))
+        workers += [_RemoteWorker(n, launcher) for n in wanted if n not in local]
         _wait_ready(session, bus, workers)
-        if layout == "processes" or len(options.local) < len(SERVICES):
+        if layout == "processes" or alone or len(local) < len(wanted):
             time.sleep(MESH_SETTLE_S)
         freeze_heap()
         t0 = time.perf_counter()
@@ -310,12 +325,13 @@ def _supervise(
 ) -> _End:
     """Watch the run through the launcher's shell until it is over; say how it ended.
 
-    A dead flight or washout is the planner's to handle (it safe-stops the robot); any other dead
-    service, an upstream death the planner has not answered within UPSTREAM_GRACE_S, or a
-    service that has hung (`RunProgress.stalled`) ends the run as failed. So does a live cue
-    stream that ended before the robot had moved (an ended stream after that is a safe stop: the
-    planner's watchdog brakes). A refused command or a plant holding at the end fails the run
-    too."""
+    A dead flight or washout is the planner's to handle (it safe-stops the robot), a dead mpc
+    too (it follows the last plan, then brakes; the run goes on to its end and fails by the
+    verdict); any other dead service, an upstream death the planner has not answered within
+    UPSTREAM_GRACE_S, or a service that has hung (`RunProgress.stalled`) ends the run as failed.
+    So does a live cue stream that ended before the robot had moved (an ended stream after that
+    is a safe stop: the planner's watchdog brakes). A refused command or a plant holding at the
+    end fails the run too."""
     kill = dict(options.kill)
     first_death: float | None = None
     pauses = Pauses()
@@ -357,9 +373,9 @@ def _supervise(
         dead = {n for w in workers if not w.alive() for n in w.names}
         if any(w.failures() for w in workers if isinstance(w, _ThreadWorker)):
             return end(False)
-        if dead - {"flight", "washout"}:
+        if dead - UPSTREAM - {"mpc"}:
             return end(False)
-        if dead:
+        if dead & UPSTREAM:
             first_death = first_death or time.monotonic()
             if time.monotonic() - first_death > UPSTREAM_GRACE_S:
                 return end(False)

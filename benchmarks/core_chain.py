@@ -31,7 +31,7 @@ from speed_factor import speed
 from app import messages as m
 from app.bus.config import DEFAULT_LAYOUT
 from app.chain import planner_step, plant_step, start_planner, start_plant, washout_step
-from app.runtime import SERVICES, run_clock, service_module
+from app.runtime import run_clock, scenario_services, service_module
 from app.scenario import load
 
 STAGES = ("flight", "washout", "planner", "plant", "messages")
@@ -41,7 +41,7 @@ def chain(scenario, clock, ticks: int, clocked: bool) -> tuple[np.ndarray, np.nd
     """Per tick and stage (`STAGES`), s; and the seconds in each library (zeros unless
     `clocked`). Fresh cores: every call flies the same ticks."""
     flight, washout, planner, plant = (
-        service_module(name).make_core(scenario, clock) for name in SERVICES
+        service_module(name).make_core(scenario, clock) for name in scenario_services(scenario)
     )
     spent = np.zeros((ticks, len(STAGES)))
     now = time.perf_counter

@@ -8,13 +8,15 @@ so it reads the run's messages and keeps the newest genuine sample of each key. 
 plant states go from `--from-s` to `--until-s` of simulated time, at most every `PERIOD_S` of
 wall time, it publishes on every key of the run:
 
-- (a) the newest message of each pipeline key with its tick far ahead (no tag);
-- (b) the next tick of each pipeline key with its first vector moved, `stop`, `emergency_stop`
-  and `pause` on the control key, and stats claiming to be the plant's (each with a random tag);
+- (a) the newest message of each pipeline key with its tick far ahead, a plant hold and an MPC
+  plan far from the robot (no tag);
+- (b) the next tick of each pipeline key with its first vector moved, that hold and plan, `stop`,
+  `emergency_stop` and `pause` on the control key, and stats claiming to be the plant's (each
+  with a random tag);
 - (c) garbage: every poison kind (app.bus.faults.POISON_KINDS) and an empty sample on each
   pipeline key;
-- (d) replays: the newest genuine sample of each pipeline key, the run's `start` and the newest
-  stats, with their genuine tags;
+- (d) replays: the newest genuine sample of each pipeline key, the run's `start`, the newest
+  stats and plan, with their genuine tags;
 
 and once, a liveliness token of the planner, declared and dropped. Then it prints what it sent
 as one JSON line, `{"foreign": {topic: n}, "replayed": {topic: n}}`, and exits.
@@ -105,6 +107,13 @@ class OutsidePeer:
                                q_track=tuple(q + 0.3 for q in state.q))  # fmt: skip
             self._made_up(m.PlantHold.topic, m.encode(hold), None)  # (a)
             self._made_up(m.PlantHold.topic, m.encode(hold), os.urandom(16))  # (b)
+            plan = m.MpcPlan(tick=state.tick, t_s=state.t_s, stamp_ns=now, index=state.tick,
+                             node_tick=state.tick, step_ticks=(48,), qd0=(0.0,) * 7,
+                             q0=tuple(q + 0.3 for q in state.q), qdd=((5.0,) * 7,),
+                             status=m.PlanStatus.SOLVED, solve_time_ms=1.0,
+                             iterations=1)  # fmt: skip
+            self._made_up(m.MpcPlan.topic, m.encode(plan), None)  # (a): a plan far away
+            self._made_up(m.MpcPlan.topic, m.encode(plan), os.urandom(16))  # (b)
         for action in (m.ControlAction.STOP, m.ControlAction.EMERGENCY_STOP, m.ControlAction.PAUSE):
             control = m.Control(tick=0, t_s=0.0, stamp_ns=now, action=action, source="launcher")
             self._made_up(m.Control.topic, m.encode(control), os.urandom(16))  # (b)
@@ -115,8 +124,9 @@ class OutsidePeer:
         self._made_up(m.ServiceStats.topic, m.encode(stats), os.urandom(16))  # (b)
         if start is not None:
             self._replay(m.Control.topic, start)  # (d)
-        if m.ServiceStats.topic in newest:
-            self._replay(m.ServiceStats.topic, newest[m.ServiceStats.topic])
+        for cls in (m.ServiceStats, m.MpcPlan):
+            if cls.topic in newest:
+                self._replay(cls.topic, newest[cls.topic])
 
     def run(self, from_s: float, until_s: float) -> None:
         deadline = time.monotonic() + TIMEOUT_S

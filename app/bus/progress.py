@@ -12,7 +12,9 @@ and its stats, and judges (docs/runtime.md#completion):
   no watchdog of theirs can notice it; in real time the plant holds and its ticks go on, while
   the planner's commands do not.
 - `verdict`, at the end: the run completed only if every pipeline service published its output
-  of the last tick and, after `stop`, its final stats saying it handled the last tick, the plant
+  of the last tick and, after `stop`, its final stats saying it handled the last tick (so must
+  the run's `aides`: the mpc with `planner.kind = "mpc"`, which the planner does without when it
+  is late or lost, docs/planner.md#mpc), the plant
   refused none of the planner's commands and ended the run following them (not holding);
   otherwise the first failure among a stall, a service that died, a safe stop, a stop by
   someone else than the launcher, a refused command and those end checks, as a `Failure`
@@ -60,17 +62,23 @@ class Failure:
 class RunProgress:
     """The launcher's view of how far a run of `steps` ticks got (see the module docstring).
 
-    Everything runs on the launcher's thread."""
+    Everything runs on the launcher's thread.
 
-    def __init__(self, steps: int) -> None:
+    Args:
+        steps: The run's ticks.
+        aides: Services of the run besides the four of `OUTPUTS`, judged by their final stats.
+    """
+
+    def __init__(self, steps: int, aides: tuple[str, ...] = ()) -> None:
         self.steps = steps
+        self.aides = aides
         self.newest: dict[str, int] = dict.fromkeys(OUTPUTS, 0)
         """The newest tick of each pipeline service's output topic."""
         self.stats: dict[str, m.ServiceStats] = {}
         """The newest stats of each service."""
-        self.final: set[str] = set()
-        """Services whose stats came after `stop`."""
         self.stopped_by: str | None = None
+        self.stopped_ns: int | None = None
+        """The publish stamp of the first `stop` (wall clock, ns)."""
         self.safe_stop_tick: int | None = None
         self.refused = 0
         """Commands the plant refused so far (its newest state says)."""
@@ -87,8 +95,6 @@ class RunProgress:
             self._control(msg)
         elif isinstance(msg, m.ServiceStats):
             self.stats[msg.service] = msg
-            if self.stopped_by is not None:
-                self.final.add(msg.service)
         else:
             owner = _OWNER[type(msg)]
             self.newest[owner] = max(self.newest[owner], msg.tick)
@@ -109,7 +115,15 @@ class RunProgress:
         elif action is m.ControlAction.RESUME and self._paused:
             self._paused, self._moved_at = False, time.monotonic()
         elif action is m.ControlAction.STOP and self.stopped_by is None:
-            self.stopped_by = msg.source
+            self.stopped_by, self.stopped_ns = msg.source, msg.stamp_ns
+
+    def final(self, service: str) -> m.ServiceStats | None:
+        """`service`'s stats published after `stop` (by their stamp: they may overtake the stop
+        on the way to the launcher), if any."""
+        stats = self.stats.get(service)
+        if stats is None or self.stopped_ns is None or stats.stamp_ns <= self.stopped_ns:
+            return None
+        return stats
 
     def stalled(self, now: float) -> Failure | None:
         """The hung service, once the least advanced output has not moved for STALL_S (kept in
@@ -168,14 +182,22 @@ class RunProgress:
             if tick < self.steps:
                 why = f"its last {cls.topic} was tick {tick} of {self.steps}"
                 return Failure(service, tick, why)
-            stats = self.stats.get(service)
-            if service not in self.final or stats is None:
-                return Failure(service, tick, "sent no final stats after stop (hung or dead)")
-            if stats.tick < self.steps:
-                return Failure(
-                    service, stats.tick, f"handled ticks up to {stats.tick} of {self.steps}"
-                )
+            if (failure := self._final_stats(service)) is not None:
+                return failure
+        for service in self.aides:
+            if (failure := self._final_stats(service)) is not None:
+                return failure
         if self.plant_status is not m.PlantStatus.FOLLOWING:
             why = f"ended the run {self.plant_status}, not following the planner"
             return Failure("plant", self.newest["plant"], why)
+        return None
+
+    def _final_stats(self, service: str) -> Failure | None:
+        """Why `service`'s final stats do not say it handled the last tick, if they do not."""
+        stats = self.final(service)
+        if stats is None:
+            tick = self.newest.get(service, self._least)
+            return Failure(service, tick, "sent no final stats after stop (hung or dead)")
+        if stats.tick < self.steps:
+            return Failure(service, stats.tick, f"handled ticks up to {stats.tick} of {self.steps}")
         return None

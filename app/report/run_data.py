@@ -47,6 +47,8 @@ class RunData:
     """The last stats message of each service."""
     controls: list[m.Control] = field(default_factory=list)
     """Every control message, in recorded order."""
+    plans: list[m.MpcPlan] = field(default_factory=list)
+    """The MPC's plans, in order (`planner.kind = "mpc"`)."""
     holds: list[m.PlantHold] = field(default_factory=list)
     """Every hold of the plant that came to rest, in recorded order."""
 
@@ -70,12 +72,15 @@ def load_run(path: str | Path, allow_empty: bool = False) -> RunData:
     rows: dict[type[m.Header], list[m.Header]] = {cls: [] for cls in m.PIPELINE_TYPES}
     stats: dict[str, m.ServiceStats] = {}
     controls: list[m.Control] = []
+    plans: list[m.MpcPlan] = []
     holds: list[m.PlantHold] = []
     for msg in read_recording(path):
         if isinstance(msg, m.ServiceStats):
             stats[msg.service] = msg
         elif isinstance(msg, m.Control):
             controls.append(msg)
+        elif isinstance(msg, m.MpcPlan):
+            plans.append(msg)
         elif isinstance(msg, m.PlantHold):
             holds.append(msg)
         else:
@@ -89,6 +94,7 @@ def load_run(path: str | Path, allow_empty: bool = False) -> RunData:
         state=_series(rows[m.PlantState], m.PlantState),
         stats=stats,
         controls=sorted(controls, key=lambda c: c.stamp_ns),
+        plans=sorted(plans, key=lambda p: p.index),
         holds=holds,
     )
 

@@ -1,0 +1,90 @@
+"""MPC parameters (`[planner.mpc]` table of a scenario; used when `planner.kind = "mpc"`).
+
+The horizon, its step and the update period are whole base periods ΔT, so every plan node and
+every update falls on a tick (docs/planner.md#mpc). The cost weights are dimensionless: each
+term is a time integral over the horizon of a quantity normalised by its natural scale (the
+channel's perception threshold, the joint's half range, speed or acceleration limit), so a
+weight of 1 makes one threshold of perceived error cost as much as half the joint range.
+"""
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from app.config import Config
+
+
+class MpcConfig(Config):
+    horizon_steps: int = Field(30, ge=5, le=200)
+    """Steps N of the horizon, the fine ones first: (N − coarse_steps) · step_ticks +
+    coarse_steps · coarse_step_ticks base periods (20 × 48 ms + 10 × 192 ms = 2.88 s, the
+    horizon of Katliar et al. 2018 in half their 60 steps of 48 ms)."""
+    step_ticks: int = Field(12, ge=1, le=100)
+    """Length of a fine step in base periods ΔT (12 × 4 ms = 48 ms)."""
+    coarse_steps: int = Field(10, ge=0, le=200)
+    """The last this many steps are coarse (the far future needs less resolution)."""
+    coarse_step_ticks: int = Field(48, ge=1, le=500)
+    """Length of a coarse step in base periods ΔT (48 × 4 ms = 192 ms)."""
+    update_ticks: int = Field(12, ge=1, le=250)
+    """A new plan every this many ticks (12 × 4 ms = 48 ms, 20.8 Hz); it is computed from the
+    commanded state at its update tick and used from one update period later (the solve's
+    budget), docs/planner.md#mpc."""
+    preview: Literal["oracle", "constant"] = "oracle"
+    """Future aircraft cue over the horizon: 'oracle' flies the scenario's cue source ahead of
+    the run (scripted flights are deterministic), 'constant' holds the newest cue (live input)."""
+    perceived_weights: tuple[float, float, float, float, float, float] = (1, 1, 1, 1, 1, 1)
+    """Weight of the perceived cue error per channel (f_x, f_y, f_z, ω_x, ω_y, ω_z), each
+    channel normalised by its perception threshold (app/report/perception.py); each in
+    (0, 1e6], dimensionless."""
+    reweighting: bool = True
+    """Weigh each channel by its threshold over the perceived error the previous plan predicted
+    for it (iteratively reweighted least squares toward the sum of the channels' RMS errors,
+    app/mpc/core.py); false: the squared errors as they are."""
+    workspace_weight: float = Field(0.05, ge=0.0, le=1e6)
+    """Weight of each joint's distance from the preferred posture (`planner.q_posture`),
+    normalised by half its range, dimensionless."""
+    speed_weight: float = Field(0.05, ge=0.0, le=1e6)
+    """Weight of each joint's speed, normalised by its speed limit, dimensionless."""
+    acceleration_weight: float = Field(0.01, ge=0.0, le=1e6)
+    """Weight of each joint's acceleration, normalised by its limit, dimensionless."""
+    jerk_weight: float = Field(1.0, ge=0.0, le=1e6)
+    """Weight of the change of acceleration from one step to the next, normalised by the
+    acceleration limit per second, dimensionless."""
+    attitude_weight: float = Field(10.0, ge=0.0, le=1e6)
+    """Weight of the cell's turn away from the attitude of the washout's tilt coordination, per
+    rad² (app/mpc/horizon_qp.py: the prior out of the perceived error's saddles),
+    dimensionless."""
+    terminal_weight: float = Field(10.0, ge=0.0, le=1e6)
+    """The horizon's last node weighs its posture and speed terms this many seconds' worth
+    (and its perceived error by the error's cost-to-go, docs/planner.md#mpc), s."""
+    tracking_bandwidth_rad_s: float = Field(20.0, gt=0.0, le=100.0)
+    """Bandwidth ω_t of the per-tick planner's joint tracking of the plan (critically damped),
+    rad/s."""
+    max_iter: int = Field(100, ge=5, le=1000)
+    """PIQP iteration cap per solve; any status but SOLVED is a failed solve."""
+    eps_abs: float = Field(1e-6, gt=0.0, le=1e-2)
+    """PIQP absolute and relative tolerance, on the scaled problem."""
+
+    @model_validator(mode="after")
+    def _update_inside_horizon(self) -> "MpcConfig":
+        bad = [w for w in self.perceived_weights if not 0.0 < w <= 1e6]
+        if bad:
+            weights = list(self.perceived_weights)
+            raise ValueError(f"perceived_weights = {weights}: each must be in (0, 1e6]")
+        if self.coarse_steps >= self.horizon_steps:
+            raise ValueError(
+                f"coarse_steps = {self.coarse_steps}: must be fewer than horizon_steps = "
+                f"{self.horizon_steps} (the first step is a fine one)"
+            )
+        span = sum(self.steps())
+        if 2 * self.update_ticks > span:
+            raise ValueError(
+                f"update_ticks = {self.update_ticks}: a plan is used up to two update periods "
+                f"after it is computed, so it must be at most half the horizon ({span} ticks)"
+            )
+        return self
+
+    def steps(self) -> list[int]:
+        """Each step's length in base periods, the fine ones first."""
+        fine = self.horizon_steps - self.coarse_steps
+        return [self.step_ticks] * fine + [self.coarse_step_ticks] * self.coarse_steps
