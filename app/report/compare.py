@@ -14,15 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel
+from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel, total_error
 
 
 def perceived_rms_errors(aircraft: np.ndarray, delivered: np.ndarray, dt: float) -> np.ndarray:
     """RMS error of the perceived delivered cue against the perceived aircraft cue, per channel
     (6,), in the channels' units; both (n, 6) signals sampled at `dt` (s)."""
-    model = VestibularModel(dt)
-    p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
-    p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+    p_a, p_d = VestibularModel(dt).perceive_pair(aircraft, delivered)
     return np.sqrt(np.mean((p_d - p_a) ** 2, axis=0))
 
 
@@ -47,8 +45,7 @@ class Comparison:
     @property
     def total_error(self) -> tuple[float, float]:
         """(ls, mpc): mean over channels of RMS error / threshold, dimensionless."""
-        t = np.array(THRESHOLDS)
-        return float(np.mean(self.ls / t)), float(np.mean(self.mpc / t))
+        return total_error(self.ls), total_error(self.mpc)
 
     @property
     def total_error_change(self) -> float:

@@ -127,9 +127,7 @@ def perception_figure(run: RunData, title: str) -> Figure:
     fig, axes = plt.subplots(2, 3, figsize=(14, 7), sharex=True)
     if len(ticks) < 2 or dt <= 0.0:
         return fig
-    model = VestibularModel(dt)
-    p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
-    p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+    p_a, p_d = VestibularModel(dt).perceive_pair(aircraft, delivered)
     t = ticks * dt
     gross = gross_false_cues(run, ticks, aircraft, delivered)
     for i, (name, threshold) in enumerate(zip(CHANNELS, THRESHOLDS, strict=True)):

@@ -50,7 +50,7 @@ import pinocchio as pin
 from app import messages as m
 from app.bus.clock import Pauses
 from app.report import gross_false_cues as gross
-from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel
+from app.report.perception import CHANNELS, THRESHOLDS, VestibularModel, total_error
 from app.report.run_data import RunData, Series, load_run
 from app.robot import Limits, load_robot
 
@@ -319,15 +319,11 @@ def perception(run: RunData, min_duration_s: float) -> dict:
     dt = run.sample_time_s
     if len(aircraft) < 2 or dt <= 0.0:
         return {name: {} for name in CHANNELS} | {"total_error": math.nan}
-    model = VestibularModel(dt)
-    p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
-    p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+    p_a, p_d = VestibularModel(dt).perceive_pair(aircraft, delivered)
     out: dict = _channel_blocks(p_a, p_d, THRESHOLDS, dt, min_duration_s)
     for name, threshold in zip(CHANNELS, THRESHOLDS, strict=True):
         out[name]["threshold"] = threshold
-    out["total_error"] = float(
-        np.mean([out[n]["rms_error"] / out[n]["threshold"] for n in CHANNELS])
-    )
+    out["total_error"] = total_error([out[n]["rms_error"] for n in CHANNELS])
     return out
 
 

@@ -110,6 +110,22 @@ class VestibularModel:
                 out[:, i], _ = signal.lfilter(b, a, x[:, i], zi=signal.lfilter_zi(b, a) * x[0, i])
         return out
 
+    def perceive_pair(
+        self, aircraft: np.ndarray, delivered: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The aircraft's and the delivered cue, each (n, 6) as [f, ω] in `CHANNELS` order,
+        as perceived (`perceive`)."""
+        return (
+            self.perceive(aircraft[:, :3], aircraft[:, 3:]),
+            self.perceive(delivered[:, :3], delivered[:, 3:]),
+        )
+
+
+def total_error(rms_errors: np.ndarray) -> float:
+    """The mean over the six channels of perceived RMS error / the channel's threshold
+    (`THRESHOLDS`), dimensionless: 1 means the perceived error is at the threshold."""
+    return float(np.mean(np.asarray(rms_errors, float) / np.array(THRESHOLDS)))
+
 
 def _tustin(num: np.ndarray, den: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     b, a, _ = signal.cont2discrete((num, den), dt, method="bilinear")

@@ -39,9 +39,7 @@ def planners_figure(runs: dict[str, RunData], limits: Limits, title: str) -> Fig
     for col, (kind, run) in enumerate(runs.items()):
         ticks, aircraft, delivered = cue_channels(run)
         t = ticks * run.sample_time_s
-        model = VestibularModel(run.sample_time_s)
-        p_a = model.perceive(aircraft[:, :3], aircraft[:, 3:])
-        p_d = model.perceive(delivered[:, :3], delivered[:, 3:])
+        p_a, p_d = VestibularModel(run.sample_time_s).perceive_pair(aircraft, delivered)
         error = np.sqrt(np.mean((p_d - p_a) ** 2, axis=0)) / np.array(THRESHOLDS)
         rows = (
             (aircraft, delivered, slice(0, 3), 1.0, "specific force (m/s²)", "f"),
