@@ -62,7 +62,7 @@ def chromium() -> Path:
     """Debian's Chromium, installed when missing (Playwright cannot download its own here)."""
     if not CHROMIUM.exists():
         if shutil.which("apt-get") is None:
-            pytest.skip("no chromium and no apt-get to install it")
+            pytest.fail(f"the viewer tests need Chromium at {CHROMIUM} (no apt-get to install it)")
         subprocess.run(["apt-get", "update"], check=True, capture_output=True)
         env = {"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/bin:/bin:/usr/sbin:/sbin"}
         install = ["apt-get", "install", "-y", "chromium"]
