@@ -145,10 +145,15 @@ class Garbage(threading.Thread):
                 time.sleep(0.1)
 
 
+def sent_packets(log: np.ndarray) -> np.ndarray:
+    """The sender log's rows of the steps whose packet went out (its column `sent`)."""
+    return log[log[:, 3] == 1.0]
+
+
 def expected_cue(log: np.ndarray, t0_wall: float, t_s: np.ndarray) -> dict[str, np.ndarray]:
     """What the cue should be at run times `t_s`: the sender's sent packets (float32) on its
     wall clock, interpolated (q_LA by normalised linear interpolation, as the receiver does)."""
-    sent = log[log[:, 3] == 1.0]
+    sent = sent_packets(log)
     wall = sent[:, 1]
     f = (sent[:, 4:7].astype(np.float32).astype(float)) * _S
     q = np.array([quaternion_la(*row) for row in sent[:, 7:10].astype(np.float32)])
@@ -171,7 +176,7 @@ def clean_ticks(log: np.ndarray, t0_wall: float, t_s: np.ndarray, delay_s: float
     own jitter), none so late that a channel had to hold (ω̇ needs the packet after next within
     the delay: a gap up to delay − period, 1.5 periods). A stalled sender's bursts and gaps are
     tested on their own (tests/test_flight_live.py)."""
-    sent = log[log[:, 3] == 1.0]
+    sent = sent_packets(log)
     wall = sent[:, 1]
     gap = np.diff(wall, prepend=wall[0] - PERIOD_S)
     irregular = (
@@ -236,7 +241,7 @@ def test_a_jsbsim_flight_is_followed_live_and_garbage_changes_nothing(
 def first_packet_wall(log: np.ndarray, cue) -> float:
     """The sender's wall clock at run time 0: the sent packet the run started with (the one
     that makes the cue the packets' interpolation; its neighbours are a period off)."""
-    sent_wall = log[log[:, 3] == 1.0, 1]
+    sent_wall = sent_packets(log)[:, 1]
     t = cue["t_s"]
 
     def error(t0: float) -> float:
@@ -293,7 +298,7 @@ def assert_rates_are_the_senders(log: np.ndarray, cue, t0: float, ok: np.ndarray
                          for wi, b in zip(w, before, strict=True)])  # fmt: skip
 
     # the period is measured over the packets so far until there are PERIOD_WINDOW of them
-    sent = np.sort(log[log[:, 3] == 1.0, 1])
+    sent = np.sort(sent_packets(log)[:, 1])
     packets = np.searchsorted(sent, w + 2 * period) - np.searchsorted(sent, t0)
     window = np.clip(packets, 4, PERIOD_WINDOW) * period
     near = (2 * period, 2 * period)
@@ -345,7 +350,8 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     # its process on a busy machine), plus the timeout, less the playout delay
     config = load(SCENARIO).fgnetfdm
     t0 = first_packet_wall(log, data.cue)
-    sent = log[(log[:, 3] == 1.0) & (log[:, 1] >= t0), 1]
+    sent = sent_packets(log)[:, 1]
+    sent = sent[sent >= t0]
     silent = np.flatnonzero(np.diff(sent) > config.timeout_s)
     last_packet = sent[silent[0]] if len(silent) else sent[-1]
     expected = last_packet - t0 + config.timeout_s - config.delay_s
