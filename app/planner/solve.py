@@ -5,13 +5,17 @@
 is handed to PIQP's dense interior-point solver as `min ½ zᵀPz + cᵀz` in the scaled variable
 `z = Δq / s` (`s = q̇_max ΔT`, so `|z| ≤ 1` at full speed; the torque rows arrive already
 divided by `τ_max`): `P = σ SAᵀAS`, `c = −σ SAᵀb`, with `σ` normalising the largest diagonal
-of `P` to 1. The solver is set up once and updated each tick with the same dimensions.
+of `P` to 1.
 
-After a SOLVED status with no active row, the exact unconstrained minimiser replaces the
-interior-point iterate (so it equals `lstsq(A, b)` to rounding). The step is then clipped
-into the box (by at most the solver tolerance), which makes the position, speed and
-acceleration limits hold exactly.
-Every status but SOLVED (MAX_ITER_REACHED, PRIMAL_INFEASIBLE, NUMERICS, …) is a failure.
+First the unconstrained minimiser `z_u` (`P z_u = −c`, LU): if every bound and row keeps a
+slack above `active_tol` there, `z_u` is the QP's solution (a convex QP whose unconstrained
+minimiser is feasible has it as its optimum, with no row active) and PIQP is not called; on
+the overhead flight that is most ticks. Else PIQP solves it (set up once, updated each tick
+with the same dimensions). After a SOLVED status with no active row, the exact unconstrained
+minimiser replaces the interior-point iterate (so it equals `lstsq(A, b)` to rounding). The
+step is then clipped into the box (by at most the solver tolerance), which makes the
+position, speed and acceleration limits hold exactly.
+Every PIQP status but SOLVED (MAX_ITER_REACHED, PRIMAL_INFEASIBLE, NUMERICS, …) is a failure.
 """
 
 from __future__ import annotations
@@ -78,7 +82,11 @@ class QpSolver:
         self.any_active = False
         """True if the last successful solve left any bound or row active."""
         self.status = piqp.PIQP_UNSOLVED
+        """PIQP's status of its last solve."""
         self.iterations = 0
+        """PIQP's iterations in the last solve (0 when the unconstrained minimiser was kept)."""
+        self.interior_ticks = 0
+        """Solves whose unconstrained minimiser kept every slack: PIQP not called."""
         self.solve_time_us = 0.0
 
     def solve(
@@ -107,6 +115,23 @@ class QpSolver:
         self.h_u[:] = h_u
         np.divide(lower, s, out=self.x_l)
         np.divide(upper, s, out=self.x_u)
+        if self._take_unconstrained(self.active_tol):
+            self.interior_ticks += 1
+            self.iterations = 0
+            self.any_active = False
+            self._at_bound[:] = False
+            self.active_rows[:] = False
+            ok = True
+        else:
+            ok = self._solve_piqp()
+        if ok:
+            np.multiply(self._z, s, out=self.step)
+            np.minimum(np.maximum(self.step, lower, out=self.step), upper, out=self.step)
+        self.solve_time_us = (time.perf_counter() - t0) * 1e6
+        return ok
+
+    def _solve_piqp(self) -> bool:
+        """PIQP on the scaled problem; True if SOLVED (then `_z` and the active sets are set)."""
         solver = self._solver
         if self._set_up:
             solver.update(
@@ -119,17 +144,14 @@ class QpSolver:
         result = solver.result
         self.iterations = result.info.iter
         x = result.x
-        ok = self.status == piqp.PIQP_SOLVED and bool(np.isfinite(x).all())
-        if ok:
-            z = self._z
-            np.minimum(np.maximum(x, self.x_l, out=z), self.x_u, out=z)  # clip into the box
-            self.any_active = self._find_active(z)
-            if not self.any_active:
-                self._polish_interior()
-            np.multiply(z, s, out=self.step)
-            np.minimum(np.maximum(self.step, lower, out=self.step), upper, out=self.step)
-        self.solve_time_us = (time.perf_counter() - t0) * 1e6
-        return ok
+        if self.status != piqp.PIQP_SOLVED or not bool(np.isfinite(x).all()):
+            return False
+        z = self._z
+        np.minimum(np.maximum(x, self.x_l, out=z), self.x_u, out=z)  # clip into the box
+        self.any_active = self._find_active(z)
+        if not self.any_active:
+            self._take_unconstrained(0.0)
+        return True
 
     def _fill_slack(self, z: np.ndarray) -> np.ndarray:
         """Slack of every bound and row at `z` (scaled), ≥ 0 where feasible."""
@@ -148,11 +170,14 @@ class QpSolver:
         np.logical_or(rows[: self.m_g], rows[self.m_g :], out=self.active_rows)
         return bool(at_bound.any())
 
-    def _polish_interior(self) -> None:
-        """No row active: the optimum is the unconstrained one, `P z = −c`, solved exactly
-        (the interior point stops at its tolerance). Kept only if it stays strictly inside
-        (every slack > 0; a float difference is 0 only between equal numbers)."""
+    def _take_unconstrained(self, min_slack: float) -> bool:
+        """Set `_z` to the unconstrained minimiser, `P z = −c` solved exactly, if it keeps every
+        slack above `min_slack` (scaled); True if it did. With `min_slack` 0 it is the polish of
+        an interior-point answer with no row active (that iterate stops at its tolerance; a float
+        difference is 0 only between equal numbers)."""
         np.negative(self.c, out=self._rhs)
         _, _, z, info = dgesv(self.P, self._rhs)  # LU with partial pivoting (LAPACK)
-        if info == 0 and self._fill_slack(z).min() > 0.0:  # info > 0: P singular
-            self._z[:] = z
+        if info != 0 or not self._fill_slack(z).min() > min_slack:  # info > 0: P singular
+            return False
+        self._z[:] = z
+        return True
