@@ -254,7 +254,7 @@ def run_scenario(
         workers.append(
             _ThreadWorker(
                 "recorder",
-                lambda: recorder.run(rec_shell, recording, clock, (*wanted, "launcher")),
+                lambda: recorder.run(rec_shell, recording, (*wanted, "launcher")),
                 [rec_shell],
             )
         )

@@ -1,8 +1,9 @@
-"""Recorder service: subscribes to every topic of the run and writes the MCAP recording.
+"""Recorder service: subscribes to every topic of the run and has the MCAP recording written.
 
 It records until the run is stopped, then waits briefly for every service's final stats so the
-recording holds the run's counters too. It checks and decodes what arrives and makes the JSON of
-each message; a process of its own writes the MCAP file (`recording_process.py`).
+recording holds the run's counters too. It hands what arrives on unchecked to a process of its
+own (`recording_process.py`), which checks it as this shell would and writes what passes; the
+recorder checks only the control and stats samples itself, to know when the run has ended.
 """
 
 from __future__ import annotations
@@ -11,22 +12,21 @@ import time
 from pathlib import Path
 
 from app import messages as m
-from app.bus.clock import RunClock
 from app.bus.recording_process import RecordingProcess
 from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
 BATCH_PERIOD_S = 0.05
-"""The recorder wakes 20 times a second and writes what arrived (see ServiceShell.drain)."""
+"""The recorder wakes 20 times a second and hands on what arrived (see ServiceShell.drain)."""
+_ENDINGS = (m.Control, m.ServiceStats)
+"""What the recorder reads itself: the stop, and the final stats it waits for."""
 
 
-def run(
-    shell: ServiceShell,
-    path: Path,
-    clock: RunClock,
-    services: tuple[str, ...],
-) -> None:
-    writer = RecordingProcess(path)
+def run(shell: ServiceShell, path: Path, services: tuple[str, ...]) -> None:
+    checks = shell.checks
+    writer = RecordingProcess(
+        path, shell.name, checks.run, checks.key, checks.clock, checks.start_ns
+    )
     for cls in m.MESSAGE_TYPES:
         shell.subscribe(cls)
     shell.ready()
@@ -38,16 +38,15 @@ def run(
         ):
             time.sleep(BATCH_PERIOD_S)
             t0 = time.perf_counter()
-            for msg in shell.drain():
-                writer.write(msg)
+            for arrival in shell.drain_unchecked():
+                writer.write(*arrival)
+                if arrival[0] not in _ENDINGS or (msg := checks.accept(*arrival)) is None:
+                    continue
                 if isinstance(msg, m.Control) and msg.action is m.ControlAction.STOP:
                     stopped_at = stopped_at or time.monotonic()
                 elif isinstance(msg, m.ServiceStats) and stopped_at is not None:
                     final.add(msg.service)
-                shell.last_tick = max(shell.last_tick, msg.tick)
             writer.flush()
             shell.counters.busy_s += time.perf_counter() - t0
-        shell.counters.extra["recorded_messages"] = float(writer.count)
-        writer.write(shell.stats(shell.last_tick, clock.t_s(shell.last_tick)))
     finally:
-        writer.close()
+        writer.close({**shell.counters.extra, "busy_s": shell.counters.busy_s})

@@ -39,27 +39,19 @@ class RecordingWriter:
             )
 
     def write(self, msg: m.Header) -> None:
-        self.write_encoded(*encoded(msg))
-
-    def write_encoded(self, topic: str, log_time_ns: int, data: bytes, publish_ns: int) -> None:
-        """Write one message already made into its record fields (`encoded`)."""
+        """One message: log time its simulation time (ns), publish time its stamp, JSON."""
         self.count += 1
         self._writer.add_message(
-            channel_id=self._channels[topic],
-            log_time=log_time_ns,
-            data=data,
-            publish_time=publish_ns,
+            channel_id=self._channels[msg.topic],
+            log_time=round(msg.t_s * 1e9),
+            data=m.to_json(msg),
+            publish_time=msg.stamp_ns,
             sequence=self.count,
         )
 
     def close(self) -> None:
         self._writer.finish()
         self._file.close()
-
-
-def encoded(msg: m.Header) -> tuple[str, int, bytes, int]:
-    """The record fields of `msg`: topic, log time (simulation time, ns), JSON, publish stamp."""
-    return msg.topic, round(msg.t_s * 1e9), m.to_json(msg), msg.stamp_ns
 
 
 def read_recording(

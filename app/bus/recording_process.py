@@ -1,18 +1,25 @@
-"""The recording written by a process of its own: the recorder's MCAP writing off its interpreter.
+"""The recording written by a process of its own: the recorder's work off the run's interpreter.
 
-The MCAP library writes each record in Python (≈ 7 µs a message here: the recorder's largest
-cost), and in the inline layout the recorder shares one interpreter with the pipeline. So the
-recorder only checks and decodes what arrives (its shell, as before) and makes each message into
-its record fields (`recording.encoded`: JSON and stamps); `RecordingProcess` sends those in one
-batch per wake-up (`flush`, msgpack, length-prefixed) down a pipe to a child process (this module
-run as a script) that writes them with `RecordingWriter`, in order. `close` sends the end and
-waits until the child has finished the file. The child ignores SIGINT (a Ctrl-C reaches the
-whole process group; the launcher stops the run, the recorder closes the file) and finishes the
-file when its pipe closes (a recorder that died).
+In the inline layout the recorder shares one interpreter with the pipeline, and what it does per
+sample (check the tag, decode, make the JSON record, the MCAP library's Python writing) took the
+pipeline about as much interpreter time as a core. So the recorder only hands the samples on as
+they arrived (`ServiceShell.drain_unchecked`: topic, payload, tag, arrival time): one batch per
+wake-up (`flush`, msgpack, length-prefixed) down a pipe to a child process (this module run as a
+script, on the other core). The child checks every sample as the recorder's shell would
+(`InputChecks` with the recorder's name, the run key from its environment, the run's pacing and
+the shell's start), writes those that pass with `RecordingWriter`, in order, and at the end the
+recorder's stats: its counters, `recorded_messages`, and what the recorder's shell counted
+itself (`busy_s`, liveliness figures) that `close` hands it. `close` sends the end and waits
+until the child has finished the file. The child ignores SIGINT (a Ctrl-C reaches the whole
+process group; the launcher stops the run, the recorder closes the file) and finishes the file
+when its pipe closes (a recorder that died).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
+import os
 import signal
 import struct
 import subprocess
@@ -22,41 +29,54 @@ from pathlib import Path
 import msgspec
 
 from app import messages as m
-from app.bus.recording import RecordingWriter, encoded
+from app.bus.auth import RunKey, given_key
+from app.bus.checks import InputChecks
+from app.bus.clock import RunClock
+from app.bus.recording import RecordingWriter
 from app.errors import RecordingError
 
 _FRAME = struct.Struct("<I")
-"""Each batch: its length in bytes (little-endian uint32), then a msgpack array of records."""
+"""Each batch: its length in bytes (little-endian uint32), then a msgpack (records, end) pair."""
+_Record = tuple[str, bytes, bytes, int]
+"""A sample as it arrived: topic, payload, tag, arrival time (monotonic ns)."""
+_Batch = tuple[list[_Record], dict[str, float] | None]
+"""Records, and at the end the recorder's own figures (its stats' counters), else None."""
 
 
 class RecordingProcess:
-    """`RecordingWriter`'s `write`, `count` and `close`, with the writing in a child process.
+    """The recording's writer process, fed the recorder's samples unchecked.
 
     Args:
         path: The MCAP file to write.
+        name, run, key, clock, start_ns: The recorder's checks, as `InputChecks` takes them
+            (its name, the run's name, key and pacing, when its schedule began, monotonic ns):
+            the child checks with the same.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(
+        self, path: str | Path, name: str, run: str, key: RunKey, clock: RunClock, start_ns: int
+    ) -> None:
         self.path = Path(path)
+        spec = {"name": name, "run": run, "clock": dataclasses.asdict(clock), "start_ns": start_ns}
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", __name__, str(self.path)],
+            [sys.executable, "-m", __name__, str(self.path), json.dumps(spec)],
             stdin=subprocess.PIPE,
             stderr=subprocess.PIPE,
+            env={**os.environ, **key.environment()},
         )
-        self._batch: list[tuple[str, int, bytes, int]] = []
+        self._batch: list[_Record] = []
         self._encoder = msgspec.msgpack.Encoder()
-        self.count = 0
 
-    def write(self, msg: m.Header) -> None:
-        """Queue `msg` for the next `flush`."""
-        self._batch.append(encoded(msg))
-        self.count += 1
+    def write(self, cls: type[m.Header], payload: bytes, tag: bytes, received_ns: int) -> None:
+        """Queue a sample of `cls` as it arrived for the next `flush`."""
+        self._batch.append((cls.topic, payload, tag, received_ns))
 
-    def flush(self) -> None:
-        """Send the queued messages to the writer (one pipe write)."""
-        if not self._batch:
+    def flush(self, end: dict[str, float] | None = None) -> None:
+        """Send the queued samples to the writer (one pipe write); `end`: the last batch, with
+        the recorder's own figures."""
+        if not self._batch and end is None:
             return
-        data = self._encoder.encode(self._batch)
+        data = self._encoder.encode((self._batch, end))
         self._batch.clear()
         assert self._proc.stdin is not None
         try:
@@ -65,9 +85,10 @@ class RecordingProcess:
         except BrokenPipeError:
             self._fail()
 
-    def close(self) -> None:
-        """Flush, end the stream, wait until the file is complete."""
-        self.flush()
+    def close(self, counted: dict[str, float]) -> None:
+        """Flush with the end, end the stream, wait until the file is complete; `counted`: what
+        the recorder's shell counted itself (`busy_s`, s; its extra counters), for its stats."""
+        self.flush(end=counted)
         assert self._proc.stdin is not None
         try:
             self._proc.stdin.close()
@@ -86,19 +107,36 @@ class RecordingProcess:
         )
 
 
-def _write(path: str) -> None:
-    """The child: batches from stdin into the MCAP file until the stream ends."""
+def _write(path: str, spec_json: str) -> None:
+    """The child: batches from stdin, checked, into the MCAP file until the stream ends."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    decoder = msgspec.msgpack.Decoder(list[tuple[str, int, bytes, int]])
+    spec = json.loads(spec_json)
+    key = given_key(None)
+    if key is None:
+        raise RecordingError(f"{path}: the recording's writer was given no run key")
+    clock = RunClock(**spec["clock"])
+    checks = InputChecks(spec["name"], spec["run"], key, clock, spec["start_ns"])
+    for cls in m.MESSAGE_TYPES:
+        checks.expect(cls)
+    decoder = msgspec.msgpack.Decoder(_Batch)
     writer = RecordingWriter(path)
     stream = sys.stdin.buffer
+    last_tick = 0
     try:
         while len(head := stream.read(_FRAME.size)) == _FRAME.size:
-            for record in decoder.decode(stream.read(_FRAME.unpack(head)[0])):
-                writer.write_encoded(*record)
+            records, end = decoder.decode(stream.read(_FRAME.unpack(head)[0]))
+            for topic, payload, tag, received_ns in records:
+                msg = checks.accept(m.BY_TOPIC[topic], payload, tag, received_ns)
+                if msg is not None:
+                    writer.write(msg)
+                    last_tick = max(last_tick, msg.tick)
+            if end is not None:
+                checks.counters.busy_s = end.pop("busy_s", 0.0)
+                end["recorded_messages"] = float(writer.count)
+                writer.write(checks.stats(last_tick, clock.t_s(last_tick), end))
     finally:
         writer.close()
 
 
 if __name__ == "__main__":
-    _write(sys.argv[1])
+    _write(sys.argv[1], sys.argv[2])

@@ -2,18 +2,10 @@
 
 A shell subscribes to its input topics; every sample lands in a FIFO mailbox (a callback that
 only enqueues; app/bus/mailbox.py), so the service's loop (`Inputs`) can wait on several topics
-with a timeout (watchdogs). What arrives is checked in this order, and the first check it fails
-decides how it is counted; nothing that fails a check reaches the core:
-
-1. its tag (app/bus/auth.py): a sample not from this run's own services is `foreign`;
-2. decoding and validation (app.messages): a malformed or out-of-bounds value is `invalid`;
-3. its tick (pipeline topics): beyond what the run's pacing allows (`clock.TickExpectation`) is
-   `implausible` (and `invalid`), not after the topic's last tick (a replay) is `invalid`;
-   its publish stamp (control, stats): not after its sender's last one (a replay) is `invalid`.
-
-Only an accepted tick moves the topic's guard, and only the ticks it skips are `dropped`. A
-run's `[bus.faults]` table (app/bus/faults.py) may lose or hold samples before those checks, as
-a faulty network would. Everything published carries its tag.
+with a timeout (watchdogs). What arrives passes the checks of app/bus/checks.py (tag, decoding
+and validation, tick or stamp) and is counted there; nothing that fails a check reaches the
+core. A run's `[bus.faults]` table (app/bus/faults.py) may lose or hold samples before those
+checks, as a faulty network would. Everything published carries its tag.
 """
 
 from __future__ import annotations
@@ -22,15 +14,14 @@ import collections
 import threading
 import time
 from collections.abc import Callable, Generator
-from dataclasses import dataclass, field
 from queue import Empty
 
-import numpy as np
 import zenoh
 
 from app import messages as m
-from app.bus.auth import RunKey, Signer
-from app.bus.clock import ImplausibleTick, RunClock, TickExpectation
+from app.bus.auth import RunKey
+from app.bus.checks import InputChecks
+from app.bus.clock import RunClock
 from app.bus.config import BusConfig
 from app.bus.faults import ReceiveFaults
 from app.bus.mailbox import Mailbox
@@ -42,30 +33,10 @@ ServiceShell.stop_arrives) before it treats the peer as lost."""
 LIVELINESS_CHECK_S = 0.5
 """How long a shell asks around for a token whose vanishing it was told of (see
 ServiceShell._confirm_vanished); a query every live peer answers ends sooner."""
-LATENCY_WINDOW = 20000
-"""Latency samples kept per service (a ring), enough for p99 over a run of minutes."""
-
-
 _Arrival = tuple["type[m.Header] | None", bytes, bytes, int]
 """A sample as it arrived: its message type (None: a wake-up), payload, tag, arrival time
 (monotonic ns)."""
 Queue = Mailbox[tuple["ServiceShell", "type[m.Header] | None", bytes, bytes, int]]
-
-
-@dataclass
-class Counters:
-    """What a shell counted (see the module docstring and `messages.ServiceStats`)."""
-
-    received: int = 0
-    dropped: int = 0
-    invalid: int = 0
-    implausible: int = 0
-    foreign: int = 0
-    deadline_misses: int = 0
-    busy_s: float = 0.0
-    """Wall time the service spent in its own steps (core and shell work, not its waits), s:
-    added by whatever runs its loop (app/bus/driver.py, the recorder)."""
-    extra: dict[str, float] = field(default_factory=dict)
 
 
 Inputs = Generator[float | None, "m.Header | None", None]
@@ -103,12 +74,9 @@ class ServiceShell:
         self.name = name
         self.session = session
         self.bus = bus
-        self._key = key
-        self._signers: dict[str, Signer] = {}
-        self.expectation = TickExpectation(clock, time.monotonic_ns())
-        self._wall_minus_monotonic_ns = time.time_ns() - time.monotonic_ns()
-        """For hop latencies: publish stamps are wall clock, arrival times monotonic."""
-        self.counters = Counters()
+        self.checks = InputChecks(name, bus.run, key, clock, time.monotonic_ns())
+        self.expectation = self.checks.expectation
+        self.counters = self.checks.counters
         self.queue: Queue = queue if queue is not None else Queue()
         self.arrived: collections.deque[_Arrival] = collections.deque()
         """What the queue delivered to this shell and nobody has looked at yet."""
@@ -116,11 +84,8 @@ class ServiceShell:
         self._held: _Arrival | None = None
         self._pending: collections.deque[m.Header] = collections.deque()
         self._release_at = 0.0
-        self._guards: dict[type[m.Header], m.TickGuard | m.StampGuard] = {}
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._subscribers: list[zenoh.Subscriber] = []
-        self._latency_us = np.zeros(LATENCY_WINDOW)
-        self._latency_n = 0
         self._last_stats = 0.0
         self.last_tick = 0
         self.vanished: set[str] = set()
@@ -143,9 +108,8 @@ class ServiceShell:
             tag = sample.attachment
             put((shell, cls, sample.payload.to_bytes(), tag.to_bytes() if tag else b"", clock()))
 
-        self._guards[cls] = m.TickGuard() if cls in m.PIPELINE_TYPES else m.StampGuard()
+        self.checks.expect(cls)
         key = m.key(self.bus.run, cls.topic)
-        self._signer(cls.topic)
         self._subscribers.append(
             self.session.declare_subscriber(key, zenoh.handlers.Callback(enqueue, indirect=False))
         )
@@ -155,6 +119,16 @@ class ServiceShell:
         or `EMPTY`. Never waits: a fault-delayed input stays held until `release_at`."""
         if self._pending:
             return self._pending.popleft()
+        while True:
+            arrival = self._next_arrival()
+            if not isinstance(arrival, tuple):
+                return arrival
+            msg = self.checks.accept(*arrival)
+            if msg is not None:
+                return msg
+
+    def _next_arrival(self) -> _Arrival | None | object:
+        """The next sample past the faults, as it arrived; None for a wake-up, or `EMPTY`."""
         while True:
             if self._held is None:
                 if not self.arrived:
@@ -172,10 +146,8 @@ class ServiceShell:
                     self._release_at = verdict.release_at
             if self._release_at > time.monotonic():
                 return EMPTY
-            (cls, payload, tag, received_ns), self._held = self._held, None
-            msg = self._accept(cls, payload, tag, received_ns)
-            if msg is not None:
-                return msg
+            arrival, self._held = self._held, None
+            return arrival
 
     def held_until(self) -> float | None:
         """When a fault-delayed input becomes ready (monotonic s), if one is held."""
@@ -224,55 +196,23 @@ class ServiceShell:
     def drain(self) -> list[m.Header]:
         """Every valid input that has arrived, in order, without waiting.
 
-        For an observer that need not wake per message (the recorder sleeps between drains): a
-        thread that sleeps while its inbox fills costs the pipeline nothing, one woken per message
-        costs it an interpreter-lock hand-off each time."""
+        For an observer that need not wake per message (the launcher, the recorder: they sleep
+        between drains): a thread that sleeps while its inbox fills costs the pipeline nothing,
+        one woken per message costs it an interpreter-lock hand-off each time."""
         deliver(self.queue)
         batch = []
         while isinstance(msg := self.poll(), m.Header):
             batch.append(msg)
         return batch
 
-    def _accept(
-        self, cls: type[m.Header], payload: bytes, tag: bytes, received_ns: int
-    ) -> m.Header | None:
-        """The checks of the module docstring, in order; the message if it passes them all."""
-        c = self.counters
-        if not self._signers[cls.topic].genuine(payload, tag):
-            c.foreign += 1
-            return None
-        guard = self._guards[cls]
-        ticked = isinstance(guard, m.TickGuard)
-        before = guard.last_tick if ticked else -1
-        try:
-            msg = m.decode(cls, payload)
-            if ticked:
-                self.expectation.check(msg, received_ns)
-            guard.check(msg)  # type: ignore[arg-type]
-        except ImplausibleTick:
-            c.invalid += 1
-            c.implausible += 1
-            return None
-        except m.InvalidMessage:
-            c.invalid += 1
-            return None
-        if ticked:
-            self.expectation.accepted(msg.tick)
-            if before >= 0:
-                c.dropped += msg.tick - before - 1
-            c.received += 1
-            latency_ns = received_ns + self._wall_minus_monotonic_ns - msg.stamp_ns
-            self._latency_us[self._latency_n % LATENCY_WINDOW] = latency_ns / 1e3
-            self._latency_n += 1
-        elif isinstance(msg, m.Control):
-            self.expectation.control(msg, msg.stamp_ns - self._wall_minus_monotonic_ns)
-        return msg
-
-    def _signer(self, topic: str) -> Signer:
-        signer = self._signers.get(topic)
-        if signer is None:
-            signer = self._signers[topic] = self._key.signer(m.key(self.bus.run, topic))
-        return signer
+    def drain_unchecked(self) -> list[tuple[type[m.Header], bytes, bytes, int]]:
+        """Every sample that has arrived (past the faults), in order, as it arrived and
+        unchecked: for the recorder, whose writer process checks them (`checks.accept`)."""
+        deliver(self.queue)
+        batch = []
+        while isinstance(arrival := self._next_arrival(), tuple):
+            batch.append(arrival)
+        return batch
 
     # --- outputs ------------------------------------------------------------------------------
     def publish(self, msg: m.Header) -> None:
@@ -287,7 +227,7 @@ class ServiceShell:
             )
             self._publishers[topic] = pub
         payload = m.encode(msg)
-        pub.put(payload, attachment=self._signer(topic).tag(payload))
+        pub.put(payload, attachment=self.checks.signer(topic).tag(payload))
 
     def maybe_publish_stats(self, tick: int, t_s: float, force: bool = False) -> None:
         """Publish this service's counters about once a second (and when `force`)."""
@@ -297,24 +237,7 @@ class ServiceShell:
             self.publish(self.stats(tick, t_s))
 
     def stats(self, tick: int, t_s: float) -> m.ServiceStats:
-        n = min(self._latency_n, LATENCY_WINDOW)
-        lat = self._latency_us[:n]
-        c = self.counters
-        return m.ServiceStats(
-            tick=tick,
-            t_s=t_s,
-            stamp_ns=time.time_ns(),
-            service=self.name,
-            received=c.received,
-            dropped=c.dropped,
-            invalid=c.invalid,
-            implausible=c.implausible,
-            foreign=c.foreign,
-            deadline_misses=c.deadline_misses,
-            latency_us_median=float(np.median(lat)) if n else 0.0,
-            latency_us_p99=float(np.percentile(lat, 99)) if n else 0.0,
-            counters={"busy_s": c.busy_s, **c.extra, **self.extra_stats()},
-        )
+        return self.checks.stats(tick, t_s, self.extra_stats())
 
     # --- liveliness and shutdown ----------------------------------------------------------------
     def ready(self) -> None:
