@@ -44,7 +44,6 @@ from app.messages import PlannerStatus
 from app.planner.config import PlannerConfig
 from app.planner.constraints import (
     AccelerationLimit,
-    BoxLimit,
     HardwareStopLimit,
     PositionLimit,
     SpeedLimit,
@@ -127,6 +126,7 @@ class Planner:
             PositionLimit(limits.q_min, limits.q_max),
             self.stop,
         ]
+        self._stop_index = self.box_limits.index(self.stop)
         self.torque = TorqueLimit(limits.tau_max, config.torque_margin)
         self.tracking = HeadTracking(config)
         self.joint_tracking = JointTracking(
@@ -238,8 +238,7 @@ class Planner:
         self.timing_us[1] = (t_assembled - t0) * 1e6 - self.timing_us[0]
         self.timing_us[2] = self.qp.solve_time_us
         if solved:
-            step, active = self.qp.step, self._active(self.qp)
-            stopping = self._on_bound_of(self.stop, self.qp)
+            step, (active, stopping) = self.qp.step, self._active_rows(self.qp)
             status = PlannerStatus.BRAKING if stopping else PlannerStatus.TRACKING
         else:
             self.infeasible_steps += 1
@@ -280,7 +279,7 @@ class Planner:
                     self.upper,
                 )
                 if solved:
-                    target, active = self.brake_qp.step, self._active(self.brake_qp)
+                    target, active = self.brake_qp.step, self._active_rows(self.brake_qp)[0]
                     # a residual speed within the solver tolerance is rest, where rest is allowed
                     rest = (np.abs(target) <= self.config.active_tol * self.qp.scale) & (
                         (self.lower <= 0.0) & (self.upper >= 0.0)
@@ -308,33 +307,22 @@ class Planner:
         slowed = np.maximum(np.abs(d) - self.qdd_brake * self.dt**2, 0.0)
         return np.copysign(slowed, d)
 
-    def _bound_sources(self) -> tuple[np.ndarray, np.ndarray]:
-        """For each joint, the index in `box_limits` of the limit that set its lower bound and of
-        the one that set its upper bound this tick."""
-        return np.argmax(self._lowers, axis=0), np.argmin(self._uppers, axis=0)
-
-    def _on_bound_of(self, limit: BoxLimit, qp: QpSolver) -> bool:
-        """True if the last solve left some joint on a bound that `limit` set."""
+    def _active_rows(self, qp: QpSolver) -> tuple[list[str], bool]:
+        """Names of the rows at their bound after the last solve (a box bound is named after the
+        limit that set it this tick, e.g. "speed[0]", "stop[3]", "torque[2]"), and whether one
+        of them is a bound the hardware-stop limit set (that joint brakes toward its stop)."""
         if not qp.any_active:
-            return False
-        k = self.box_limits.index(limit)
-        lower_src, upper_src = self._bound_sources()
-        return bool(np.any(qp.active_lower & (lower_src == k))) or bool(
-            np.any(qp.active_upper & (upper_src == k))
-        )
-
-    def _active(self, qp: QpSolver) -> list[str]:
-        """Names of the rows at their bound; a box bound is named after the limit that set it."""
-        if not qp.any_active:
-            return []
-        names = []
-        lower_src, upper_src = self._bound_sources()
-        for j in np.flatnonzero(qp.active_lower):
-            names.append(f"{self.box_limits[lower_src[j]].name}[{j}]")
-        for j in np.flatnonzero(qp.active_upper):
-            names.append(f"{self.box_limits[upper_src[j]].name}[{j}]")
-        names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows))
-        return names
+            return [], False
+        lower_src = np.argmax(self._lowers, axis=0)  # the limit that set each joint's bound
+        upper_src = np.argmin(self._uppers, axis=0)
+        names, stopping, stop = [], False, self._stop_index
+        for active, source in ((qp.active_lower, lower_src), (qp.active_upper, upper_src)):
+            for j in np.flatnonzero(active).tolist():
+                k = int(source[j])
+                names.append(f"{self.box_limits[k].name}[{j}]")
+                stopping |= k == stop
+        names.extend(f"{self.torque.name}[{j}]" for j in np.flatnonzero(qp.active_rows).tolist())
+        return names, stopping
 
     def _commit(
         self, step: np.ndarray, status: PlannerStatus, active: list[str], t0: float
