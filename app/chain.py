@@ -26,16 +26,13 @@ from __future__ import annotations
 
 import contextlib
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from app.constants import G0
 from app.errors import ConfigError
-from app.flight.core import make_cue_source
-from app.mpc.core import Mpc
 from app.mpc.plan import Plan, PlanSchedule
-from app.mpc.preview import ConstantPreview, OraclePreview, cue_channels
 from app.planner.config import PlannerConfig
 from app.planner.core import Planner, PlannerOutput
 from app.planner.start import start_position
@@ -44,7 +41,10 @@ from app.plant.core import Plant, PlantOutput
 from app.robot import Robot, load_robot
 from app.scenario import Scenario
 from app.washout.config import WashoutConfig
-from app.washout.core import Washout, WashoutOutput
+
+if TYPE_CHECKING:
+    from app.mpc.core import Mpc
+    from app.washout.core import Washout, WashoutOutput
 
 
 class AircraftCue(Protocol):
@@ -73,6 +73,8 @@ class JointCommand(Protocol):
 
 
 def make_washout(config: WashoutConfig, dt: float, robot: Robot | None = None) -> Washout:
+    from app.washout.core import Washout  # SciPy's filter design: only where a washout runs
+
     robot = robot or load_robot()
     return Washout(config, dt, neutral_p_WH=robot.head_pose(robot.q_home)[0])
 
@@ -92,6 +94,10 @@ LEVEL_FLIGHT_CUE = np.array([0.0, 0.0, G0, 0.0, 0.0, 0.0])
 def make_mpc(scenario: Scenario, dt: float, robot: Robot | None = None) -> Mpc:
     """The scenario's MPC; with `preview = "oracle"` it flies its own copy of the scenario's cue
     source and its washout over the whole run first (app/mpc/preview.py)."""
+    from app.flight.core import make_cue_source  # JSBSim, SciPy: only where an MPC runs
+    from app.mpc.core import Mpc
+    from app.mpc.preview import ConstantPreview, OraclePreview
+
     robot = robot or load_robot()
     if scenario.planner.mpc.preview == "oracle":
         washout = make_washout(scenario.washout, dt, robot)
@@ -190,11 +196,14 @@ class MpcChain:
         self.plant = make_plant(scenario.plant, dt, robot)
         self.schedule = PlanSchedule(self.mpc.period)
         self.tick = 0
+        from app.mpc.preview import cue_channels
+
+        self._cue_channels = cue_channels
 
     def step(self, cue: AircraftCue) -> ChainTick:
         self.tick = tick = self.tick + 1
         mpc = self.mpc
-        mpc.preview.observe(tick, cue_channels(cue.f_A, cue.omega_A))
+        mpc.preview.observe(tick, self._cue_channels(cue.f_A, cue.omega_A))
         reference = washout_step(self.washout, cue)
         mpc.preview.observe_reference(tick, reference.q_WH)
         if tick == 1:

@@ -47,7 +47,6 @@ from app.bus.service import ServiceShell
 from app.bus.session import free_port, open_session
 from app.errors import ConfigError, RunFailed, StartupError, UsageError
 from app.flight.config import FGNetFDMConfig
-from app.flight.live_service import end_reason
 from app.planner.service import UPSTREAM
 from app.scenario import Scenario
 
@@ -300,6 +299,8 @@ def run_scenario(
 
 def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
     """Why the flight's live cue stream ended, if it did (app/flight/live_service.py)."""
+    from app.flight.live_service import end_reason  # JSBSim: not in every service's process
+
     stats = progress.stats.get("flight")
     return end_reason(live, stats.counters) if stats is not None else None
 

@@ -2,7 +2,8 @@
 
 Runs ≥ 10,000 ticks of a scenario-like head reference (sway, heave, surge, roll and pitch
 sines plus a 0.3 m lateral step every 8 s) and prints median, p99 and max of each part, µs.
-Then solves the same QPs (recorded at every 10th tick) with quadprog for comparison.
+Then solves the same QPs (recorded at every 10th tick) with the planner's QpSolver (the
+unconstrained minimiser first, else PIQP) and with quadprog for comparison.
 
     .venv/bin/python benchmarks/planner_tick.py [--ticks N] [--quick]
 
@@ -70,7 +71,9 @@ def main():
     figure("planner infeasible steps", planner.infeasible_steps, "ticks", fmt=".0f")
     percentiles("planner pinocchio terms", terms_us)
     percentiles("planner QP assembly", assembly_us)
-    percentiles("planner PIQP scale+solve", solve_us)
+    percentiles("planner solve (unconstrained first, else PIQP)", solve_us)
+    share = 1.0 - planner.qp.interior_ticks / max(1, len(solve_us))
+    figure("planner ticks solved by PIQP", 100.0 * share, "%", fmt=".0f")
     percentiles("planner tick", tick_us)
 
     piqp_us, quadprog_us, diff = [], [], []
@@ -86,7 +89,7 @@ def main():
         quadprog_us.append((time.perf_counter() - t0) * 1e6)
         diff.append(np.max(np.abs(x - planner.qp.step) / planner.qp.scale))
     print(f"same {len(recorded)} QPs (incl. building each solver's input):")
-    percentiles("planner same QPs PIQP dense", piqp_us)
+    percentiles("planner same QPs QpSolver", piqp_us)
     percentiles("planner same QPs quadprog", quadprog_us)
     print("max |Δq_piqp − Δq_quadprog| / (q̇_max ΔT), the solvers' disagreement:")
     figure("planner PIQP vs quadprog max relative step difference", max(diff), fmt=".2e")
