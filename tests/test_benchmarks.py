@@ -22,10 +22,11 @@ FIGURES = {
     "planner_tick": [
         "planner pinocchio terms p99",
         "planner QP assembly p99",
-        "planner PIQP scale+solve p99",
+        "planner solve (unconstrained first, else PIQP) p99",
+        "planner ticks solved by PIQP",
         "planner tick median",
         "planner tick p99",
-        "planner same QPs PIQP dense p99",
+        "planner same QPs QpSolver p99",
         "planner same QPs quadprog p99",
     ],
     "plant_tick": ["plant tick median", "plant tick p99"],
