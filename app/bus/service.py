@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import threading
 import time
+import zlib
 from collections.abc import Callable, Generator
 from queue import Empty
 
@@ -86,7 +87,7 @@ class ServiceShell:
         self._release_at = 0.0
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._subscribers: list[zenoh.Subscriber] = []
-        self._last_stats = 0.0
+        self._last_stats = time.monotonic() - STATS_PERIOD_S * _stats_phase(name)
         self.last_tick = 0
         self.vanished: set[str] = set()
         """Services whose liveliness token disappeared (dead or disconnected)."""
@@ -280,6 +281,13 @@ class ServiceShell:
         self._alive_sub.undeclare()
         if self._token is not None:
             self._token.undeclare()
+
+
+def _stats_phase(name: str) -> float:
+    """Where in the stats period this service's stats fall, [0, 1), fixed by its name: the
+    services of one process do not all make theirs (percentiles over 20,000 latencies, ≈ 0.3 ms
+    each) in the same tick of the pipeline thread they share."""
+    return (zlib.crc32(name.encode()) % 1000) / 1000.0
 
 
 def _earliest(*times: float | None) -> float | None:
