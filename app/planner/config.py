@@ -40,8 +40,11 @@ class PlannerConfig(Config):
     joint range by at least position_margin; None: the robot's home pose q_home."""
     regularization: float = Field(1e-4, ge=0.0, le=1e-2)
     """Weight λ of the Tikhonov rows λ·I Δq = 0 (keeps A of full column rank), dimensionless."""
-    orientation_weight_m: float = Field(1.0, gt=0.0)
-    """Lever arm that weighs a rotation error against a position error in the K1 rows, m/rad."""
+    orientation_weight_m: float = Field(2.0, gt=0.0)
+    """Lever arm that weighs a rotation error against a position error in the K1 rows, m/rad.
+    2: a tilt error makes a false specific force of g0 per rad at once, a position error one of
+    about (K_P/(1 + K_D))² = 7.1 /s² per m as eq. 31 takes it back, so 1 rad weighs as
+    g0 (1 + K_D)²/K_P² = 1.4 m, rounded up (docs/planner.md, "Rotation against position")."""
     max_position_error_m: float = Field(0.5, gt=0.0)
     """The position error fed to eq. 31 is clipped to this norm (keeps the QP scaled when the
     reference is far outside the workspace), m."""
