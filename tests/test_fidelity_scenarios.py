@@ -7,9 +7,11 @@ planner or plant beyond that fails here. Re-measure and copy them when a change 
 meant to change them (docs/fidelity.md gives the figures). No run may have a gross false cue (the
 delivered specific force more than 90° off the aircraft's, docs/fidelity.md): the paper's
 scenarios and the catalogue — `sequence` flies the loop, barrel roll, Immelmann, split S and
-four-point roll in one flight, `cuban_eight` the sixth figure — as written, and the split S
-entered 15 % slower and the four-point roll 15 % faster, on other headings (docs/fidelity.md
-lists the wider sweep these were taken from).
+four-point roll in one flight, `cuban_eight` the sixth figure — as written, the split S entered
+15 % slower, and the four-point roll (the hardest for the wrist) as written and 15 % slower and
+faster, on other headings (docs/fidelity.md lists the wider sweep, `rms catalogue`, these were
+taken from). The one entry of that sweep still not free of them, the overhead flight at 300 kt
+heading 135°, is run for its limits and named in `NOT_FREE_OF_GROSS_FALSE_CUES`.
 """
 
 from __future__ import annotations
@@ -25,17 +27,24 @@ from app.report.run_data import load_run
 
 WITHOUT_COMPENSATION = "washout.negative_g_compensation=false"
 SCENARIOS = (("lateral_step",), ("dive",), ("dive", WITHOUT_COMPENSATION), ("overhead",), ("roll",))
+OVERHEAD_300_135 = (
+    "overhead", "aircraft.initial.airspeed_kt=300", "aircraft.initial.heading_deg=135"
+)  # fmt: skip
 CATALOGUE = (
     ("sequence",),
     ("cuban_eight",),
     ("split_s", "aircraft.initial.airspeed_kt=212.5", "aircraft.initial.heading_deg=90"),
+    ("four_point_roll",),
+    ("four_point_roll", "aircraft.initial.airspeed_kt=323", "aircraft.initial.heading_deg=90"),
     ("four_point_roll", "aircraft.initial.airspeed_kt=437", "aircraft.initial.heading_deg=225"),
+    OVERHEAD_300_135,
 )
 """Catalogue runs checked besides SCENARIOS: limits, and no gross false cue."""
 NOT_FREE_OF_GROSS_FALSE_CUES = {
     ("dive", WITHOUT_COMPENSATION): "shows its push by turning over, the trade the compensation "
     "exists to avoid",
-    ("roll",): "one of 0.32 s at the roll's end (docs/fidelity.md)",
+    OVERHEAD_300_135: "one of 0.35 s as the roll back ends: the cell is on the side of inverted "
+    "flight the aircraft's force sweeps away from (docs/fidelity.md)",
 }
 SLACK = 0.05
 """Bounds: an RMS error at most 5 % above, a correlation at most 5 % below the measured one."""
@@ -43,7 +52,7 @@ SLACK = 0.05
 
 @dataclass(frozen=True)
 class Measured:
-    """A figure of a scenario's metrics as measured (2026-12-15, this branch), and what it
+    """A figure of a scenario's metrics as measured (2026-12-23, this branch), and what it
     stands for. `channel`: a `fidelity` channel, "specific_force" / "angular_velocity" for the
     `cue` totals (RMS of the vector error), or "total_error" (`perception.total_error`, held in
     `rms_error`)."""
@@ -56,39 +65,39 @@ class Measured:
 
 
 MEASURED = (
-    Measured("lateral_step", "f_y", 0.3552, 0.8699,
+    Measured("lateral_step", "f_y", 0.3667, 0.8606,
              "Fig. 6: tilt coordination shows the sustained lateral force (eqs. 43-48)"),
     Measured("lateral_step", "omega_x", 0.05524, None,
              "Fig. 6: the tilt that shows it turns the cell no faster than needed (sec. V-B)"),
-    Measured("lateral_step", "specific_force", 0.3955, None, "Fig. 6, all channels"),
-    Measured("lateral_step", "total_error", 1.130, None, "Fig. 6, as the pilot perceives it"),
-    Measured("dive", "f_x", 0.515, 0.7852,
+    Measured("lateral_step", "specific_force", 0.4060, None, "Fig. 6, all channels"),
+    Measured("lateral_step", "total_error", 1.128, None, "Fig. 6, as the pilot perceives it"),
+    Measured("dive", "f_x", 0.5148, 0.7857,
              "Fig. 7: the push's fore-aft cue kept with the cell upright (eqs. 53-54)"),
     Measured("dive", "f_z", 13.33, None,
              "Fig. 7: negative g not shown by tilting the cell over (eqs. 53-54): the cell's f_z "
              "stays near +1 g by design, only the size of the error is checked"),
-    Measured("dive", "omega_y", 0.07946, 0.6923,
+    Measured("dive", "omega_y", 0.07934, 0.6932,
              "Fig. 7: the pitch-over passed by the rotational channel (eqs. 49-52)"),
     Measured("dive", "specific_force", 13.34, None, "Fig. 7, all channels"),
     Measured("dive", "total_error", 13.22, None, "Fig. 7, as the pilot perceives it"),
-    Measured("overhead", "f_y", 2.225, 0.4956,
+    Measured("overhead", "f_y", 2.078, 0.5280,
              "Fig. 8: the roll's side force through the knife edge (eqs. 43-48)"),
-    Measured("overhead", "f_z", 1.882, 0.9837,
+    Measured("overhead", "f_z", 1.835, 0.9829,
              "Fig. 8: the cell rolls over, the pilot hangs in the straps (-1 g)"),
-    Measured("overhead", "omega_x", 0.7853, 0.05037,
+    Measured("overhead", "omega_x", 0.7998, 0.0377,
              "Fig. 8: the roll into inverted flight followed by the cell, the roll on folded "
              "back (eqs. 49-52, the roll fold of docs/washout.md)"),
-    Measured("overhead", "specific_force", 3.032, None, "Fig. 8, all channels"),
-    Measured("overhead", "angular_velocity", 0.7895, None, "Fig. 8, all rotation channels"),
-    Measured("overhead", "total_error", 11.28, None, "Fig. 8, as the pilot perceives it"),
-    Measured("roll", "omega_x", 1.237, 0.1928,
+    Measured("overhead", "specific_force", 2.803, None, "Fig. 8, all channels"),
+    Measured("overhead", "angular_velocity", 0.8024, None, "Fig. 8, all rotation channels"),
+    Measured("overhead", "total_error", 10.05, None, "Fig. 8, as the pilot perceives it"),
+    Measured("roll", "omega_x", 1.242, 0.2007,
              "a full aileron roll: the cell rolls to inverted with it and folds back the second "
              "half (eqs. 49-52, the roll fold of docs/washout.md)"),
-    Measured("roll", "f_z", 2.688, 0.9595,
+    Measured("roll", "f_z", 2.683, 0.9557,
              "the roll's vertical force, -1 g when inverted, kept by rolling over"),
-    Measured("roll", "specific_force", 4.649, None, "the full roll, all channels"),
-    Measured("roll", "angular_velocity", 1.242, None, "the full roll, all rotation channels"),
-    Measured("roll", "total_error", 16.23, None, "the full roll, as the pilot perceives it"),
+    Measured("roll", "specific_force", 4.680, None, "the full roll, all channels"),
+    Measured("roll", "angular_velocity", 1.248, None, "the full roll, all rotation channels"),
+    Measured("roll", "total_error", 16.47, None, "the full roll, as the pilot perceives it"),
 )  # fmt: skip
 
 
