@@ -280,6 +280,7 @@ class Mpc:
             lin.Cv[k] = Cq * (0.5 * h) + Cv
             lin.Ca[k] = Cq * (h * h / 8.0) + Cv * (0.5 * h) + Ca
             lin.c[k] = y - Cq @ q[k] - Cv @ v[k] - Ca @ a[k]
+            lin.y[k] = y
             lin.M[k] = cue.M
             lin.tau_aux[k] = cue.tau_aux
         nodes = start + self._nodes

@@ -15,7 +15,8 @@ cue `r_k` drives the perception state space (app/mpc/perceived_error.py, zero-or
 Cost, a time integral:
 
     Σ_k h_k [ ξ_{k+1}ᵀ Cᵀ W_p C ξ_{k+1} + |q_{k+1} − q_n|²_{W_q} + |v_{k+1}|²_{W_v}
-              + |a_k|²_{W_a} + w_R |e_R(q_{k+1})|² ] + Σ_k h̄_k |(a_k − a_{k−1}) / h̄_k|²_{W_j}
+              + |a_k|²_{W_a} + w_R (1 + γ ρ_k) |e_R(q_{k+1})|² ]
+    + Σ_k h̄_k |(a_k − a_{k−1}) / h̄_k|²_{W_j}
     + ξ_Nᵀ P_∞ ξ_N + T (|q_N − q_n|²_{W_q} + |v_N|²_{W_v} + |G (y_{N−1} − r_{N−1})|²_{W_p})
 
 (`a_{−1}`: the acceleration the previous plan had at `t_0`; `h̄_k` the time between the middles
@@ -30,6 +31,14 @@ tilt coordination asks for at that node (the preview's `attitude`), linearised a
 prior on the cell's attitude. The perceived error alone has a saddle wherever the cell is
 upside down to the cue (turning it either way changes f_z only to second order: after a half
 roll back of the aircraft the plan would stay inverted); the prior's gradient points out of it.
+`ρ_k` (`false_cue_risk`) is how near the predicted head force of step k comes to a gross false
+cue (docs/fidelity.md): 0 while it lies within `RISK_FROM_DEG` (60°) of the aircraft's, rising
+linearly to 1 at 90°, 0 where the aircraft's force is under 3 m/s². The perceived error weighs
+a force's error by its size, not by its direction, and accepts a head force turned far from a
+strong aircraft force when that buys less error elsewhere (the overhead entered at 300 kt, the
+four-point roll at 323 kt: 0.44 and 0.51 s of gross false cue); there the prior toward the
+washout's attitude, whose felt force is never more than 60° from the aircraft's, weighs
+`1 + γ` times as much (`false_cue_weight`), and the plan turns the cell toward it.
 
 Constraints at every node: joint position, speed and acceleration boxes; the motor torque
 linearised as `τ_k ≈ M̄_k a_k + τ̄_aux,k` (M and `N + G − τ_cb` at the predicted state,
@@ -56,6 +65,11 @@ import piqp
 from app.mpc.config import MpcConfig
 from app.mpc.perceived_error import N_CHANNELS, PerceivedError
 from app.mpc.sparse import BlockPattern
+from app.report.gross_false_cues import MAX_ANGLE_DEG, MIN_FORCE_MPS2
+
+RISK_FROM_DEG = 60.0
+"""A head force this far from the aircraft's begins to weigh the attitude prior up, deg: the
+most the washout itself puts between them (`washout.max_false_tilt_deg`, docs/washout.md)."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +106,8 @@ class Linearisation:
     """(N, 3) the attitude error there, at the predicted q̄_{k+1}, rad."""
     q_node: np.ndarray
     """(N, 7) q̄_{k+1}."""
+    y: np.ndarray
+    """(N, 6) the head cue on the predicted trajectory at step k's middle."""
 
     @classmethod
     def zeros(cls, steps: int, n: int) -> Linearisation:
@@ -105,7 +121,19 @@ class Linearisation:
             np.zeros((steps, 3, n)),
             np.zeros((steps, 3)),
             np.zeros((steps, n)),
+            np.zeros((steps, 6)),
         )
+
+
+def false_cue_risk(f_head: np.ndarray, f_aircraft: np.ndarray) -> np.ndarray:
+    """ρ per row of two (N, 3) specific forces, m/s² (module docstring): 0 within
+    `RISK_FROM_DEG` of each other or where the aircraft's is under `MIN_FORCE_MPS2`, 1 from
+    `MAX_ANGLE_DEG` on, linear in the angle between."""
+    norms = np.linalg.norm(f_head, axis=1) * np.linalg.norm(f_aircraft, axis=1)
+    cos = np.einsum("ij,ij->i", f_head, f_aircraft) / np.maximum(norms, 1e-12)
+    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    risk = np.clip((angle - RISK_FROM_DEG) / (MAX_ANGLE_DEG - RISK_FROM_DEG), 0.0, 1.0)
+    return np.where(np.linalg.norm(f_aircraft, axis=1) > MIN_FORCE_MPS2, risk, 0.0)
 
 
 @dataclass
@@ -242,6 +270,7 @@ class HorizonQp:
         self._Pqv[:, :n, :n] = self._span[:, :, None] * np.eye(n) * self._Wq
         self._Pqv[:, n:, n:] = self._span[:, :, None] * np.eye(n) * self._Wv
         self._Watt = w.attitude_weight * h[:, None, None]
+        self._false_cue_weight = w.false_cue_weight
         self._P = P
 
         # --- inequality rows: torque at each step, braking chord at each node
@@ -322,9 +351,13 @@ class HorizonQp:
         # attitude prior: h_k w |e_k + E_k (q_{k+1} − q̄_{k+1})|²
         Et = np.swapaxes(lin.E, 1, 2)
         qv = self._Pqv.copy()
-        qv[:, :n, :n] += self._Watt * (Et @ lin.E)
+        Watt = (
+            self._Watt
+            * (1.0 + self._false_cue_weight * false_cue_risk(lin.y[:, :3], r[:, :3]))[:, None, None]
+        )
+        qv[:, :n, :n] += Watt * (Et @ lin.E)
         d = lin.e - (lin.E @ lin.q_node[:, :, None])[:, :, 0]
-        c[:, oq:ov] += self._Watt[:, :, 0] * (Et @ d[:, :, None])[:, :, 0]
+        c[:, oq:ov] += Watt[:, :, 0] * (Et @ d[:, :, None])[:, :, 0]
         # perceived error, each channel weighted W_p,c · scale_c
         weights = self._Wp * channel_scale
         xx = self.h[:, None, None] * np.tensordot(weights, self._Qx, 1)
