@@ -68,6 +68,8 @@ class QpSolver:
         self.x_l = np.zeros(n)
         self.x_u = np.zeros(n)
         self._z = np.zeros(n)
+        self._z_u = np.zeros(n)
+        """The unconstrained minimiser of the last solve (scaled)."""
         self._AS = np.zeros((0, n))
         self._rhs = np.zeros(n)
         # slack of every bound and row at z: [z − x_l, x_u − z, G z − h_l, h_u − G z]
@@ -115,7 +117,9 @@ class QpSolver:
         self.h_u[:] = h_u
         np.divide(lower, s, out=self.x_l)
         np.divide(upper, s, out=self.x_u)
-        if self._take_unconstrained(self.active_tol):
+        slack = self._unconstrained()
+        if slack > self.active_tol:
+            self._z[:] = self._z_u
             self.interior_ticks += 1
             self.iterations = 0
             self.any_active = False
@@ -123,15 +127,18 @@ class QpSolver:
             self.active_rows[:] = False
             ok = True
         else:
-            ok = self._solve_piqp()
+            ok = self._solve_piqp(polish=slack > 0.0)
         if ok:
             np.multiply(self._z, s, out=self.step)
             np.minimum(np.maximum(self.step, lower, out=self.step), upper, out=self.step)
         self.solve_time_us = (time.perf_counter() - t0) * 1e6
         return ok
 
-    def _solve_piqp(self) -> bool:
-        """PIQP on the scaled problem; True if SOLVED (then `_z` and the active sets are set)."""
+    def _solve_piqp(self, polish: bool) -> bool:
+        """PIQP on the scaled problem; True if SOLVED (then `_z` and the active sets are set).
+        `polish`: the unconstrained minimiser `_z_u` is strictly inside (every slack > 0; a
+        float difference is 0 only between equal numbers), so it replaces an answer with no row
+        active (the interior-point iterate stops at its tolerance)."""
         solver = self._solver
         if self._set_up:
             solver.update(
@@ -149,8 +156,8 @@ class QpSolver:
         z = self._z
         np.minimum(np.maximum(x, self.x_l, out=z), self.x_u, out=z)  # clip into the box
         self.any_active = self._find_active(z)
-        if not self.any_active:
-            self._take_unconstrained(0.0)
+        if not self.any_active and polish:
+            z[:] = self._z_u
         return True
 
     def _fill_slack(self, z: np.ndarray) -> np.ndarray:
@@ -170,14 +177,12 @@ class QpSolver:
         np.logical_or(rows[: self.m_g], rows[self.m_g :], out=self.active_rows)
         return bool(at_bound.any())
 
-    def _take_unconstrained(self, min_slack: float) -> bool:
-        """Set `_z` to the unconstrained minimiser, `P z = −c` solved exactly, if it keeps every
-        slack above `min_slack` (scaled); True if it did. With `min_slack` 0 it is the polish of
-        an interior-point answer with no row active (that iterate stops at its tolerance; a float
-        difference is 0 only between equal numbers)."""
+    def _unconstrained(self) -> float:
+        """Solve `P z_u = −c` exactly into `_z_u` (LU with partial pivoting, LAPACK), once a
+        tick; the smallest slack of any bound or row there (scaled), −inf if P is singular."""
         np.negative(self.c, out=self._rhs)
-        _, _, z, info = dgesv(self.P, self._rhs)  # LU with partial pivoting (LAPACK)
-        if info != 0 or not self._fill_slack(z).min() > min_slack:  # info > 0: P singular
-            return False
-        self._z[:] = z
-        return True
+        _, _, z, info = dgesv(self.P, self._rhs)
+        if info != 0:
+            return -np.inf
+        self._z_u[:] = z
+        return float(self._fill_slack(z).min())
