@@ -11,6 +11,7 @@ import pytest
 
 from app import messages as m
 from app.bus.auth import RunKey
+from app.bus.checks import InputChecks
 from app.bus.clock import RunClock
 from app.bus.recording import read_recording
 from app.bus.recording_process import RecordingProcess
@@ -29,7 +30,7 @@ def _cue(tick: int) -> m.Cue:
 
 
 def _writer(path: Path, key: RunKey) -> RecordingProcess:
-    return RecordingProcess(path, "recorder", RUN, key, CLOCK, time.monotonic_ns())
+    return RecordingProcess(path, InputChecks("recorder", RUN, key, CLOCK, time.monotonic_ns()))
 
 
 def _hand_on(writer: RecordingProcess, key: RunKey, msg: m.Header, tag: bytes | None = None):

@@ -17,16 +17,14 @@ from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
 BATCH_PERIOD_S = 0.05
-"""The recorder wakes 20 times a second and hands on what arrived (see ServiceShell.drain)."""
+"""The recorder wakes 20 times a second and hands on what arrived (ServiceShell.drain_unchecked)."""
 _ENDINGS = (m.Control, m.ServiceStats)
 """What the recorder reads itself: the stop, and the final stats it waits for."""
 
 
 def run(shell: ServiceShell, path: Path, services: tuple[str, ...]) -> None:
     checks = shell.checks
-    writer = RecordingProcess(
-        path, shell.name, checks.run, checks.key, checks.clock, checks.start_ns
-    )
+    writer = RecordingProcess(path, checks)
     for cls in m.MESSAGE_TYPES:
         shell.subscribe(cls)
     shell.ready()

@@ -29,7 +29,7 @@ from pathlib import Path
 import msgspec
 
 from app import messages as m
-from app.bus.auth import RunKey, given_key
+from app.bus.auth import given_key
 from app.bus.checks import InputChecks
 from app.bus.clock import RunClock
 from app.bus.recording import RecordingWriter
@@ -48,21 +48,23 @@ class RecordingProcess:
 
     Args:
         path: The MCAP file to write.
-        name, run, key, clock, start_ns: The recorder's checks, as `InputChecks` takes them
-            (its name, the run's name, key and pacing, when its schedule began, monotonic ns):
-            the child checks with the same.
+        checks: The recorder's shell's checks: the child checks with the same name, run, key,
+            pacing and start.
     """
 
-    def __init__(
-        self, path: str | Path, name: str, run: str, key: RunKey, clock: RunClock, start_ns: int
-    ) -> None:
+    def __init__(self, path: str | Path, checks: InputChecks) -> None:
         self.path = Path(path)
-        spec = {"name": name, "run": run, "clock": dataclasses.asdict(clock), "start_ns": start_ns}
+        spec = {
+            "name": checks.name,
+            "run": checks.run,
+            "clock": dataclasses.asdict(checks.clock),
+            "start_ns": checks.start_ns,
+        }
         self._proc = subprocess.Popen(
             [sys.executable, "-m", __name__, str(self.path), json.dumps(spec)],
             stdin=subprocess.PIPE,
             stderr=subprocess.PIPE,
-            env={**os.environ, **key.environment()},
+            env={**os.environ, **checks.key.environment()},
         )
         self._batch: list[_Record] = []
         self._encoder = msgspec.msgpack.Encoder()

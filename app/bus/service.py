@@ -197,9 +197,10 @@ class ServiceShell:
     def drain(self) -> list[m.Header]:
         """Every valid input that has arrived, in order, without waiting.
 
-        For an observer that need not wake per message (the launcher, the recorder: they sleep
-        between drains): a thread that sleeps while its inbox fills costs the pipeline nothing,
-        one woken per message costs it an interpreter-lock hand-off each time."""
+        For an observer that need not wake per message (the launcher sleeps between drains; the
+        recorder too, with `drain_unchecked`): a thread that sleeps while its inbox fills costs
+        the pipeline nothing, one woken per message costs it an interpreter-lock hand-off each
+        time."""
         deliver(self.queue)
         batch = []
         while isinstance(msg := self.poll(), m.Header):
