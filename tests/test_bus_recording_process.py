@@ -62,6 +62,15 @@ def test_every_genuine_sample_lands_in_the_file_in_order_with_the_stats_last(tmp
     assert stats.counters == {"busy_s": 0.25, "forged_vanishings": 1.0, "recorded_messages": 16.0}
 
 
+def test_the_writer_is_started_when_its_constructor_returns(tmp_path: Path):
+    """Its start-up (imports, the file) is over before the recorder says it is ready, so that
+    it does not take CPU beside the run's first ticks."""
+    path, key = tmp_path / "run.mcap", RunKey.generate()
+    writer = _writer(path, key)
+    assert path.exists()
+    writer.close({})
+
+
 def test_what_fails_the_checks_is_counted_and_left_out(tmp_path: Path):
     path, key = tmp_path / "run.mcap", RunKey.generate()
     writer = _writer(path, key)
@@ -78,11 +87,8 @@ def test_what_fails_the_checks_is_counted_and_left_out(tmp_path: Path):
 
 def test_a_writer_that_cannot_write_fails_with_one_line(tmp_path: Path) -> None:
     path, key = tmp_path / "missing" / "run.mcap", RunKey.generate()
-    writer = _writer(path, key)
-    _hand_on(writer, key, _cue(1))
-    with pytest.raises(RecordingError) as err:
-        writer.flush()
-        writer.close({})
+    with pytest.raises(RecordingError) as err:  # at once: the recorder is not ready
+        _writer(path, key)
     text = str(err.value)
     assert text.startswith(f"{path}: the recording's writer process ended with status 1 (")
     assert "\n" not in text and "No such file or directory" in text

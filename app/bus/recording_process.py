@@ -9,10 +9,12 @@ script, on the other core). The child checks every sample as the recorder's shel
 (`InputChecks` with the recorder's name, the run key from its environment, the run's pacing and
 the shell's start), writes those that pass with `RecordingWriter`, in order, and at the end the
 recorder's stats: its counters, `recorded_messages`, and what the recorder's shell counted
-itself (`busy_s`, liveliness figures) that `close` hands it. `close` sends the end and waits
-until the child has finished the file. The child ignores SIGINT (a Ctrl-C reaches the whole
-process group; the launcher stops the run, the recorder closes the file) and finishes the file
-when its pipe closes (a recorder that died).
+itself (`busy_s`, liveliness figures) that `close` hands it. The constructor returns once the
+child has its file open (a byte on its stdout): the child's start-up (its imports, ≈ 0.3 s of
+CPU) is over before the recorder says it is ready, not spent beside the run's first ticks.
+`close` sends the end and waits until the child has finished the file. The child ignores SIGINT
+(a Ctrl-C reaches the whole process group; the launcher stops the run, the recorder closes the
+file) and finishes the file when its pipe closes (a recorder that died).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from app.bus.clock import RunClock
 from app.bus.recording import RecordingWriter
 from app.errors import RecordingError
 
+_READY = b"r"
+"""What the child writes to its stdout once its file is open."""
 _FRAME = struct.Struct("<I")
 """Each batch: its length in bytes (little-endian uint32), then a msgpack (records, end) pair."""
 _Record = tuple[str, bytes, bytes, int]
@@ -63,9 +67,13 @@ class RecordingProcess:
         self._proc = subprocess.Popen(
             [sys.executable, "-m", __name__, str(self.path), json.dumps(spec)],
             stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             env={**os.environ, **checks.key.environment()},
         )
+        assert self._proc.stdout is not None
+        if self._proc.stdout.read(len(_READY)) != _READY:
+            self._fail()
         self._batch: list[_Record] = []
         self._encoder = msgspec.msgpack.Encoder()
 
@@ -122,6 +130,8 @@ def _write(path: str, spec_json: str) -> None:
         checks.expect(cls)
     decoder = msgspec.msgpack.Decoder(_Batch)
     writer = RecordingWriter(path)
+    sys.stdout.buffer.write(_READY)
+    sys.stdout.buffer.flush()
     stream = sys.stdin.buffer
     last_tick = 0
     try:
