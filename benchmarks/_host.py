@@ -6,6 +6,14 @@ the hypervisor gave this VM's CPUs to other guests) and the watched process's ow
 /proc/<pid>/stat, each line stamped with the wall clock (`time.time_ns`, the clock of the
 messages' `stamp_ns`). A separate process, so that sampling costs the watched interpreter
 nothing. In the watched process it logs every garbage collection (`gc.callbacks`), start and end.
+Beside it a *canary* process (this file run with `canary`): a real-time loop with nothing in it.
+It waits for each tick of the run's ΔT schedule the way the flight service does (a timed lock
+wait), computes for `busy_s` (the run's own CPU time per tick, about), and logs every wake-up
+more than `CANARY_LOG_S` late. Its deadline misses per minute (late by more than ΔT) are this
+machine's floor over the same minutes: what any real-time loop of that duty would miss here.
+(This VM makes even such a loop's ticks 4–7 ms late at times, in bursts, with no steal time to
+show for it; the canary's stalls and the run's do not fall together, so it is a rate to compare
+with, not a cause per stall.)
 
 `attribute` finds the late ticks of a run from its recording (a cue published more than one
 period ΔT after its due time t0 + k·ΔT, t0 the earliest stamp − k·ΔT, less the median delay of
@@ -21,10 +29,12 @@ The counters tick in jiffies (10 ms), so a window is widened to the samples arou
 from __future__ import annotations
 
 import gc
+import itertools
 import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +42,8 @@ from pathlib import Path
 import numpy as np
 
 PERIOD_S = 0.01
+CANARY_LOG_S = 0.001
+"""The canary logs its wake-ups later than this."""
 CAUSES = ("garbage collection", "host steal", "other processes", "our code")
 _HZ = os.sysconf("SC_CLK_TCK")
 _CPUS = os.cpu_count() or 1
@@ -53,15 +65,33 @@ class Stall:
 
 
 class HostWatch:
-    """Samples the host (a child process) and logs this interpreter's collections until `stop`."""
+    """Samples the host and runs the canary (two child processes), and logs this interpreter's
+    collections until `stop`. `period_s`: the canary's schedule, the run's ΔT."""
 
-    def __init__(self) -> None:
-        self._file = tempfile.NamedTemporaryFile(prefix="rms-host-", suffix=".txt", delete=False)
+    def __init__(self, period_s: float, busy_s: float = 0.0) -> None:
+        self._file, self._canary_file = (
+            tempfile.NamedTemporaryFile(prefix=f"rms-{n}-", suffix=".txt", delete=False)
+            for n in ("host", "canary")
+        )
         self._file.close()
+        self._canary_file.close()
+        self.period_s = period_s
         self._proc = subprocess.Popen(
             [sys.executable, __file__, str(os.getpid()), self._file.name],
             stdin=subprocess.DEVNULL,
         )
+        self.canary = subprocess.Popen(
+            [
+                sys.executable,
+                __file__,
+                "canary",
+                f"{period_s}",
+                f"{busy_s}",
+                self._canary_file.name,
+            ],
+            stdin=subprocess.DEVNULL,
+        )
+        self._canary_started = time.monotonic()
         self.collections: list[tuple[int, int]] = []
         """(start, end) of every collection, wall-clock ns."""
         self._started = 0
@@ -79,13 +109,26 @@ class HostWatch:
         rows = [line.split() for line in text.splitlines()]
         return np.array([[float(v) for v in r] for r in rows if len(r) == 4]).reshape(-1, 4)
 
+    def canary_late(self) -> np.ndarray:
+        """Rows (due time, wall-clock ns; lateness, s) of the canary's late wake-ups so far."""
+        text = Path(self._canary_file.name).read_text()
+        rows = [line.split() for line in text.splitlines()]
+        return np.array([[float(v) for v in r] for r in rows if len(r) == 2]).reshape(-1, 2)
+
+    def canary_misses_per_minute(self) -> float:
+        """The canary's wake-ups late by more than its period, per minute it has run."""
+        minutes = (time.monotonic() - self._canary_started) / 60.0
+        return float(np.sum(self.canary_late()[:, 1] > self.period_s)) / max(minutes, 1e-9)
+
     def stop(self) -> None:
         gc.callbacks.remove(self._on_gc)
-        self._proc.terminate()
-        self._proc.wait()
+        for proc in (self._proc, self.canary):
+            proc.terminate()
+            proc.wait()
 
     def close(self) -> None:
-        Path(self._file.name).unlink(missing_ok=True)
+        for f in (self._file, self._canary_file):
+            Path(f.name).unlink(missing_ok=True)
 
 
 def late_ticks(stamp_ns: np.ndarray, ticks: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
@@ -148,5 +191,29 @@ def _sample(pid: int, path: str) -> None:
             time.sleep(PERIOD_S)
 
 
+def _canary(period_s: float, busy_s: float, path: str) -> None:
+    """The canary process: wait for each tick of a `period_s` schedule as the flight service
+    does (a timed lock wait, app/bus/mailbox.py), compute for `busy_s`, log the late wake-ups,
+    until terminated."""
+    lock = threading.Lock()
+    lock.acquire()
+    t0 = time.monotonic()
+    offset_ns = time.time_ns() - time.monotonic_ns()
+    with open(path, "w") as out:
+        for k in itertools.count(1):
+            due = t0 + k * period_s
+            while (left := due - time.monotonic()) > 0.0:
+                lock.acquire(timeout=left)
+            if (late := time.monotonic() - due) > CANARY_LOG_S:
+                out.write(f"{round(due * 1e9) + offset_ns} {late}\n")
+                out.flush()
+            end = time.perf_counter() + busy_s
+            while time.perf_counter() < end:
+                pass
+
+
 if __name__ == "__main__":
-    _sample(int(sys.argv[1]), sys.argv[2])
+    if sys.argv[1] == "canary":
+        _canary(float(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+    else:
+        _sample(int(sys.argv[1]), sys.argv[2])

@@ -11,7 +11,10 @@ Every miss is attributed (`_host.py`): a sampler process reads the host's steal 
 load from /proc/stat every 10 ms, this process logs its garbage collections, and the late ticks
 found in each run's recording are grouped into stalls, each given the cause that explains half
 its lateness at least — garbage collection, host steal, other processes, else our own code. One
-line per stall, then the misses per cause and per minute. Target (issue 22): ≤ 1 miss a minute.
+line per stall, then the misses per cause and per minute, and the canary's misses per minute over
+the same minutes (`_host.py`: a loop to the same ΔT schedule with the run's duty and nothing
+else): the machine's floor, what any real-time loop of that duty missed here meanwhile. Target
+(issue 22): ≤ 1 miss a minute.
 
     .venv/bin/python benchmarks/soak.py [--duration-s 600] [--quick]
 
@@ -36,6 +39,10 @@ from app.runtime import RunOptions, run_scenario
 from app.scenario import load
 
 MB = 1e6
+CANARY_BUSY_S = 0.8e-3
+"""The canary's work per tick: about what the run's process spends per tick in real time on its
+pipeline thread (`speed_factor.py`: CPU per tick overhead inline ≈ 1 ms, some of it on Zenoh's
+threads)."""
 
 
 def main() -> None:
@@ -49,7 +56,7 @@ def main() -> None:
     scenario = load(path, overrides)
     me = psutil.Process(os.getpid())
     rss_start = me.memory_info().rss
-    watch = HostWatch()
+    watch = HostWatch(scenario.sample_time_s, CANARY_BUSY_S)
     t0 = time.perf_counter()
     runs = completed = misses = dropped = violations = found = 0
     causes: Counter[str] = Counter()
@@ -88,6 +95,7 @@ def main() -> None:
                     f"GC {s.gc_s * 1e3:.1f} ms, steal {s.steal_s * 1e3:.0f} ms, other processes "
                     f"{s.other_s * 1e3:.0f} ms, own CPU {s.own_s * 1e3:.0f} ms: {s.cause}"
                 )
+        canary = watch.canary_misses_per_minute()
     finally:
         watch.stop()
         watch.close()
@@ -99,6 +107,7 @@ def main() -> None:
     figure("soak RSS end", me.memory_info().rss / MB, "MB")
     figure("soak deadline misses", misses, "", ".0f")
     figure("soak deadline misses per minute", misses / (wall / 60.0), "", ".2f")
+    figure("soak canary deadline misses per minute", canary, "", ".2f")
     figure("soak late ticks in the recordings", found, "", ".0f")
     for cause in CAUSES:
         figure(f"soak late ticks from {cause}", causes[cause], "", ".0f")

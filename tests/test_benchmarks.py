@@ -69,6 +69,7 @@ FIGURES = {
         "soak RSS end",
         "soak deadline misses",
         "soak deadline misses per minute",
+        "soak canary deadline misses per minute",
         "soak late ticks from host steal",
         "soak late ticks from our code",
         "soak dropped messages",
