@@ -383,4 +383,8 @@ def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot,
     assert PAUSE_S <= metrics["pauses"]["paused_s"] <= held_s, (metrics["pauses"], held_s)
     assert metrics["plant"]["holds"] == 0 and metrics["refused_commands"] == 0
     assert metrics["solver"]["safe_stop_steps"] == 0
-    assert metrics["wall_time_s"] < DURATION_S + 0.5 * PAUSE_S, metrics["wall_time_s"]  # pause out
+    # the pause out of the wall time; what the run fell behind real time (the flight's lateness,
+    # seconds under a loaded machine with the page drawn in software) stays in it
+    behind_s = metrics["bus"]["flight_lateness"]["us_max"] * 1e-6
+    assert metrics["wall_time_s"] < DURATION_S + 0.5 * PAUSE_S + behind_s, (
+        metrics["wall_time_s"], behind_s)  # fmt: skip
