@@ -14,6 +14,7 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
+from typing import NoReturn
 
 from rich.console import Console
 from rich.table import Table
@@ -307,7 +308,18 @@ def cmd_service(args: argparse.Namespace) -> int:
         run_viewer_service(bus, key, args.host, args.port, args.allow_controls, args.launcher_pipe)
         return EXIT_OK
     run_service(names, scenario, bus, args.realtime, key)
-    return EXIT_OK
+    _exit_now(EXIT_OK)
+
+
+def _exit_now(status: int) -> NoReturn:
+    """End a service process without the interpreter's finalisation. Zenoh's threads may still
+    hand a sample or an event to Python after the session is closed; during finalisation such a
+    thread is ended by `pthread_exit` inside pyo3's `catch_unwind`, and glibc aborts the process
+    ("FATAL: exception not rethrown", exit status −6: once in CI, an MPC service whose run had
+    ended). The service has nothing left to flush but its standard streams."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
