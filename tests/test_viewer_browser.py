@@ -173,8 +173,9 @@ def check_robot_in_box(mask: np.ndarray, box: tuple[int, ...]) -> None:
     assert inside >= 0.9 * total, f"only {inside} of {total} orange pixels inside {box}"
 
 
-def wait_for_shot(page: Page, box, timeout_s: float = 20.0) -> np.ndarray:
-    """Screenshots until the robot shows in `box` (software WebGL takes a few seconds)."""
+def wait_for_shot(page: Page, box, timeout_s: float = 60.0) -> np.ndarray:
+    """Screenshots until the robot shows in `box` (software WebGL takes a few seconds; with the
+    other test worker busy on the same two cores it once took more than 20 s)."""
     deadline = time.monotonic() + timeout_s
     u0, v0, u1, v1 = box
     while True:
