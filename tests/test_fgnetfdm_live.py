@@ -347,7 +347,9 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     last_cue = data.cue["t_s"][-1]
     assert float(ended.group(1)) == pytest.approx(last_cue, abs=0.005)
     # the end: the last packet before the sender fell silent for 0.5 s (its stop, or a stall of
-    # its process on a busy machine), plus the timeout, less the playout delay
+    # its process on a busy machine), plus the timeout, less the playout delay; a tick the flight
+    # service took late sees the timeout that much sooner in run time (its lateness, of every tick
+    # it timed up to the one that ended the stream)
     config = load(SCENARIO).fgnetfdm
     t0 = first_packet_wall(log, data.cue)
     sent = sent_packets(log)[:, 1]
@@ -355,7 +357,9 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     silent = np.flatnonzero(np.diff(sent) > config.timeout_s)
     last_packet = sent[silent[0]] if len(silent) else sent[-1]
     expected = last_packet - t0 + config.timeout_s - config.delay_s
-    assert last_cue == pytest.approx(expected, abs=0.02), (last_cue, expected)
+    metrics = read_metrics(tmp_path / "run")
+    late_s = metrics["bus"]["flight_lateness"]["us_max"] * 1e-6
+    assert expected - 0.02 - late_s <= last_cue <= expected + 0.02, (last_cue, expected, late_s)
     assert last_cue > 0.5  # well into the flight
     limits = load_robot().limits
     assert_braked_to_rest(data, limits, load(SCENARIO).planner.brake_share)
@@ -365,7 +369,6 @@ def test_a_sender_that_stops_mid_run_brakes_the_robot_to_rest_and_exits_1(tmp_pa
     status = np.array(data.command.text["status"])
     braking_from = data.command["stamp_ns"][np.flatnonzero(status == "safe_stop")[0]]
     assert (braking_from - data.cue["stamp_ns"][-1]) * 1e-9 < 0.5
-    metrics = read_metrics(tmp_path / "run")
     assert not metrics["completed"] and metrics["safe_stop"]
     assert metrics["limit_violations"] == {"planner": ZERO_VIOLATIONS, "plant": ZERO_VIOLATIONS}
     assert metrics["fgnetfdm"]["end"] == 2.0

@@ -26,6 +26,7 @@ from app.bus.auth import RunKey
 from app.bus.config import BusConfig
 from app.bus.faults import Poisoner
 from app.bus.session import free_port
+from app.report.run_data import load_run
 from app.robot import load_robot
 from app.viewer.core import overview_camera
 from app.viewer.live import LiveViewer
@@ -49,9 +50,10 @@ ORANGE_HUE = (15 / 360, 40 / 360)
 MIN_ROBOT_PIXELS = 2000
 PAUSE_S = 1.5
 """How long the user holds the run paused, s."""
-DURATION_S = 12.0
+DURATION_S = 30.0
 """The run the user pauses: long enough for a software-rendered page to come up and be pressed
-on a busy machine, s."""
+on a busy machine, s (beside two processes spinning on both cores, Pause took effect 16–18 s
+after the viewer said its address; a run of 12 s then ended once before the pause could)."""
 MOVE = np.array([-2.5, -0.7, 0.2, -0.3, 0.0, 0.4, 0.0])
 """From home: 2.5 m back along the rail, A1 turned 40° away from the camera: the robot moves
 left on screen."""
@@ -384,8 +386,12 @@ def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot,
     assert PAUSE_S <= metrics["pauses"]["paused_s"] <= held_s, (metrics["pauses"], held_s)
     assert metrics["plant"]["holds"] == 0 and metrics["refused_commands"] == 0
     assert metrics["solver"]["safe_stop_steps"] == 0
-    # the pause out of the wall time; what the run fell behind real time (the flight's lateness,
-    # seconds under a loaded machine with the page drawn in software) stays in it
-    behind_s = metrics["bus"]["flight_lateness"]["us_max"] * 1e-6
-    assert metrics["wall_time_s"] < DURATION_S + 0.5 * PAUSE_S + behind_s, (
-        metrics["wall_time_s"], behind_s)  # fmt: skip
+    # the pause out of the wall time: the wall time is what the recording spans (its first cue to
+    # its last plant state, on the stamps of the services' clocks), less the pause, plus the start
+    # and the end around them; what the run fell behind real time (seconds, on a loaded machine
+    # with the page drawn in software) is in the span and stays in the wall time
+    data = load_run(tmp_path)
+    span_s = (data.state["stamp_ns"][-1] - data.cue["stamp_ns"][0]) * 1e-9
+    flown_s = span_s - metrics["pauses"]["paused_s"]
+    assert flown_s <= metrics["wall_time_s"] < flown_s + 0.5 * PAUSE_S, (
+        metrics["wall_time_s"], span_s, metrics["pauses"])  # fmt: skip

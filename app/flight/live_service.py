@@ -102,10 +102,8 @@ def fly(shell: ServiceShell, feed: FGNetFDMFeed, clock: RunClock, control: Contr
 
     config, source = feed.config, feed.source
     lateness = np.zeros(clock.steps)
-    shell.extra_stats = lambda: {
-        **source.stats(),
-        **lateness_figures(lateness[: max(1, shell.last_tick)]),
-    }
+    timed = 0  # the ticks whose lateness is measured: the published ones and the one that ends
+    shell.extra_stats = lambda: {**source.stats(), **lateness_figures(lateness[: max(1, timed)])}
     try:
         feed.receiver.discard()
         deadline = time.monotonic() + config.wait_s
@@ -133,7 +131,7 @@ def fly(shell: ServiceShell, feed: FGNetFDMFeed, clock: RunClock, control: Contr
                 elif msg is None:
                     break
             late = max(0.0, -pacer.until_due(tick))
-            lateness[tick - 1] = late
+            lateness[tick - 1], timed = late, tick
             if late > clock.dt:
                 shell.counters.deadline_misses += 1
             feed.take()
