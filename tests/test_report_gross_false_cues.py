@@ -10,6 +10,7 @@ import pytest
 
 from app.report.gross_false_cues import (
     MIN_DURATION_S,
+    angles_deg,
     gross_false_cue_intervals,
     runs,
     summary,
@@ -30,6 +31,13 @@ def _turning(angle_deg: np.ndarray, magnitude: float = G) -> np.ndarray:
 def test_runs_of_true() -> None:
     assert runs(np.array([0, 1, 1, 0, 1], bool)) == [(1, 3), (4, 5)]
     assert runs(np.zeros(3, bool)) == []
+
+
+def test_angles_between_forces_whatever_their_magnitudes() -> None:
+    turned = np.array([0.0, 30.0, 90.0, 150.0, 180.0])
+    angles = angles_deg(_turning(np.zeros(5), 2.0), _turning(turned, 20.0))
+    np.testing.assert_allclose(angles, turned, atol=1e-6)
+    assert angles_deg(np.zeros((1, 3)), _turning(np.zeros(1))).tolist() == [90.0]  # no direction
 
 
 @pytest.mark.parametrize(("angle", "false"), [(89.0, False), (91.0, True), (180.0, True)])

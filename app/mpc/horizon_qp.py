@@ -65,7 +65,7 @@ import piqp
 from app.mpc.config import MpcConfig
 from app.mpc.perceived_error import N_CHANNELS, PerceivedError
 from app.mpc.sparse import BlockPattern
-from app.report.gross_false_cues import MAX_ANGLE_DEG, MIN_FORCE_MPS2
+from app.report.gross_false_cues import MAX_ANGLE_DEG, MIN_FORCE_MPS2, angles_deg
 
 RISK_FROM_DEG = 60.0
 """A head force this far from the aircraft's begins to weigh the attitude prior up, deg: the
@@ -129,12 +129,9 @@ def false_cue_risk(f_head: np.ndarray, f_aircraft: np.ndarray) -> np.ndarray:
     """ρ per row of two (N, 3) specific forces, m/s² (module docstring): 0 within
     `RISK_FROM_DEG` of each other or where the aircraft's is under `MIN_FORCE_MPS2`, 1 from
     `MAX_ANGLE_DEG` on, linear in the angle between."""
-    n_aircraft = np.linalg.norm(f_aircraft, axis=1)
-    norms = np.linalg.norm(f_head, axis=1) * n_aircraft
-    cos = np.einsum("ij,ij->i", f_head, f_aircraft) / np.maximum(norms, 1e-12)
-    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    angle = angles_deg(f_head, f_aircraft)
     risk = np.clip((angle - RISK_FROM_DEG) / (MAX_ANGLE_DEG - RISK_FROM_DEG), 0.0, 1.0)
-    return np.where(n_aircraft > MIN_FORCE_MPS2, risk, 0.0)
+    return np.where(np.linalg.norm(f_aircraft, axis=1) > MIN_FORCE_MPS2, risk, 0.0)
 
 
 @dataclass
