@@ -59,8 +59,14 @@ def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
     after = stamps_s[gap + 1 :]
     pace = (after[-1] - after[0]) / (len(after) - 1)
     assert pace == pytest.approx(data.sample_time_s, rel=0.1), pace
-    # the paused time counts nowhere: not in the wall time, not in the lateness after the resume
-    assert metrics["wall_time_s"] < steps * data.sample_time_s + 0.5, metrics["wall_time_s"]
+    # the paused time counts nowhere: not in the wall time (what the recording spans, its first
+    # cue to its last plant state, less the pause, plus the start and the end around them; what
+    # a loaded machine made the run fall behind is in the span), not in the lateness after the
+    # resume
+    flown_s = (data.state["stamp_ns"][-1] - data.cue["stamp_ns"][0]) * 1e-9
+    flown_s -= metrics["pauses"]["paused_s"]
+    assert flown_s <= metrics["wall_time_s"] < flown_s + 0.5 * PAUSE_S, (
+        metrics["wall_time_s"], flown_s)  # fmt: skip
     assert metrics["bus"]["flight_lateness"]["us_max"] < 0.5 * PAUSE_S * 1e6
     # and the run after the pause is the run without it
     lockstep = load_run(headless_run(SCENARIO, *DURATION))
