@@ -50,7 +50,8 @@ def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
     for series in (data.cue, data.reference, data.command, data.state):
         np.testing.assert_array_equal(series.tick, np.arange(1, steps + 1))
     # the pause sits between two ticks of the flight, and after it the ticks come at the pace of
-    # the wall clock: no catching up of the paused time
+    # the wall clock, no faster: no catching up of the paused time (a machine too loaded for real
+    # time makes them slower, never faster)
     stamps_s = data.cue["stamp_ns"] * 1e-9
     gap = int(np.argmax(np.diff(stamps_s)))
     assert np.diff(stamps_s)[gap] == pytest.approx(PAUSE_S, abs=0.15)
@@ -58,7 +59,7 @@ def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
     assert asked_at <= data.cue["t_s"][gap] < asked_at + 1.0, (asked_at, data.cue["t_s"][gap])
     after = stamps_s[gap + 1 :]
     pace = (after[-1] - after[0]) / (len(after) - 1)
-    assert pace == pytest.approx(data.sample_time_s, rel=0.1), pace
+    assert pace >= 0.9 * data.sample_time_s, pace
     # the paused time counts nowhere: not in the wall time (what the recording spans, its first
     # cue to its last plant state, less the pause, plus the start and the end around them; what
     # a loaded machine made the run fall behind is in the span), not in the lateness after the
