@@ -5,7 +5,8 @@ the machine's CPU counters from /proc/stat (the busy time of all CPUs and the *s
 the hypervisor gave this VM's CPUs to other guests) and the watched process's own CPU time from
 /proc/<pid>/stat, each line stamped with the wall clock (`time.time_ns`, the clock of the
 messages' `stamp_ns`). A separate process, so that sampling costs the watched interpreter
-nothing. In the watched process it logs every garbage collection (`gc.callbacks`), start and end.
+nothing. `HostWatch` returns once both child processes say they run (their imports take seconds
+on a loaded machine). In the watched process it logs every garbage collection (`gc.callbacks`), start and end.
 Beside it a *canary* process (this file run with `canary`): a real-time loop with nothing in it.
 It waits for each tick of the run's ΔT schedule the way the flight service does (a timed lock
 wait), computes for `busy_s` (the run's own CPU time per tick, about), and logs every wake-up
@@ -44,6 +45,8 @@ import numpy as np
 PERIOD_S = 0.01
 CANARY_LOG_S = 0.001
 """The canary logs its wake-ups later than this."""
+READY = b"r"
+"""What a child process writes to its standard output once it runs."""
 CAUSES = ("garbage collection", "host steal", "other processes", "our code")
 _HZ = os.sysconf("SC_CLK_TCK")
 _CPUS = os.cpu_count() or 1
@@ -76,21 +79,8 @@ class HostWatch:
         self._file.close()
         self._canary_file.close()
         self.period_s = period_s
-        self._proc = subprocess.Popen(
-            [sys.executable, __file__, str(os.getpid()), self._file.name],
-            stdin=subprocess.DEVNULL,
-        )
-        self.canary = subprocess.Popen(
-            [
-                sys.executable,
-                __file__,
-                "canary",
-                f"{period_s}",
-                f"{busy_s}",
-                self._canary_file.name,
-            ],
-            stdin=subprocess.DEVNULL,
-        )
+        self._proc = _started([str(os.getpid()), self._file.name])
+        self.canary = _started(["canary", f"{period_s}", f"{busy_s}", self._canary_file.name])
         self._canary_started = time.monotonic()
         self.collections: list[tuple[int, int]] = []
         """(start, end) of every collection, wall-clock ns."""
@@ -129,6 +119,24 @@ class HostWatch:
     def close(self) -> None:
         for f in (self._file, self._canary_file):
             Path(f.name).unlink(missing_ok=True)
+
+
+def _started(args: list[str]) -> subprocess.Popen:
+    """This file run as a script with `args`, once it says it is running (its imports take
+    seconds on a loaded machine; a canary not yet running would log nothing)."""
+    proc = subprocess.Popen([sys.executable, __file__, *args], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE)  # fmt: skip
+    if proc.stdout.read(1) != READY:
+        proc.wait()
+        raise RuntimeError(f"benchmarks/_host.py {' '.join(args)}: exit status {proc.returncode}")
+    proc.stdout.close()
+    return proc
+
+
+def _ready() -> None:
+    """Tell the parent (`_started`) this process runs."""
+    sys.stdout.buffer.write(READY)
+    sys.stdout.buffer.flush()
 
 
 def late_ticks(stamp_ns: np.ndarray, ticks: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
@@ -176,6 +184,7 @@ def attribute(
 def _sample(pid: int, path: str) -> None:
     """The sampler process: a line per `PERIOD_S` until the watched process is gone."""
     with open(path, "w") as out:
+        _ready()
         while True:
             try:
                 with open(f"/proc/{pid}/stat") as f:
@@ -197,9 +206,10 @@ def _canary(period_s: float, busy_s: float, path: str) -> None:
     until terminated."""
     lock = threading.Lock()
     lock.acquire()
-    t0 = time.monotonic()
-    offset_ns = time.time_ns() - time.monotonic_ns()
     with open(path, "w") as out:
+        t0 = time.monotonic()  # the schedule runs from before the parent hears of it
+        offset_ns = time.time_ns() - time.monotonic_ns()
+        _ready()
         for k in itertools.count(1):
             due = t0 + k * period_s
             while (left := due - time.monotonic()) > 0.0:

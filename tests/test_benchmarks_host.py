@@ -52,9 +52,8 @@ def test_a_stall_while_other_processes_took_every_cpu_is_theirs():
 
 
 def test_the_canary_logs_a_stop_of_its_process_as_late_wake_ups_at_that_time():
-    watch = HostWatch(DT)
+    watch = HostWatch(DT)  # returns once the canary runs: stopped at once, it is late at once
     try:
-        time.sleep(0.5)
         stopped_ns = time.time_ns()
         os.kill(watch.canary.pid, signal.SIGSTOP)
         time.sleep(0.05)
