@@ -6,7 +6,8 @@ the hypervisor gave this VM's CPUs to other guests) and the watched process's ow
 /proc/<pid>/stat, each line stamped with the wall clock (`time.time_ns`, the clock of the
 messages' `stamp_ns`). A separate process, so that sampling costs the watched interpreter
 nothing. `HostWatch` returns once both child processes say they run (their imports take seconds
-on a loaded machine). In the watched process it logs every garbage collection (`gc.callbacks`), start and end.
+on a loaded machine). In the watched process it logs every garbage collection (`gc.callbacks`),
+start and end.
 Beside it a *canary* process (this file run with `canary`): a real-time loop with nothing in it.
 It waits for each tick of the run's ΔT schedule the way the flight service does (a timed lock
 wait), computes for `busy_s` (the run's own CPU time per tick, about), and logs every wake-up
