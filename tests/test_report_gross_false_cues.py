@@ -35,9 +35,11 @@ def test_runs_of_true() -> None:
 
 def test_angles_between_forces_whatever_their_magnitudes() -> None:
     turned = np.array([0.0, 30.0, 90.0, 150.0, 180.0])
-    angles = angles_deg(_turning(np.zeros(5), 2.0), _turning(turned, 20.0))
+    angles = angles_deg(_turning(np.zeros(5), 2.0), _turning(turned, 20.0), np.full(5, 2.0),
+                        np.full(5, 20.0))  # fmt: skip
     np.testing.assert_allclose(angles, turned, atol=1e-6)
-    assert angles_deg(np.zeros((1, 3)), _turning(np.zeros(1))).tolist() == [90.0]  # no direction
+    vanished = angles_deg(np.zeros((1, 3)), _turning(np.zeros(1)), np.zeros(1), np.full(1, G))
+    assert vanished.tolist() == [90.0]  # no direction
 
 
 @pytest.mark.parametrize(("angle", "false"), [(89.0, False), (91.0, True), (180.0, True)])

@@ -129,9 +129,10 @@ def false_cue_risk(f_head: np.ndarray, f_aircraft: np.ndarray) -> np.ndarray:
     """ρ per row of two (N, 3) specific forces, m/s² (module docstring): 0 within
     `RISK_FROM_DEG` of each other or where the aircraft's is under `MIN_FORCE_MPS2`, 1 from
     `MAX_ANGLE_DEG` on, linear in the angle between."""
-    angle = angles_deg(f_head, f_aircraft)
+    n_aircraft = np.linalg.norm(f_aircraft, axis=1)
+    angle = angles_deg(f_head, f_aircraft, np.linalg.norm(f_head, axis=1), n_aircraft)
     risk = np.clip((angle - RISK_FROM_DEG) / (MAX_ANGLE_DEG - RISK_FROM_DEG), 0.0, 1.0)
-    return np.where(np.linalg.norm(f_aircraft, axis=1) > MIN_FORCE_MPS2, risk, 0.0)
+    return np.where(n_aircraft > MIN_FORCE_MPS2, risk, 0.0)
 
 
 @dataclass

@@ -30,11 +30,13 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(starts, ends, strict=True))
 
 
-def angles_deg(f_a: np.ndarray, f_b: np.ndarray) -> np.ndarray:
-    """Angle (deg) between two (n, 3) forces, row by row; 90° where either vanishes (it has no
+def angles_deg(
+    f_a: np.ndarray, f_b: np.ndarray, norm_a: np.ndarray, norm_b: np.ndarray
+) -> np.ndarray:
+    """Angle (deg) between two (n, 3) forces of row norms `norm_a`, `norm_b` (n,), row by row
+    (the callers have the norms for their magnitude rules); 90° where either vanishes (it has no
     direction)."""
-    norms = np.linalg.norm(f_a, axis=1) * np.linalg.norm(f_b, axis=1)
-    cos = np.einsum("ij,ij->i", f_a, f_b) / np.maximum(norms, 1e-12)
+    cos = np.einsum("ij,ij->i", f_a, f_b) / np.maximum(norm_a * norm_b, 1e-12)
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
@@ -47,10 +49,9 @@ def gross_false_cue_intervals(
     """[start, end) index ranges of gross false cues of forces (n, 3) in m/s² sampled every `dt`
     s; `exempt` (n,) marks ticks that never count (the negative-G trade)."""
     a, d = np.asarray(f_aircraft, float), np.asarray(f_delivered, float)
-    strong = (np.linalg.norm(a, axis=1) > MIN_FORCE_MPS2) & (
-        np.linalg.norm(d, axis=1) > MIN_FORCE_MPS2
-    )
-    false = strong & (angles_deg(a, d) > MAX_ANGLE_DEG)
+    na, nd = np.linalg.norm(a, axis=1), np.linalg.norm(d, axis=1)
+    strong = (na > MIN_FORCE_MPS2) & (nd > MIN_FORCE_MPS2)
+    false = strong & (angles_deg(a, d, na, nd) > MAX_ANGLE_DEG)
     if exempt is not None:
         false &= ~np.asarray(exempt, bool)
     return [(s, e) for s, e in runs(false) if (e - s) * dt > MIN_DURATION_S + 1e-9]
