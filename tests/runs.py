@@ -72,6 +72,15 @@ def read_metrics(run_dir: Path) -> dict:
     return json.loads((run_dir / "metrics.json").read_text())
 
 
+def flown_s(data: RunData, metrics: dict) -> float:
+    """The wall time a real-time run flew, s: what its recording spans, its first cue to its last
+    plant state (on the stamps of the services' clocks), less its pauses. What a loaded machine
+    made it fall behind real time is in it; `metrics["wall_time_s"]` adds only the start and the
+    end around it."""
+    span_s = (data.state["stamp_ns"][-1] - data.cue["stamp_ns"][0]) * 1e-9
+    return span_s - metrics["pauses"]["paused_s"]
+
+
 class ServiceProcess:
     """`rms service NAMES SCENARIO`, started apart from the launcher and connected to it on
     loopback (the run's `bus.listen` endpoint is `endpoint`), holding the run's `key` (handed

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from runs import pause_for, poisoner_and_overrides, run_pipeline
+from runs import flown_s, pause_for, poisoner_and_overrides, run_pipeline
 
 from app.report.run_data import load_run
 
@@ -60,14 +60,10 @@ def test_a_paused_run_holds_together_and_goes_on_from_where_it_stopped(
     after = stamps_s[gap + 1 :]
     pace = (after[-1] - after[0]) / (len(after) - 1)
     assert pace >= 0.9 * data.sample_time_s, pace
-    # the paused time counts nowhere: not in the wall time (what the recording spans, its first
-    # cue to its last plant state, less the pause, plus the start and the end around them; what
-    # a loaded machine made the run fall behind is in the span), not in the lateness after the
-    # resume
-    flown_s = (data.state["stamp_ns"][-1] - data.cue["stamp_ns"][0]) * 1e-9
-    flown_s -= metrics["pauses"]["paused_s"]
-    assert flown_s <= metrics["wall_time_s"] < flown_s + 0.5 * PAUSE_S, (
-        metrics["wall_time_s"], flown_s)  # fmt: skip
+    # the paused time counts nowhere: not in the wall time (what the run flew plus its start and
+    # end), not in the lateness after the resume
+    flown = flown_s(data, metrics)
+    assert flown <= metrics["wall_time_s"] < flown + 0.5 * PAUSE_S, (metrics["wall_time_s"], flown)
     assert metrics["bus"]["flight_lateness"]["us_max"] < 0.5 * PAUSE_S * 1e6
     # and the run after the pause is the run without it
     lockstep = load_run(headless_run(SCENARIO, *DURATION))

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 import pytest
 from matplotlib.colors import rgb_to_hsv
+from runs import flown_s
 from viewer_helpers import messages_at, write_recording
 from viser._viser import InitialCameraConfig
 
@@ -386,12 +387,8 @@ def test_pause_and_resume_from_the_page_then_it_outlives_the_run(browser, robot,
     assert PAUSE_S <= metrics["pauses"]["paused_s"] <= held_s, (metrics["pauses"], held_s)
     assert metrics["plant"]["holds"] == 0 and metrics["refused_commands"] == 0
     assert metrics["solver"]["safe_stop_steps"] == 0
-    # the pause out of the wall time: the wall time is what the recording spans (its first cue to
-    # its last plant state, on the stamps of the services' clocks), less the pause, plus the start
-    # and the end around them; what the run fell behind real time (seconds, on a loaded machine
-    # with the page drawn in software) is in the span and stays in the wall time
-    data = load_run(tmp_path)
-    span_s = (data.state["stamp_ns"][-1] - data.cue["stamp_ns"][0]) * 1e-9
-    flown_s = span_s - metrics["pauses"]["paused_s"]
-    assert flown_s <= metrics["wall_time_s"] < flown_s + 0.5 * PAUSE_S, (
-        metrics["wall_time_s"], span_s, metrics["pauses"])  # fmt: skip
+    # the pause out of the wall time, which is what the run flew (with what it fell behind real
+    # time, seconds on a loaded machine with the page drawn in software) plus its start and end
+    flown = flown_s(load_run(tmp_path), metrics)
+    assert flown <= metrics["wall_time_s"] < flown + 0.5 * PAUSE_S, (
+        metrics["wall_time_s"], flown, metrics["pauses"])  # fmt: skip
