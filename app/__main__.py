@@ -1,5 +1,5 @@
 """`python -m app` is the `rms` command line."""
 
-from app.cli import main
+from app.cli import exit_main
 
-raise SystemExit(main())
+exit_main()

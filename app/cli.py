@@ -308,18 +308,7 @@ def cmd_service(args: argparse.Namespace) -> int:
         run_viewer_service(bus, key, args.host, args.port, args.allow_controls, args.launcher_pipe)
         return EXIT_OK
     run_service(names, scenario, bus, args.realtime, key)
-    _exit_now(EXIT_OK)
-
-
-def _exit_now(status: int) -> NoReturn:
-    """End a service process without the interpreter's finalisation. Zenoh's threads may still
-    hand a sample or an event to Python after the session is closed; during finalisation such a
-    thread is ended by `pthread_exit` inside pyo3's `catch_unwind`, and glibc aborts the process
-    ("FATAL: exception not rethrown", exit status −6: once in CI, an MPC service whose run had
-    ended). The service has nothing left to flush but its standard streams."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)
+    return EXIT_OK
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -406,5 +395,19 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
 
 
+def exit_main() -> NoReturn:
+    """The `rms` process (`python -m app`, the `rms` script): `main`, then the process ends with
+    its status and without the interpreter's finalisation. Zenoh's threads may still hand a
+    sample or an event to Python after a session is closed; during finalisation such a thread is
+    ended by `pthread_exit` inside pyo3's `catch_unwind`, and glibc aborts the process ("FATAL:
+    exception not rethrown", exit status −6: in CI once an MPC service whose run had ended, once
+    `rms run` after Ctrl-C). Every command closes its sessions, files and pools itself; what is
+    left to flush is the standard streams."""
+    status = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    exit_main()

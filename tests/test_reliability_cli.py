@@ -89,6 +89,21 @@ def test_a_recording_that_cannot_be_read_exits_2_with_one_line(tmp_path, command
     assert len(lines) == 1 and "run.mcap: not a readable MCAP recording" in lines[0], lines
 
 
+@pytest.mark.parametrize(("argv", "status"), [(["check", OVERHEAD], 0),
+                                             (["check", "scenarios/none.toml"], 2)])  # fmt: skip
+def test_the_rms_process_ends_with_its_status_and_without_finalisation(argv, status):
+    """`exit_main` (`python -m app`, the `rms` script) skips the interpreter's finalisation,
+    where a Zenoh thread can make glibc abort the process: an exit handler never runs, the
+    standard streams are flushed, the status is the command's."""
+    code = ("import atexit, sys; atexit.register(print, 'finalised'); sys.argv[1:] = "
+            f"{argv!r}; from app.cli import exit_main; exit_main()")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                          text=True, timeout=60)  # fmt: skip
+    assert done.returncode == status, done.stderr
+    assert "finalised" not in done.stdout
+    assert ("valid" in done.stdout) if status == 0 else ("no such scenario file" in done.stderr)
+
+
 def test_launcher_refuses_an_rms_python_it_cannot_run(tmp_path):
     """`RMS_PYTHON` names the interpreter to build `.venv` with: one that does not run is an
     error naming it, not a silent fallback to another Python."""
