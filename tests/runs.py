@@ -72,6 +72,14 @@ def read_metrics(run_dir: Path) -> dict:
     return json.loads((run_dir / "metrics.json").read_text())
 
 
+def wait_for(predicate, timeout_s: float = 30.0) -> None:
+    """Until `predicate()` holds; fails the test after `timeout_s`."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.01)
+
+
 def flown_s(data: RunData, metrics: dict) -> float:
     """The wall time a real-time run flew, s: what its recording spans, its first cue to its last
     plant state (on the stamps of the services' clocks), less its pauses. What a loaded machine

@@ -11,7 +11,7 @@ import threading
 import time
 
 import numpy as np
-from runs import REPO
+from runs import REPO, wait_for
 
 from app import messages as m
 from app.bus.auth import RunKey
@@ -43,13 +43,6 @@ def _ramp(first: int, ticks: int, dt: float, q0: np.ndarray, a: np.ndarray, epoc
         yield _command(first + k, dt, q0 + a * dt * dt * k * (k + 1) / 2, a * dt * k, a, epoch)
 
 
-def _wait_for(predicate, timeout_s: float = 30.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.02)
-
-
 def test_plant_refuses_holds_rejoins_and_holds_when_the_planner_dies():
     port = free_port()
     scenario = load(REPO / "scenarios" / "overhead.toml", ("bus.run=plantonly",))
@@ -72,7 +65,7 @@ def test_plant_refuses_holds_rejoins_and_holds_when_the_planner_dies():
     robot = load_robot()
     limits, dt = robot.limits, scenario.sample_time_s
     try:
-        _wait_for(lambda: any(r.ok is not None for r in poisoner.session.liveliness().get(
+        wait_for(lambda: any(r.ok is not None for r in poisoner.session.liveliness().get(
             m.key("plantonly", "alive/plant"), timeout=1.0)))  # fmt: skip
         poisoner.pretend_alive("planner")
         q0 = robot.q_home.copy()
@@ -91,7 +84,7 @@ def test_plant_refuses_holds_rejoins_and_holds_when_the_planner_dies():
         for cmd in _ramp(tick, 80, dt, q, a, epoch=0):
             poisoner.publish(cmd)
         tick += 80
-        _wait_for(lambda: holds and states and states[-1].tick >= tick)
+        wait_for(lambda: holds and states and states[-1].tick >= tick)
         hold = holds[0]
         assert (hold.hold_epoch, hold.reason) == (1, "refused_command"), hold
         assert states[-1].refused_commands == 1 and states[-1].status is m.PlantStatus.HOLDING
@@ -109,11 +102,11 @@ def test_plant_refuses_holds_rejoins_and_holds_when_the_planner_dies():
         for cmd in _ramp(tick, 50, dt, q_track, -a, epoch=1):
             poisoner.publish(cmd)
         tick += 50
-        _wait_for(lambda: states[-1].tick >= tick)
+        wait_for(lambda: states[-1].tick >= tick)
         rejoined = states[-1]
         n_before = len(states)
         poisoner.pretend_death()  # the planner is gone: the plant must brake and hold
-        _wait_for(lambda: len(states) > n_before + 150)
+        wait_for(lambda: len(states) > n_before + 150)
     finally:
         poisoner.control(m.ControlAction.STOP)
         service.join(timeout=10.0)

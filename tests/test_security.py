@@ -24,7 +24,7 @@ import numpy as np
 import psutil
 import pytest
 import zenoh
-from runs import REPO, ZERO_VIOLATIONS, OnceAt, run_pipeline
+from runs import REPO, ZERO_VIOLATIONS, OnceAt, run_pipeline, wait_for
 
 from app import messages as m
 from app.bus.auth import KEY_ENV, RunKey
@@ -204,13 +204,6 @@ def test_an_outside_peer_on_every_key_changes_nothing_and_is_counted(tmp_path, r
     assert {data.stats[s].counters.get("forged_vanishings") for s in SUBSCRIBED} == {1.0}
 
 
-def _wait_for(predicate, timeout_s: float) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.01)
-
-
 def test_a_run_whose_planner_is_stopped_mid_way_fails_with_exit_status_1(tmp_path):
     """Layout processes, lockstep: the planner's process is stopped (SIGSTOP) at 1 s; its token
     stays, no watchdog of the others can tell, and the plant would hold on to the last tick in
@@ -232,7 +225,7 @@ def test_a_run_whose_planner_is_stopped_mid_way_fails_with_exit_status_1(tmp_pat
                             text=True)  # fmt: skip
     planner = None
     try:
-        _wait_for(lambda: states and states[-1].t_s >= 1.0, timeout_s=90)
+        wait_for(lambda: states and states[-1].t_s >= 1.0, timeout_s=90)
         planner = next(p for p in psutil.Process(proc.pid).children(recursive=True)
                        if "planner" in p.cmdline())  # fmt: skip
         planner.send_signal(signal.SIGSTOP)
