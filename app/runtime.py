@@ -305,6 +305,17 @@ def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
     return end_reason(live, stats.counters) if stats is not None else None
 
 
+def process_stopped(pid: int) -> bool:
+    """The process `pid` is stopped by a signal (SIGSTOP, SIGTSTP) or held by a tracer: it runs
+    nothing, while its sockets and its liveliness token stay."""
+    import psutil  # only once a run has stalled
+
+    try:
+        return psutil.Process(pid).status() in (psutil.STATUS_STOPPED, psutil.STATUS_TRACING_STOP)
+    except psutil.NoSuchProcess:
+        return False
+
+
 @dataclass
 class _End:
     """How `_supervise` saw the run end: the plant at the last tick (`completed`, to be
@@ -340,6 +351,9 @@ def _supervise(
     def end(completed: bool) -> _End:
         return _End(completed, progress.safe_stop_tick is not None, pauses)
 
+    def stopped() -> set[str]:
+        return {n for w in workers if w.stopped() for n in w.names}
+
     while True:
         time.sleep(MONITOR_PERIOD_S)
         t0 = time.perf_counter()
@@ -355,7 +369,7 @@ def _supervise(
             monitor.seen(msg)
         launcher.counters.busy_s += time.perf_counter() - t0
         safe_stop = progress.safe_stop_tick is not None
-        if progress.stalled(time.monotonic()) is not None:
+        if progress.stalled(time.monotonic(), stopped) is not None:
             return end(False)  # the stall is the verdict's (RunProgress.stall)
         state = latest.get(m.PlantState)
         if state is not None:
@@ -414,6 +428,10 @@ class _Worker:
     def kill(self) -> None: ...
     def failures(self) -> list[str]: ...
     def startup_error(self) -> str | None: ...
+
+    def stopped(self) -> bool:
+        """Its process is stopped by a signal: only a process the launcher started can tell."""
+        return False
 
 
 class _ThreadWorker(_Worker):
@@ -546,6 +564,9 @@ class _ProcessWorker(_Worker):
         if code in (0, None):
             return []
         return [f"{self.name}: exit status {code}: {self._stderr_text()[-500:]}"]
+
+    def stopped(self) -> bool:
+        return process_stopped(self._proc.pid)
 
     def startup_error(self) -> str | None:
         lines = self._stderr_text().splitlines()

@@ -128,6 +128,30 @@ def test_the_service_furthest_behind_upstream_first_has_hung(upto, hung):
     assert progress.verdict({"planner": "exit status -9"}) is failure  # the cause, not the kill
 
 
+@pytest.mark.parametrize(("stopped", "hung", "how"),
+                         [(set(), "plant", "stopped or blocked"),
+                          ({"planner"}, "planner", "its process is stopped"),
+                          ({"viewer"}, "plant", "stopped or blocked")])  # fmt: skip
+def test_a_service_whose_process_is_stopped_has_hung_whatever_the_ticks_say(stopped, hung, how):
+    """Seen once in lockstep: the planner stopped while it sent command 261, the launcher's copy
+    got out, the plant's did not. By the ticks the plant, one behind, has hung; the launcher
+    sees the planner's process stopped (a service that is not in the pipeline tells nothing)."""
+    upto = {"flight": 264, "washout": 264, "planner": 261, "plant": 260}
+    progress = RunProgress(1000)
+    _flown(progress, upto)
+    asked = []
+
+    def processes_stopped() -> set[str]:
+        asked.append(True)
+        return stopped
+
+    assert progress.stalled(time.monotonic() + STALL_S - 0.5, processes_stopped) is None
+    assert not asked  # the processes are looked at once the run has stalled, not before
+    failure = progress.stalled(time.monotonic() + STALL_S + 0.5, processes_stopped)
+    assert failure is not None and (failure.service, failure.tick) == (hung, upto[hung])
+    assert failure.why.endswith(f"(hung: {how})"), failure.why
+
+
 def test_no_stall_while_paused_braking_or_at_the_end():
     later = time.monotonic() + 10 * STALL_S
     paused = RunProgress(1000)

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from runs import REPO, read_metrics, run_pipeline
+from runs import REPO, read_metrics, run_pipeline, wait_for
 
 from app.bus.auth import RunKey
 from app.bus.session import free_port
 from app.report.run_data import RunData, load_run
-from app.runtime import RunOptions, run_scenario
+from app.runtime import RunOptions, process_stopped, run_scenario
 from app.scenario import load
 
 SHORT = ("duration_s=6",)
@@ -176,3 +176,18 @@ def test_realtime_inline_run_rides_out_stalls_of_its_process(tmp_path: Path) -> 
     assert metrics["planner_status_ticks"]["safe_stop"] == 0
     # the stalls did land in the flight: each leaves a run of ticks late by more than a period
     assert metrics["bus"]["deadline_misses"] >= 2 * 10, (stalls, metrics["bus"])
+
+
+def test_a_process_stopped_by_a_signal_is_told_from_one_that_waits() -> None:
+    """What tells the launcher which service hung when the ticks cannot (app/bus/progress.py)."""
+    waiting = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        assert not process_stopped(waiting.pid)  # asleep, as a service waiting for its input
+        waiting.send_signal(signal.SIGSTOP)
+        wait_for(lambda: process_stopped(waiting.pid), timeout_s=10.0)
+        waiting.send_signal(signal.SIGCONT)
+        wait_for(lambda: not process_stopped(waiting.pid), timeout_s=10.0)
+    finally:
+        waiting.kill()
+        waiting.wait()
+    assert not process_stopped(waiting.pid)  # gone

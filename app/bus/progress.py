@@ -7,10 +7,13 @@ tick of the topic it publishes (flight: cue, washout: reference, planner: comman
 and its stats, and judges (docs/runtime.md#completion):
 
 - `stalled`: the least advanced of those four ticks has not moved for `STALL_S` (the run is not
-  paused, not braking after a safe stop, not at its end): the service furthest behind, upstream
-  first among equals, has hung. In lockstep a hung planner or plant stops the whole pipeline and
-  no watchdog of theirs can notice it; in real time the plant holds and its ticks go on, while
-  the planner's commands do not.
+  paused, not braking after a safe stop, not at its end): the service whose process the launcher
+  sees stopped by a signal has hung, or else the one furthest behind, upstream first among
+  equals. In lockstep a hung planner or plant stops the whole pipeline and no watchdog of theirs
+  can notice it; in real time the plant holds and its ticks go on, while the planner's commands
+  do not. The ticks alone cannot tell a plant that hung holding the planner's newest command
+  from a planner stopped while it sent it: the launcher's copy of the command got out, the
+  plant's did not (seen once: command 261, state 260).
 - `verdict`, at the end: the run completed only if every pipeline service published its output
   of the last tick and, after `stop`, its final stats saying it handled the last tick (so must
   the run's `aides`: the mpc with `planner.kind = "mpc"`, which the planner does without when it
@@ -24,6 +27,7 @@ and its stats, and judges (docs/runtime.md#completion):
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 
 from app import messages as m
@@ -125,9 +129,12 @@ class RunProgress:
             return None
         return stats
 
-    def stalled(self, now: float) -> Failure | None:
+    def stalled(
+        self, now: float, stopped: Callable[[], Collection[str]] = frozenset
+    ) -> Failure | None:
         """The hung service, once the least advanced output has not moved for STALL_S (kept in
-        `stall`)."""
+        `stall`). `stopped`: the services whose processes are stopped by a signal, asked only
+        then."""
         quiet = (
             self._moved_at is None
             or self._paused
@@ -137,13 +144,16 @@ class RunProgress:
         )
         if quiet:
             return None
-        service = min(OUTPUTS, key=lambda name: self.newest[name])
+        halted = stopped()
+        seen = [name for name in OUTPUTS if name in halted]
+        service = seen[0] if seen else min(OUTPUTS, key=lambda name: self.newest[name])
         tick = self.newest[service]
+        how = "its process is stopped" if seen else "stopped or blocked"
         self.stall = Failure(
             service,
             tick,
             f"no {OUTPUTS[service].topic} after tick {tick} for {now - self._moved_at:.1f} s "
-            f"(hung: stopped or blocked)",
+            f"(hung: {how})",
         )
         return self.stall
 
