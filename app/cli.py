@@ -19,9 +19,10 @@ from typing import NoReturn
 from rich.console import Console
 from rich.table import Table
 
+from app import interrupt
 from app.bus.auth import RunKeyError, service_key
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
-from app.errors import EXIT_FAILED, EXIT_OK, RmsError, UsageError
+from app.errors import EXIT_OK, RmsError, UsageError
 from app.scenario import REPO, load, summary
 
 
@@ -323,6 +324,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     from app.viewer.replay import serve_replay
 
     viewer = serve_replay(path, host=args.host, port=args.port)
+    interrupt.set_outcome(EXIT_OK)  # Ctrl-C is how a replay ends
     print(f"replaying {path} at {viewer.url} (Ctrl-C to quit)", file=sys.stderr)
     try:
         threading.Event().wait()
@@ -391,8 +393,11 @@ def main(argv: list[str] | None = None) -> int:
         for line in str(err).splitlines():
             print(line if line.startswith("rms") else f"rms: {line}", file=sys.stderr)
         return err.exit_status
-    except KeyboardInterrupt:
-        return EXIT_FAILED
+    except KeyboardInterrupt:  # the stop request (app/interrupt.py) cut the command short
+        status = interrupt.exit_status()
+        if status != EXIT_OK:
+            print(f"rms: interrupted by {interrupt.signal_name() or 'SIGINT'}", file=sys.stderr)
+        return status
 
 
 def exit_main() -> NoReturn:
@@ -402,7 +407,10 @@ def exit_main() -> NoReturn:
     ended by `pthread_exit` inside pyo3's `catch_unwind`, and glibc aborts the process ("FATAL:
     exception not rethrown", exit status −6: in CI once an MPC service whose run had ended, once
     `rms run` after Ctrl-C). Every command closes its sessions, files and pools itself; what is
-    left to flush is the standard streams."""
+    left to flush is the standard streams. Ctrl-C and SIGTERM end it within 3 s
+    (app/interrupt.py)."""
+    launcher = os.environ.pop(interrupt.LAUNCHER_ENV, "")  # not for this process's children
+    interrupt.install(int(launcher) if launcher.isdigit() else None)
     status = main()
     sys.stdout.flush()
     sys.stderr.flush()

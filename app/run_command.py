@@ -6,7 +6,6 @@ import argparse
 import json
 import os
 import queue
-import signal
 import subprocess
 import sys
 import threading
@@ -17,6 +16,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from app import interrupt
 from app import messages as m
 from app.bus.auth import RunKey, RunKeyError, launcher_key
 from app.bus.clock import Pauses
@@ -67,29 +67,45 @@ def run_command(args: argparse.Namespace) -> int:
         except StartupError as err:
             print(f"rms: {args.scenario}: refused to start: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        metrics = run_metrics(result, scenario.name, args.overrides)
-        if args.out is not None:
-            (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-            if metrics["cell"]:  # a live stream that never started has nothing to draw
-                _write_figures(args.out)
-        _print_summary(console, scenario, result, metrics)
-        failed = bool(result.failures) or not result.completed
-        if result.failure is not None:
-            print(f"rms: {args.scenario}: not completed: {result.failure}", file=sys.stderr)
-        for failure in result.failures:
-            print(f"rms: {failure}", file=sys.stderr)
-        if viewer is not None and not args.exit:
-            refused = viewer.replay(result.recording)
-            end = "failed" if failed else "finished"
-            if refused is None:
-                console.print(f"{end} — replay at [bold]{viewer.url}[/bold], Ctrl-C to quit")
-                viewer.serve_until_interrupted()
-            else:
-                print(f"rms: {end}; the viewer cannot replay the run: {refused}", file=sys.stderr)
-        return EXIT_FAILED if failed else EXIT_OK
+        status = EXIT_OK if result.completed and not result.failures else EXIT_FAILED
+        interrupt.set_outcome(status)  # the flight is over: from here on, its status stands
+        try:
+            _report(args, console, scenario, result)
+            if viewer is not None and not args.exit and not interrupt.requested():
+                _replay(viewer, console, result, failed=status != EXIT_OK)
+        except KeyboardInterrupt:  # in the report or the replay: the run's status stands
+            pass
+        return status
     finally:
         if viewer is not None:
             viewer.stop()
+
+
+def _report(args: argparse.Namespace, console: Console, scenario: Scenario,
+            result: RunResult) -> None:  # fmt: skip
+    """`metrics.json` and the figures into `--out`, the summary table, the failure lines. An
+    interrupted run (its failure says so) gets no figures: it was asked to end."""
+    metrics = run_metrics(result, scenario.name, args.overrides)
+    if args.out is not None:
+        (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        if metrics["cell"] and not interrupt.requested():  # a stream that never began: nothing
+            _write_figures(args.out)
+    _print_summary(console, scenario, result, metrics)
+    if result.failure is not None:
+        print(f"rms: {args.scenario}: not completed: {result.failure}", file=sys.stderr)
+    for failure in result.failures:
+        print(f"rms: {failure}", file=sys.stderr)
+
+
+def _replay(viewer: ViewerProcess, console: Console, result: RunResult, failed: bool) -> None:
+    """The page turns into the replay of the run just flown, served until Ctrl-C."""
+    refused = viewer.replay(result.recording)
+    end = "failed" if failed else "finished"
+    if refused is None:
+        console.print(f"{end} — replay at [bold]{viewer.url}[/bold], Ctrl-C to quit")
+        viewer.serve_until_interrupted()
+    else:
+        print(f"rms: {end}; the viewer cannot replay the run: {refused}", file=sys.stderr)
 
 
 class ViewerProcess:
@@ -98,6 +114,7 @@ class ViewerProcess:
     serves `url`, and its stdin is this process's pipe to it (app/viewer/service.py)."""
 
     START_TIMEOUT_S = 60.0
+    STOP_TIMEOUT_S = 1.0
 
     def __init__(self, args: argparse.Namespace, key: RunKey) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
@@ -108,10 +125,15 @@ class ViewerProcess:
             cmd.append("--allow-controls")
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True,
-                                     env={**os.environ, **key.environment()})  # fmt: skip
+                                     env={**os.environ, **key.environment(),
+                                          **interrupt.launched_environment()})  # fmt: skip
         self._lines: queue.Queue[str | None] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
-        said = self._said("viewer: ", self.START_TIMEOUT_S)
+        try:
+            said = self._said("viewer: ", self.START_TIMEOUT_S)
+        except KeyboardInterrupt:
+            self.stop()
+            raise
         if not said[-1].startswith("viewer: "):
             self.stop()
             raise UsageError(f"rms run: the viewer did not start: {' / '.join(said[-3:])}")
@@ -150,21 +172,18 @@ class ViewerProcess:
         return None if "(replay of" in said[-1] else " / ".join(said[-3:])
 
     def serve_until_interrupted(self) -> None:
-        """Serve until Ctrl-C or SIGTERM (or the viewer ends)."""
-        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
-        try:
-            while self.proc.poll() is None:
-                time.sleep(0.2)
-        except KeyboardInterrupt:
-            pass
-        finally:
-            signal.signal(signal.SIGTERM, previous)
+        """Serve until Ctrl-C or SIGTERM (a `KeyboardInterrupt`, app/interrupt.py) or the
+        viewer's end."""
+        while self.proc.poll() is None:
+            time.sleep(0.2)
 
     def stop(self) -> None:
+        """End the viewer (SIGTERM; it has nothing to save), killed if it takes longer than
+        `STOP_TIMEOUT_S`."""
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
-                self.proc.wait(timeout=5)
+                self.proc.wait(timeout=self.STOP_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()

@@ -36,6 +36,7 @@ from typing import Any
 
 import zenoh
 
+from app import interrupt
 from app import messages as m
 from app.bus import recorder
 from app.bus.auth import RunKey, RunKeyError, launcher_key
@@ -58,6 +59,9 @@ MESH_SETTLE_S = 0.5
 direct links between them (gossip) may still be forming; the start waits this long for the mesh."""
 JOIN_S = 10.0
 """How long the launcher waits for each service to end after the stop before it kills it."""
+INTERRUPTED_JOIN_S = 1.0
+"""The same after a stop request (Ctrl-C, SIGTERM), which must end the run within 3 s: every
+service answers the stop within milliseconds, or it has hung (app/interrupt.py)."""
 MONITOR_PERIOD_S = 0.02
 """The launcher looks at the run 50 times a second (progress, completion, safe stop, faults)."""
 
@@ -182,12 +186,17 @@ def run_service(
     else:
         group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
         run = group.run
+    # in a thread of its own: this thread stays out of Zenoh's callbacks (a sample published in
+    # this session is handed to its subscribers in the publisher's thread, and zenoh-python
+    # swallows what a callback raises), so that Ctrl-C and SIGTERM end the wait below
+    service = _ThreadWorker("+".join(names), run, shells)
     try:
-        run()
+        while service.alive():
+            service.join(timeout=0.1)
     finally:
-        for shell in shells:
-            shell.close()
-        session.close()
+        session.close()  # the shells are the thread's to close (_ThreadWorker)
+    if service.error is not None:
+        raise service.error
 
 
 def build_cores(scenario: Scenario, clock: RunClock, names: tuple[str, ...]) -> dict[str, Any]:
@@ -242,59 +251,77 @@ def run_scenario(
         key = options.key or launcher_key(bus.key_file, elsewhere=set(wanted) != set(local))
     except RunKeyError as err:
         raise StartupError(str(err)) from None
-    session = open_session(bus)
-    launcher = ServiceShell("launcher", session, bus, key, clock)
-    for cls in WATCHED:
-        launcher.subscribe(cls)
-    progress = RunProgress(clock.steps, aides=tuple(n for n in wanted if n not in OUTPUTS))
-    workers: list[_Worker] = []
-    try:
-        rec_shell = ServiceShell("recorder", session, bus, key, clock)
-        workers.append(
-            _ThreadWorker(
-                "recorder",
-                lambda: recorder.run(rec_shell, recording, (*wanted, "launcher")),
-                [rec_shell],
+    inline = () if layout == "processes" else tuple(n for n in local if n not in alone)
+    cores = build_cores(scenario, clock, inline)  # no bus yet: a Ctrl-C here ends it at once
+    # From here on this thread may run Zenoh's callbacks (a sample published in this session is
+    # handed to its subscribers in the publisher's thread), and zenoh-python catches and logs
+    # whatever a callback raises, a KeyboardInterrupt too: the stop request is polled instead.
+    with interrupt.shielded(then_raise=False):
+        session = open_session(bus)
+        launcher = ServiceShell("launcher", session, bus, key, clock)
+        for cls in WATCHED:
+            launcher.subscribe(cls)
+        progress = RunProgress(clock.steps, aides=tuple(n for n in wanted if n not in OUTPUTS))
+        workers: list[_Worker] = []
+        try:
+            rec_shell = ServiceShell("recorder", session, bus, key, clock)
+            workers.append(
+                _ThreadWorker(
+                    "recorder",
+                    lambda: recorder.run(rec_shell, recording, (*wanted, "launcher")),
+                    [rec_shell],
+                )
             )
-        )
-        if layout == "processes":
-            workers += [_ProcessWorker(n, options, bus, key, port) for n in local]
-        else:
-            workers += [_ProcessWorker(n, options, bus, key, port) for n in alone]
-            inline = tuple(n for n in local if n not in alone)
-            workers.append(_inline_worker(scenario, clock, session, bus, key, inline))
-        workers += [_RemoteWorker(n, launcher) for n in wanted if n not in local]
-        _wait_ready(session, bus, workers)
-        if layout == "processes" or alone or len(local) < len(wanted):
-            time.sleep(MESH_SETTLE_S)
-        freeze_heap()
-        t0 = time.perf_counter()
-        launcher.publish(_control(m.ControlAction.START))
-        end = _supervise(launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor)
-        wall = time.perf_counter() - t0 - end.pauses.total_s()
-    finally:
-        launcher.publish(_control(m.ControlAction.STOP))
-        launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
-        hung = progress.stall.service if progress.stall else None
-        for w in workers:  # a hung service will not answer the stop: no use waiting for it
-            w.join(timeout=0.0 if hung in w.names else JOIN_S)
-        for msg in launcher.drain():  # the services' final stats, after the stop
-            progress.observe(msg)
-        launcher.close()
-        session.close()
-        gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
+            if layout == "processes":
+                workers += [_ProcessWorker(n, options, bus, key, port) for n in local]
+            else:
+                workers += [_ProcessWorker(n, options, bus, key, port) for n in alone]
+                workers.append(_inline_worker(scenario, clock, session, bus, key, cores))
+            workers += [_RemoteWorker(n, launcher) for n in wanted if n not in local]
+            _wait_ready(session, bus, workers)
+            if layout == "processes" or alone or len(local) < len(wanted):
+                time.sleep(MESH_SETTLE_S)
+            freeze_heap()
+            t0 = time.perf_counter()
+            launcher.publish(_control(m.ControlAction.START))
+            end = _supervise(
+                launcher, progress, clock, scenario.fgnetfdm, workers, options, monitor
+            )
+            wall = time.perf_counter() - t0 - end.pauses.total_s()
+        finally:
+            _stop(launcher, clock, progress, workers)
+            session.close()
+            gc.unfreeze()  # what the run froze may be garbage now; a later run freezes its own
     deaths = {w.name: "; ".join(f.removeprefix(f"{w.name}: ") for f in w.failures())
               for w in workers if w.failures()}  # fmt: skip
     failures = [f for w in workers for f in w.failures()]
     ended = _cue_stream_end(scenario.fgnetfdm, progress)
     failures += [ended] if ended else []
     failure = progress.verdict(deaths)
-    if failure is None and not end.completed:
+    if end.interrupted:  # what the stop did to the services follows from it
+        why = f"interrupted by {interrupt.signal_name()} before the run's last tick"
+        failure = Failure("launcher", launcher.last_tick, why)
+    elif failure is None and not end.completed:
         failure = Failure("launcher", launcher.last_tick, "the run ended before its last tick")
     completed = failure is None and not failures
     result = RunResult(recording, completed, end.safe_stop, wall, failures, clock.steps, failure)
     monitor.finished(result)
     return result
+
+
+def _stop(launcher: ServiceShell, clock: RunClock, progress: RunProgress,
+          workers: list[_Worker]) -> None:  # fmt: skip
+    """Publish `stop`, wait for the services to end (not for a hung one: it will not answer)
+    and take their final stats."""
+    launcher.publish(_control(m.ControlAction.STOP))
+    launcher.maybe_publish_stats(launcher.last_tick, clock.t_s(launcher.last_tick), force=True)
+    hung = progress.stall.service if progress.stall else None
+    wait_s = INTERRUPTED_JOIN_S if interrupt.requested() else JOIN_S
+    for w in workers:
+        w.join(timeout=0.0 if hung in w.names else wait_s)
+    for msg in launcher.drain():  # the services' final stats, after the stop
+        progress.observe(msg)
+    launcher.close()
 
 
 def _cue_stream_end(live: FGNetFDMConfig, progress: RunProgress) -> str | None:
@@ -319,10 +346,12 @@ def process_stopped(pid: int) -> bool:
 @dataclass
 class _End:
     """How `_supervise` saw the run end: the plant at the last tick (`completed`, to be
-    confirmed by `RunProgress.verdict`), a safe stop, the pauses."""
+    confirmed by `RunProgress.verdict`), a safe stop, a stop request (Ctrl-C, SIGTERM), the
+    pauses."""
 
     completed: bool
     safe_stop: bool
+    interrupted: bool
     pauses: Pauses
 
 
@@ -340,7 +369,8 @@ def _supervise(
     A dead flight or washout is the planner's to handle (it safe-stops the robot), a dead mpc
     too (it follows the last plan, then brakes; the run goes on to its end and fails by the
     verdict); any other dead service, an upstream death the planner has not answered within
-    UPSTREAM_GRACE_S, or a service that has hung (`RunProgress.stalled`) ends the run as failed.
+    UPSTREAM_GRACE_S, or a service that has hung (`RunProgress.stalled`) ends the run as failed,
+    and so does a stop request (Ctrl-C, SIGTERM: app/interrupt.py), at the next look.
     So does a live cue stream that ended before the robot had moved (an ended stream after that
     is a safe stop: the planner's watchdog brakes). A refused command or a plant holding at the
     end fails the run too."""
@@ -348,14 +378,16 @@ def _supervise(
     first_death: float | None = None
     pauses = Pauses()
 
-    def end(completed: bool) -> _End:
-        return _End(completed, progress.safe_stop_tick is not None, pauses)
+    def end(completed: bool, interrupted: bool = False) -> _End:
+        return _End(completed, progress.safe_stop_tick is not None, interrupted, pauses)
 
     def stopped() -> set[str]:
         return {n for w in workers if w.stopped() for n in w.names}
 
     while True:
         time.sleep(MONITOR_PERIOD_S)
+        if interrupt.requested():
+            return end(False, interrupted=True)
         t0 = time.perf_counter()
         latest: dict[type[m.Header], m.Header] = {}
         for msg in launcher.drain():
@@ -405,10 +437,12 @@ def _wait_ready(session: zenoh.Session, bus: BusConfig, workers: list[_Worker]) 
     wanted = {n for w in workers for n in w.names}
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
     while time.monotonic() < deadline:
+        if interrupt.requested():
+            raise KeyboardInterrupt  # before the start: the run never began
         for w in workers:
             if not w.alive():
                 raise StartupError(w.startup_error() or f"service {w.name} ended during start-up")
-        replies = session.liveliness().get(m.key(bus.run, "alive/*"), timeout=1.0)
+        replies = session.liveliness().get(m.key(bus.run, "alive/*"), timeout=0.25)
         alive = {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in replies if r.ok is not None}
         if wanted <= alive:
             return
@@ -476,12 +510,12 @@ def _inline_worker(
     session: zenoh.Session,
     bus: BusConfig,
     key: RunKey,
-    names: tuple[str, ...],
+    cores: dict[str, Any],
 ) -> _Worker:
-    """The `inline` layout: the services `names` take turns in one thread (driver.Cooperative)."""
-    cores = build_cores(scenario, clock, names)
+    """The `inline` layout: the services of `cores` take turns in one thread
+    (driver.Cooperative)."""
     group, shells = cooperative_group(scenario, clock, session, bus, key, cores)
-    return _ThreadWorker("+".join(names), group.run, shells)
+    return _ThreadWorker("+".join(cores), group.run, shells)
 
 
 class _RemoteWorker(_Worker):
@@ -539,8 +573,8 @@ class _ProcessWorker(_Worker):
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env={**os.environ, **key.environment()},  # not on the command line: `ps` shows it
-        )
+            env={**os.environ, **key.environment(), **interrupt.launched_environment()},
+        )  # the key not on the command line: `ps` shows it
 
     def alive(self) -> bool:
         return self._proc.poll() is None

@@ -11,11 +11,16 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from app import interrupt
 from app import messages as m
 from app.bus.recording_process import RecordingProcess
 from app.bus.service import ServiceShell
 
 STATS_GRACE_S = 2.0
+"""How long after the stop the recorder waits for every service's final stats, s."""
+INTERRUPTED_GRACE_S = 0.5
+"""The same after a stop request (Ctrl-C, SIGTERM: the run must end within 3 s, app/interrupt.py);
+a service that got the signal itself may have ended without its final stats."""
 BATCH_PERIOD_S = 0.05
 """The recorder wakes 20 times a second and hands on what arrived (ServiceShell.drain_unchecked)."""
 _ENDINGS = (m.Control, m.ServiceStats)
@@ -32,7 +37,7 @@ def run(shell: ServiceShell, path: Path, services: tuple[str, ...]) -> None:
     final: set[str] = set()
     try:
         while stopped_at is None or (
-            final < set(services) and time.monotonic() < stopped_at + STATS_GRACE_S
+            final < set(services) and time.monotonic() < stopped_at + _grace_s()
         ):
             time.sleep(BATCH_PERIOD_S)
             t0 = time.perf_counter()
@@ -48,3 +53,7 @@ def run(shell: ServiceShell, path: Path, services: tuple[str, ...]) -> None:
             shell.counters.busy_s += time.perf_counter() - t0
     finally:
         writer.close({**shell.counters.extra, "busy_s": shell.counters.busy_s})
+
+
+def _grace_s() -> float:
+    return INTERRUPTED_GRACE_S if interrupt.requested() else STATS_GRACE_S

@@ -13,8 +13,9 @@ itself (`busy_s`, liveliness figures) that `close` hands it. The constructor ret
 child has its file open (a byte on its stdout): the child's start-up (its imports, ≈ 0.3 s of
 CPU) is over before the recorder says it is ready, not spent beside the run's first ticks.
 `close` sends the end and waits until the child has finished the file. The child ignores SIGINT
-(a Ctrl-C reaches the whole process group; the launcher stops the run, the recorder closes the
-file) and finishes the file when its pipe closes (a recorder that died).
+and SIGTERM (a Ctrl-C reaches the whole process group; the launcher stops the run, the recorder
+closes the file) and finishes the file when its pipe closes (a recorder that died, a launcher
+that ended at its stop deadline: app/interrupt.py leaves the writers alone).
 """
 
 from __future__ import annotations
@@ -119,7 +120,8 @@ class RecordingProcess:
 
 def _write(path: str, spec_json: str) -> None:
     """The child: batches from stdin, checked, into the MCAP file until the stream ends."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGINT, signal.SIGTERM):  # sent to the group: the file is finished last
+        signal.signal(sig, signal.SIG_IGN)
     spec = json.loads(spec_json)
     key = given_key(None)
     if key is None:

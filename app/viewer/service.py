@@ -2,7 +2,8 @@
 
 `rms run` starts it so that drawing never competes with the control loop for the interpreter
 (one GIL per process); `rms service viewer` starts it by hand for a run elsewhere. It serves
-until it is terminated (SIGTERM, Ctrl-C).
+until it is terminated (SIGTERM; Ctrl-C when started by hand: started by `rms run` it leaves
+Ctrl-C to the launcher, which ends it after the run).
 
 Started by `rms run` (`launcher_pipe`), its stdin is the launcher's pipe: a line `replay PATH`
 turns the page into the replay of the recording PATH (the run is over; the viewer answers with
@@ -12,7 +13,6 @@ it ended) ends the viewer.
 
 from __future__ import annotations
 
-import signal
 import sys
 import threading
 
@@ -25,13 +25,13 @@ from app.viewer.live import LiveViewer, start_live_viewer
 def run_viewer_service(bus: BusConfig, key: RunKey, host: str, port: int, allow_controls: bool,
                        launcher_pipe: bool = False) -> None:  # fmt: skip
     done = threading.Event()
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(sig, lambda *_: done.set())
     viewer = start_live_viewer(bus, key, host=host, port=port, allow_controls=allow_controls)
     if launcher_pipe:
         threading.Thread(target=_follow_launcher, args=(viewer, done), daemon=True).start()
     try:
         done.wait()
+    except KeyboardInterrupt:  # SIGTERM, or Ctrl-C when started by hand (app/interrupt.py)
+        pass
     finally:
         viewer.close()
 
