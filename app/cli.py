@@ -23,6 +23,7 @@ from app import interrupt
 from app.bus.auth import RunKeyError, service_key
 from app.bus.config import DEFAULT_LAYOUT, LAYOUTS
 from app.errors import EXIT_OK, RmsError, UsageError
+from app.out_dir import claim
 from app.scenario import REPO, load, summary
 
 
@@ -55,7 +56,8 @@ def host(text: str) -> str:
 
 
 def out_dir(text: str) -> Path:
-    """`--out`: a directory, created if missing, that can be written to."""
+    """`--out`: a directory, created if missing, that can be written to, and that no other
+    `rms` process is writing into (app/out_dir.py: this one holds it from now on)."""
     path = Path(text)
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -64,6 +66,7 @@ def out_dir(text: str) -> Path:
         raise argparse.ArgumentTypeError(
             f"{text}: cannot be created or written to ({err.strerror})"
         ) from None
+    claim(path)
     return path
 
 
@@ -254,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep file")
     sweep.add_argument(
         "--out",
-        type=Path,
+        type=out_dir,
         required=True,
         metavar="DIR",
         help="where results.csv, best.toml, sweep.png and the trials' runs go",
@@ -409,8 +412,7 @@ def exit_main() -> NoReturn:
     `rms run` after Ctrl-C). Every command closes its sessions, files and pools itself; what is
     left to flush is the standard streams. Ctrl-C and SIGTERM end it within 3 s
     (app/interrupt.py)."""
-    launcher = os.environ.pop(interrupt.LAUNCHER_ENV, "")  # not for this process's children
-    interrupt.install(int(launcher) if launcher.isdigit() else None)
+    interrupt.install_for_this_process()
     status = main()
     sys.stdout.flush()
     sys.stderr.flush()

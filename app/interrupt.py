@@ -80,6 +80,14 @@ def install(launcher_pid: int | None = None) -> None:
         _die_with(launcher_pid)
 
 
+def install_for_this_process() -> None:
+    """`install` as the environment says: launched (by the pid in `LAUNCHER_ENV`, which is
+    taken out of the environment so that this process's own children do not inherit it) or
+    started by the user."""
+    launcher = os.environ.pop(LAUNCHER_ENV, "")
+    install(int(launcher) if launcher.isdigit() else None)
+
+
 def launched_environment() -> dict[str, str]:
     """What the launcher adds to the environment of a process it starts (`install` there)."""
     return {LAUNCHER_ENV: str(os.getpid())}

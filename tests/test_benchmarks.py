@@ -82,6 +82,15 @@ FIGURES = {
         "mpc solve p99 max (headless)",
         "mpc speed factor min",
     ],
+    "ctrl_c": [
+        "ctrl-c runs",
+        "ctrl-c ended within 3 s",
+        "ctrl-c time to exit p50",
+        "ctrl-c time to exit max",
+        "ctrl-c runs leaving processes",
+        "ctrl-c status rule broken",
+        "ctrl-c unreadable recordings",
+    ],
     "peak_rss": [
         "peak RSS overhead inline process tree",
         "peak PSS overhead inline process tree",

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from runs import REPO, read_metrics, run_pipeline, wait_for
+from runs import REPO, flown_s, read_metrics, run_pipeline, wait_for
 
 from app.bus.auth import RunKey
 from app.bus.session import free_port
@@ -89,7 +89,12 @@ def test_realtime_run_reports_deadline_misses_and_latency(tmp_path: Path) -> Non
     metrics = read_metrics(tmp_path)
     assert metrics["completed"] and metrics["refused_commands"] == 0, metrics["failures"]
     assert metrics["solver"]["safe_stop_steps"] == 0 and metrics["plant"]["holds"] == 0
-    assert 9.5 < metrics["wall_time_s"] < 13.0, metrics["wall_time_s"]
+    # paced by the wall clock: it flew its 10 s of ticks in no less wall time (how much more is
+    # the machine's lateness, counted below), and its wall time is that flight plus a start and
+    # an end of well under a second each
+    flown = flown_s(load_run(tmp_path), metrics)
+    assert flown >= 10.0 - 2 * 0.004 and flown <= metrics["wall_time_s"] < flown + 1.0, (
+        flown, metrics["wall_time_s"])  # fmt: skip
     bus = metrics["bus"]
     assert isinstance(bus["deadline_misses"], int)
     assert bus["latency_us"]["median"] > 0.0

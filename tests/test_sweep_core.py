@@ -20,6 +20,7 @@ from app.sweep.core import run_sweep
 from app.sweep.executor import executor
 from app.sweep.run import run_one
 from app.sweep.search import make_search
+from app.sweep.trial import RESULT_FILE
 
 REPO = Path(__file__).resolve().parent.parent
 LATERAL_STEP = REPO / "scenarios" / "lateral_step.toml"
@@ -33,6 +34,13 @@ def _sweep_file(tmp_path: Path, body: str, scenario: Path = LATERAL_STEP) -> Pat
         + body
     )
     return path
+
+
+def _ran(run_dir: str, wall_time_s: float) -> tuple[float, float]:
+    """When a trial's process ran on the wall clock, s: its trial.json's time less the trial's
+    wall time, to that time."""
+    end = (Path(run_dir) / RESULT_FILE).stat().st_mtime
+    return end - wall_time_s, end
 
 
 def _metrics(run_dir: str) -> dict:
@@ -51,9 +59,11 @@ def test_grid_of_four_on_two_workers_runs_in_parallel(tmp_path: Path, headless_r
     rows = result.rows
     assert [r.index for r in rows] == [0, 1, 2, 3]
     assert all(r.feasible and r.error == "" for r in rows), rows
-    # two at a time: the sweep took clearly less than its trials one after the other
-    trials = math.fsum(r.wall_time_s for r in rows)
-    assert result.wall_time_s < 0.75 * trials, (result.wall_time_s, [r.wall_time_s for r in rows])
+    # two at a time: the first two trials ran at the same time (their processes' spans on the
+    # wall clock overlap; each ends when it has written its trial.json), however loaded the
+    # machine: one trial after the other would leave no overlap
+    spans = [_ran(r.run_dir, r.wall_time_s) for r in rows]
+    assert spans[0][0] < spans[1][1] and spans[1][0] < spans[0][1], spans
     # every row is its run: the run's own metrics.json, made with the row's values
     for r, (k_acc, omega) in zip(rows, [(0.5, 1.0), (0.5, 2.0), (1.0, 1.0), (1.0, 2.0)],
                                  strict=True):  # fmt: skip

@@ -10,13 +10,15 @@ callers (`rms sweep`, `rms omct`) do not know which one they got:
   (the jobs are functions of `app`), e.g. `dask worker tcp://HOST:PORT --nworkers 2 --nthreads 1`
   on each machine (docs/sweeps.md#on-a-dask-cluster).
 
-Leaving the context cancels what has not started and waits for what is running.
+Leaving the context cancels what has not started and waits for what is running; leaving it by an
+exception (Ctrl-C, SIGTERM) ends the local workers and what they run at once.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
@@ -31,6 +33,9 @@ CONNECT_TIMEOUT_S = 5.0
 """How long to wait for the scheduler to answer."""
 WORKER_TIMEOUT_S = 60.0
 """How long to wait for the cluster's first worker."""
+ABANDON_S = 2.0
+"""How long a stopped sweep waits for its workers and their trials to end, s (the stop's
+deadline, app/interrupt.py, follows half a second later)."""
 
 
 @contextmanager
@@ -41,17 +46,48 @@ def executor(workers: int | None = None, scheduler: str | None = None) -> Iterat
         pool = ProcessPoolExecutor(
             max_workers=workers or os.cpu_count() or 1,
             mp_context=multiprocessing.get_context("forkserver"),
+            initializer=_leave_ctrl_c_to_the_caller,
         )
         try:
             yield pool
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # Ctrl-C, SIGTERM, a failure: end what runs, now
+            _abandon(pool)
+            raise
+        pool.shutdown(wait=True)
         return
     client = _connect(scheduler)
     try:
         yield client.get_executor(pure=False)
     finally:
-        client.close()
+        client.close()  # cancels what it still waits for; running tasks end on the cluster
+
+
+def _leave_ctrl_c_to_the_caller() -> None:
+    """In each worker: a Ctrl-C reaches the whole process group, and the caller ends its
+    workers itself (`_abandon`), so that no worker goes on to its next job meanwhile."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _abandon(pool: ProcessPoolExecutor) -> None:
+    """Cancel the jobs not started, end the workers (SIGTERM; a trial's process ends with its
+    worker, closing its recording: app/interrupt.py) and wait up to ABANDON_S for them and for
+    what they started."""
+    import psutil
+
+    workers = list(pool._processes.values())  # noqa: SLF001 - no public way before Python 3.14
+    pool.shutdown(wait=False, cancel_futures=True)
+    started = [c for w in workers for c in _children(psutil, w.pid)]
+    for w in workers:
+        w.terminate()
+    psutil.wait_procs([*started, *(psutil.Process(w.pid) for w in workers if w.is_alive())],
+                      timeout=ABANDON_S)  # fmt: skip
+
+
+def _children(psutil, pid: int) -> list:
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.Error:
+        return []
 
 
 def _connect(scheduler: str) -> Client:

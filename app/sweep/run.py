@@ -17,7 +17,8 @@ import traceback
 from dataclasses import asdict
 from pathlib import Path
 
-from app.errors import ScenarioError, StartupError
+from app import interrupt
+from app.errors import EXIT_FAILED, ScenarioError, StartupError
 from app.report.metrics import run_metrics
 from app.runtime import RunOptions, run_scenario
 from app.scenario import Scenario, apply_override, validate
@@ -71,9 +72,16 @@ def main() -> int:
     for path, data in scenarios:
         out = root / Path(path).stem if len(scenarios) > 1 else root
         outcomes.append(asdict(run_one(path, data, overrides, out)))
+        if interrupt.requested():  # the sweep was stopped: its run ended early, no more
+            return EXIT_FAILED
     (root / RESULT_FILE).write_text(json.dumps(outcomes))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    interrupt.install_for_this_process()  # launched by the worker: ends when it is told or dies
+    try:
+        status = main()
+    except KeyboardInterrupt:
+        status = EXIT_FAILED
+    raise SystemExit(status)

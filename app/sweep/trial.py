@@ -13,6 +13,7 @@ pipeline.
 from __future__ import annotations
 
 import json
+import os
 import socket
 import subprocess
 import sys
@@ -20,6 +21,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
+
+from app.interrupt import launched_environment
 
 RESULT_FILE = "trial.json"
 LOG_FILE = "trial.log"
@@ -80,6 +83,7 @@ def run_trial(spec: TrialSpec) -> TrialOutcome:
                 stderr=subprocess.STDOUT,
                 timeout=spec.timeout_s,
                 check=False,
+                env={**os.environ, **launched_environment()},  # ends with this worker
             ).returncode
         except subprocess.TimeoutExpired:  # the child is killed
             code = None

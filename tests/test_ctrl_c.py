@@ -1,0 +1,107 @@
+"""Ctrl-C and SIGTERM end every command within 3 s, leave nothing of its process group, and exit
+with a status that agrees with `metrics.json` (docs/conventions.md#exit-statuses).
+
+The short version of `benchmarks/ctrl_c.py` (its `trial` checks each run): the signal at fixed
+moments instead of random ones, one per phase of a 2 s flight in each mode (start-up, flight,
+report and replay). Which phase a moment hits depends on the machine's speed; the rule holds in
+every phase, so every moment must pass whichever it hits. Then the other commands: a sweep of
+the catalogue (its pool, its trials' processes), a replay, a service waiting for its run, and
+SIGTERM instead of SIGINT.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from runs import REPO
+
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from ctrl_c import ENDS_WITHIN_S, START_S, _group, _signal_group, trial  # noqa: E402
+
+FLIGHT = ("duration_s=2",)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("mode", "phase_s"),
+    [
+        ("viewer", 1.0),  # the viewer's process starting
+        ("viewer", START_S["viewer"] + 1.0),  # the flight
+        ("viewer", START_S["viewer"] + 2.0 + 1.5),  # the report, the replay
+        ("lockstep", 1.5),
+        ("processes", START_S["processes"] + 1.0),
+    ],
+)
+def test_ctrl_c_ends_a_run_in_time_with_the_status_its_metrics_say(
+    tmp_path: Path, mode: str, phase_s: float
+) -> None:
+    outcome = trial(mode, phase_s, "lateral_step", FLIGHT, tmp_path / "run")
+    said = (tmp_path / "run.stderr").read_text()
+    assert not outcome.broken, (outcome, said)
+    assert "Traceback" not in said and "callback error" not in said, said
+
+
+def _interrupt(cmd: list[str], at_s: float, sig: int = signal.SIGINT) -> tuple[int, str]:
+    """`cmd` in a process group of its own, sent `sig` at `at_s`: its status and stderr once it
+    has ended within the rule's 3 s with nothing of its group left."""
+    proc = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    try:
+        time.sleep(at_s)
+        sent = time.monotonic()
+        _signal_group(proc.pid, sig)
+        status = proc.wait(timeout=ENDS_WITHIN_S)
+        time.sleep(max(0.0, sent + ENDS_WITHIN_S - time.monotonic()))
+        assert _group(proc.pid) == []
+    finally:
+        _signal_group(proc.pid, signal.SIGKILL)
+        proc.wait()
+    return status, proc.stderr.read()
+
+
+def _rms(*args: str) -> list[str]:
+    return [sys.executable, "-m", "app", *args]
+
+
+@pytest.mark.slow
+def test_sigterm_ends_a_real_time_run_like_ctrl_c(tmp_path: Path) -> None:
+    status, said = _interrupt(
+        _rms("run", "scenarios/lateral_step.toml", "--headless", "--realtime", "--out",
+             str(tmp_path)),
+        START_S["realtime"] + 3.0,
+        signal.SIGTERM,
+    )  # fmt: skip
+    assert status == 1, said
+    assert "interrupted by SIGTERM before the run's last tick" in said
+
+
+@pytest.mark.slow
+def test_ctrl_c_ends_a_catalogue_its_pool_and_its_trials(tmp_path: Path) -> None:
+    status, said = _interrupt(_rms("catalogue", "--out", str(tmp_path), "--workers", "2"), 6.0)
+    assert status == 1 and said.strip().splitlines()[-1] == "rms: interrupted by SIGINT", said
+    assert "Traceback" not in said
+
+
+def test_ctrl_c_ends_a_replay_with_status_0(headless_run) -> None:
+    run_dir = headless_run("lateral_step")
+    status, said = _interrupt(_rms("view", str(run_dir), "--port", "0"), 4.0)
+    assert status == 0 and "replaying" in said, said
+
+
+def test_ctrl_c_ends_a_service_waiting_for_its_run(tmp_path: Path) -> None:
+    key = tmp_path / "run.key"
+    key.write_text(os.urandom(32).hex())
+    key.chmod(0o600)
+    status, said = _interrupt(
+        _rms("service", "planner,plant", "scenarios/overhead.toml", "--set",
+             f"bus.key_file={key}"),
+        5.0,
+    )  # fmt: skip
+    assert status == 1 and said.strip().splitlines()[-1] == "rms: interrupted by SIGINT", said
