@@ -257,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep file")
     sweep.add_argument(
         "--out",
-        type=out_dir,
+        type=Path,
         required=True,
         metavar="DIR",
         help="where results.csv, best.toml, sweep.png and the trials' runs go",

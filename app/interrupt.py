@@ -63,6 +63,7 @@ class _State:
     signal_name = ""
     exit_status = EXIT_FAILED
     shield_depth = 0
+    installed = False
 
 
 _state = _State()
@@ -70,7 +71,11 @@ _state = _State()
 
 def install(launcher_pid: int | None = None) -> None:
     """Handle SIGINT and SIGTERM as the module docstring says; `launcher_pid`: the `rms run`
-    that started this process (it stops it itself), None for a process the user started."""
+    that started this process (it stops it itself), None for a process the user started. Once
+    per process: a second call changes nothing."""
+    if _state.installed:
+        return
+    _state.installed = True
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     signal.signal(signal.SIGTERM, _on_signal)
     if launcher_pid is None:

@@ -5,8 +5,8 @@ The short version of `benchmarks/ctrl_c.py` (its `trial` checks each run): the s
 moments instead of random ones, one per phase of a 2 s flight in each mode (start-up, flight,
 report and replay). Which phase a moment hits depends on the machine's speed; the rule holds in
 every phase, so every moment must pass whichever it hits. Then the other commands: a sweep of
-the catalogue (its pool, its trials' processes), a replay, a service waiting for its run, and
-SIGTERM instead of SIGINT.
+the catalogue (its pool, its trials' processes), a run waiting for its live sender, a paused run,
+a replay, a service waiting for its run, and SIGTERM instead of SIGINT.
 """
 
 from __future__ import annotations
@@ -19,7 +19,13 @@ import time
 from pathlib import Path
 
 import pytest
-from runs import REPO
+from runs import REPO, later, read_metrics
+
+from app import messages as m
+from app.bus.auth import read_key_file
+from app.bus.config import BusConfig
+from app.bus.faults import Poisoner
+from app.bus.session import free_port
 
 sys.path.insert(0, str(REPO / "benchmarks"))
 
@@ -89,16 +95,49 @@ def test_ctrl_c_ends_a_catalogue_its_pool_and_its_trials(tmp_path: Path) -> None
     assert "Traceback" not in said
 
 
+@pytest.mark.slow
+def test_ctrl_c_ends_a_run_waiting_for_its_live_sender(tmp_path: Path) -> None:
+    status, said = _interrupt(
+        _rms("run", "scenarios/fgnetfdm.toml", "--headless", "--out", str(tmp_path), "--set",
+             f"fgnetfdm.listen=127.0.0.1:{free_port()}", "--set", "fgnetfdm.wait_s=60"),
+        START_S["realtime"] + 2.0,
+    )  # fmt: skip
+    assert status == 1 and "interrupted by SIGINT" in said and "Traceback" not in said, said
+
+
+@pytest.mark.slow
+def test_ctrl_c_ends_a_paused_run(tmp_path: Path) -> None:
+    key = _key_file(tmp_path)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    pauser = Poisoner(BusConfig(run="paused", listen=[endpoint]), read_key_file(key))
+    try:
+        cmd = _rms("run", "scenarios/lateral_step.toml", "--headless", "--realtime", "--out",
+                   str(tmp_path / "run"), "--set", "bus.run=paused", "--set",
+                   f"bus.key_file={key}", "--set", f'bus.connect=["{endpoint}"]')  # fmt: skip
+        later(START_S["realtime"] + 1.0, pauser.control, m.ControlAction.PAUSE)
+        status, said = _interrupt(cmd, START_S["realtime"] + 3.0)
+    finally:
+        pauser.close()
+    metrics = read_metrics(tmp_path / "run")
+    assert status == 1 and metrics["pauses"]["count"] == 1, said
+    assert not metrics["completed"] and "interrupted by SIGINT" in metrics["failure"]["why"]
+
+
 def test_ctrl_c_ends_a_replay_with_status_0(headless_run) -> None:
     run_dir = headless_run("lateral_step")
     status, said = _interrupt(_rms("view", str(run_dir), "--port", "0"), 4.0)
     assert status == 0 and "replaying" in said, said
 
 
-def test_ctrl_c_ends_a_service_waiting_for_its_run(tmp_path: Path) -> None:
+def _key_file(tmp_path: Path) -> Path:
     key = tmp_path / "run.key"
     key.write_text(os.urandom(32).hex())
     key.chmod(0o600)
+    return key
+
+
+def test_ctrl_c_ends_a_service_waiting_for_its_run(tmp_path: Path) -> None:
+    key = _key_file(tmp_path)
     status, said = _interrupt(
         _rms("service", "planner,plant", "scenarios/overhead.toml", "--set",
              f"bus.key_file={key}"),

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from app.errors import EXIT_FAILED, EXIT_OK
+from app.out_dir import claim
 from app.sweep.config import Sweep, load_sweep
 from app.sweep.core import RESULTS_FILE, SweepResult, run_sweep
 from app.sweep.executor import executor
@@ -27,6 +28,8 @@ from app.sweep.results import TrialRow, best, scores, write_best
 
 def sweep_command(path: Path, out: Path, workers: int | None, scheduler: str | None) -> int:
     sweep = load_sweep(path)
+    out.mkdir(parents=True, exist_ok=True)  # a sweep file that cannot be used makes nothing
+    claim(out)
     console = Console(stderr=True)
     where = (
         f"the Dask cluster at {scheduler}"

@@ -76,16 +76,17 @@ def _abandon(pool: ProcessPoolExecutor) -> None:
 
     workers = list(pool._processes.values())  # noqa: SLF001 - no public way before Python 3.14
     pool.shutdown(wait=False, cancel_futures=True)
-    started = [c for w in workers for c in _children(psutil, w.pid)]
+    tree = [p for w in workers for p in _with_children(psutil, w.pid)]
     for w in workers:
         w.terminate()
-    psutil.wait_procs([*started, *(psutil.Process(w.pid) for w in workers if w.is_alive())],
-                      timeout=ABANDON_S)  # fmt: skip
+    psutil.wait_procs(tree, timeout=ABANDON_S)
 
 
-def _children(psutil, pid: int) -> list:
+def _with_children(psutil, pid: int) -> list:
+    """The process `pid` and every process below it (none if it has ended already)."""
     try:
-        return psutil.Process(pid).children(recursive=True)
+        proc = psutil.Process(pid)
+        return [proc, *proc.children(recursive=True)]
     except psutil.Error:
         return []
 
