@@ -1,0 +1,162 @@
+"""`rms rsi-emulator`: the emulated controller (`emulator.py`) as a UDP peer in its own process.
+
+It owns the cycle: every T it sends the cycle's `<Rob>` to `--connect` from its own socket,
+then waits until the next cycle for the answer with this cycle's `IPOC` (older ones are late:
+dropped, counted). Faults, by cycle number: `--late-every N` sends every Nth cycle
+`--late-ms` late (the controller's own jitter), `--lose-every N` drops every Nth `<Rob>` (the
+cycle still counts as unanswered), `--restart-at N` switches RSI off and on at cycle N,
+`--silent-after N` stops sending after cycle N (a controller that hangs) and ends
+`--silent-for` seconds later.
+
+It ends when the stop flag comes (status 0), after `--cycles` (0), when RSI breaks off after
+`Timeout` late cycles (1), or silent (0); it prints one JSON line: what it counted, the answer
+latencies it measured (send → answer received, ms), its final axes. `--trace FILE` saves the
+actual and commanded axes of every cycle (`numpy.savez`: `actual`, `commanded`, (n, 7)).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import time
+
+import numpy as np
+
+from app.errors import EXIT_FAILED, EXIT_OK, UsageError
+from app.plant.rsi.emulator import EmulatedController
+from app.plant.rsi.ethernet import EthernetConfig, read_ethernet_config
+from app.plant.rsi.joints import AXES
+from app.plant.rsi.protocol import Sen, format_rob, parse_sen
+from app.robot import ROBOT_DIR
+
+
+def address(text: str) -> tuple[str, int]:
+    """`HOST:PORT` (IPv4 or a name), as argparse's type."""
+    host, _, port = text.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"{text!r} is not HOST:PORT (port 1…65535)")
+    return host, int(port)
+
+
+def axes(text: str) -> np.ndarray:
+    """`E1,A1,…,A6`: seven numbers, mm then deg."""
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        values = np.array([])
+    if values.shape != (7,) or not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"{text!r} is not seven finite numbers {','.join(AXES)}")
+    return values
+
+
+def add_options(p: argparse.ArgumentParser) -> None:
+    """The options of `rms rsi-emulator` (app/cli.py)."""
+    p.add_argument(
+        "--connect",
+        type=address,
+        required=True,
+        metavar="HOST:PORT",
+        help="where the bridge listens ([plant.rsi] listen)",
+    )
+    p.add_argument(
+        "--config",
+        default=str(ROBOT_DIR / "rsi/rsi_ethernet.xml"),
+        metavar="FILE",
+        help="the ETHERNET config file (SENTYPE, tag names)",
+    )
+    p.add_argument(
+        "--start",
+        type=axes,
+        default=axes("0,0,-60,90,0,-30,0"),
+        metavar="E1,A1..A6",
+        help="where the axes stand at RSI start, mm and deg (default: home)",
+    )
+    p.add_argument("--bind", default="127.0.0.1", help="the emulator's own address")
+    p.add_argument("--cycles", type=int, default=10**9, help="end after this many cycles")
+    p.add_argument("--cycle-ms", type=float, default=4.0, help="interpolation cycle, ms")
+    p.add_argument("--tau-s", type=float, default=0.012, help="the axes' first-order lag, s")
+    p.add_argument("--timeout-cycles", type=int, default=100, help="the ETHERNET Timeout")
+    p.add_argument("--late-every", type=int, default=0, help="every Nth cycle sent late")
+    p.add_argument("--late-ms", type=float, default=3.0, help="how late, ms")
+    p.add_argument("--lose-every", type=int, default=0, help="drop every Nth <Rob>")
+    p.add_argument("--restart-at", type=int, default=-1, help="RSI off and on at this cycle")
+    p.add_argument("--silent-after", type=int, default=0, help="stop sending after cycle N")
+    p.add_argument("--silent-for", type=float, default=2.0, help="… and end after this, s")
+    p.add_argument("--trace", default="", metavar="FILE.npz", help="save every cycle's axes")
+
+
+def run_emulator(args: argparse.Namespace) -> int:
+    config = read_ethernet_config(args.config)
+    controller = EmulatedController(args.start, args.cycle_ms / 1000.0, args.tau_s,
+                                    args.timeout_cycles)  # fmt: skip
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((args.bind, 0))
+    except OSError as err:
+        raise UsageError(f"rms rsi-emulator: --bind {args.bind}: {err.strerror}") from None
+    counts = {"lost": 0, "late_cycles": 0, "stale_answers": 0, "bad_answers": 0, "restarts": 0}
+    latencies: list[float] = []
+    actual: list[np.ndarray] = []
+    commanded: list[np.ndarray] = []
+    dt = controller.dt
+    t_next = time.monotonic()
+    try:
+        while controller.status == "running" and controller.cycles < args.cycles:
+            k = controller.cycles
+            if args.silent_after and k >= args.silent_after:
+                time.sleep(args.silent_for)
+                controller.status = "silent"
+                break
+            if k == args.restart_at:
+                controller.restart()
+                counts["restarts"] += 1
+            if args.late_every and k % args.late_every == args.late_every - 1:
+                t_next += args.late_ms / 1000.0
+                counts["late_cycles"] += 1
+            time.sleep(max(0.0, t_next - time.monotonic()))
+            sent = time.monotonic()
+            if args.lose_every and k % args.lose_every == args.lose_every - 1:
+                counts["lost"] += 1
+            else:
+                sock.sendto(format_rob(controller.ipoc, controller.axes, controller.delay),
+                            args.connect)  # fmt: skip
+            t_next += dt
+            sen = _answer(sock, config, controller.ipoc, t_next, counts)
+            if sen is not None:
+                latencies.append((time.monotonic() - sent) * 1000.0)
+            controller.answer(sen)
+            actual.append(controller.axes.copy())
+            commanded.append(controller.commanded.copy())
+    finally:
+        sock.close()
+    if args.trace:
+        np.savez(args.trace, actual=np.array(actual), commanded=np.array(commanded))
+    ms = np.array(latencies) if latencies else np.array([np.nan])
+    print(json.dumps({
+        "status": controller.status, "cycles": controller.cycles, "late": controller.late_total,
+        "delay": controller.delay, **counts,
+        "latency_ms": {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)),
+                       "max": float(ms.max())},
+        "axes": controller.axes.tolist(), "commanded": controller.commanded.tolist(),
+    }), flush=True)  # fmt: skip
+    return EXIT_FAILED if controller.status == "broken_off" else EXIT_OK
+
+
+def _answer(sock: socket.socket, config: EthernetConfig, ipoc: int, deadline: float,
+            counts: dict) -> Sen | None:  # fmt: skip
+    """The answer with `ipoc` received before `deadline` (monotonic s), or None."""
+    while (left := deadline - time.monotonic()) > 0.0:
+        sock.settimeout(left)
+        try:
+            data = sock.recv(65536)
+        except TimeoutError:
+            return None
+        sen = parse_sen(data, config)
+        if not isinstance(sen, Sen):
+            counts["bad_answers"] += 1
+        elif sen.ipoc != ipoc:
+            counts["stale_answers"] += 1
+        else:
+            return sen
+    return None
