@@ -260,6 +260,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_executor_options(sweep, "trials")
 
+    rsi = sub.add_parser(
+        "rsi-emulator", help="the project's KUKA RSI controller emulator, a UDP peer (docs/rsi.md)"
+    )
+    from app.plant.rsi.emulator_process import add_options as add_rsi_emulator_options
+
+    add_rsi_emulator_options(rsi)
+
     test = sub.add_parser("test", help="run the whole test suite")
     test.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest")
     return parser
@@ -361,6 +368,12 @@ def cmd_catalogue(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_rsi_emulator(args: argparse.Namespace) -> int:
+    from app.plant.rsi.emulator_process import run_emulator
+
+    return run_emulator(args)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from app.sweep.command import sweep_command
 
@@ -376,6 +389,7 @@ COMMANDS = {
     "omct": cmd_omct,
     "catalogue": cmd_catalogue,
     "sweep": cmd_sweep,
+    "rsi-emulator": cmd_rsi_emulator,
     "test": cmd_test,
 }
 
