@@ -1,13 +1,20 @@
 """Plant parameters (`[plant]` table of a scenario)."""
 
 import math
+from typing import Literal
 
 from pydantic import Field, model_validator
 
 from app.config import Config
+from app.plant.rsi.config import RsiConfig
 
 
 class PlantConfig(Config):
+    kind: Literal["mujoco", "rsi"] = "mujoco"
+    """'mujoco': the simulated robot; 'rsi': a bridge to a KUKA controller's RSI over UDP
+    (`[plant.rsi]`, docs/rsi.md)."""
+    rsi: RsiConfig = RsiConfig()
+    """The RSI bridge's parameters (used with kind = 'rsi')."""
     timestep_s: float = Field(0.001, gt=0.0, le=0.001)
     """MuJoCo integration step, s (1 ms or finer; an integer fraction of the sample time)."""
     bandwidth_hz: float = Field(10.0, gt=0.0, le=50.0)

@@ -1,0 +1,44 @@
+"""RSI bridge parameters (`[plant.rsi]` table of a scenario, with `plant.kind = "rsi"`)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from app.config import Config
+
+Seven = tuple[float, float, float, float, float, float, float]
+
+
+class RsiConfig(Config):
+    listen: str = Field("127.0.0.1:49152", pattern=r"^[^:\s]+:\d{1,5}$")
+    """UDP `host:port` the bridge binds: the ETHERNET config's IP_NUMBER and PORT on a site."""
+    controller: str = Field("127.0.0.1", min_length=1)
+    """The controller's address: datagrams from any other host are refused and counted."""
+    config: str = "robot/rsi/rsi_ethernet.xml"
+    """The controller's ETHERNET config file (relative: to the repository), read for SENTYPE and
+    the RECEIVE tag names (app/plant/rsi/ethernet.py)."""
+    approach: Literal["move", "refuse"] = "move"
+    """At RSI start: 'move' drives the robot to the run's start pose first (a joint move within
+    `approach_share` of every speed and acceleration limit, torque-checked); 'refuse' fails the
+    run unless it stands within `approach_tolerance_deg` / `_mm` of it."""
+    approach_share: float = Field(0.1, gt=0.0, le=0.1)
+    """Share of q̇_max and q̈_max of the approach move, dimensionless."""
+    approach_tolerance_deg: float = Field(0.5, gt=0.0, le=5.0)
+    """'refuse': the largest difference of A1–A6 from the start pose, deg."""
+    approach_tolerance_mm: float = Field(1.0, gt=0.0, le=50.0)
+    """'refuse': the largest difference of E1 from the start pose, mm."""
+    timeout_s: float = Field(0.5, ge=0.012, le=10.0)
+    """No datagram from the controller for this long once RSI runs (or before it starts: 30 s
+    after the bridge is up) and the run fails, s."""
+    sign: Seven = (1.0,) * 7
+    """Joint map: ±1 per axis E1, A1–A6 (+1: KUKA's positive direction is the model's)."""
+    offset: Seven = (0.0,) * 7
+    """Joint map: the controller's reading where the model's axis is zero, E1 mm, A1–A6 deg."""
+    axiscorr_lower: Seven = (-9000.0, -370.0, -370.0, -370.0, -370.0, -370.0, -700.0)
+    """The AXISCORR object's lower limits (LowerLimE1, LowerLimA1…A6), relative to the pose at
+    RSI start, mm and deg: the same numbers as in the controller's context (robot/rsi/README.md).
+    The default leaves the robot's own range (app/robot.py) as the bound."""
+    axiscorr_upper: Seven = (9000.0, 370.0, 370.0, 370.0, 370.0, 370.0, 700.0)
+    """The AXISCORR object's upper limits, relative to the pose at RSI start, mm and deg."""
