@@ -1,0 +1,130 @@
+"""The bridge's UDP shell: one thread that answers every controller cycle at once.
+
+The thread blocks on its socket; a datagram is checked (from the controller's host, `<Rob>`,
+`RobParser`), given to the core (`BridgeCore.cycle`: the newest command, never waiting on the
+pipeline) and answered (`SenWriter`) before the thread looks at anything else. Refused datagrams
+are counted by reason and get no answer. The latency of an answer is from the datagram's arrival
+in the kernel (`SO_TIMESTAMPNS`, so the time it waited for this thread counts) to the return of
+`sendto`; `latencies_us` keeps every one. Each cycle's measured axes go to `on_cycle` (the
+service's state), from this thread.
+
+Python threads share one interpreter lock: a thread holding it keeps it up to the switch
+interval (5 ms by default) before a woken thread gets it. `start` lowers the process's switch
+interval to `SWITCH_INTERVAL_S`, so that the answer never waits for another thread's 5 ms.
+
+The link fails (`failure`, one line) when the controller has sent nothing for `timeout_s` once
+its first cycle came, or when the core fails.
+"""
+
+from __future__ import annotations
+
+import collections
+import socket
+import struct
+import sys
+import threading
+import time
+from collections.abc import Callable
+
+from app.errors import StartupError
+from app.plant.rsi.bridge import BridgeCore, Phase
+from app.plant.rsi.ethernet import EthernetConfig
+from app.plant.rsi.protocol import Refusal, Rob, RobParser, SenWriter
+
+SWITCH_INTERVAL_S = 0.0002
+"""The interpreter's thread switch interval while a link runs, s."""
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
+_TIMESPEC = struct.Struct("@qq")
+
+
+class RsiLink:
+    """The UDP side of the bridge (module docstring).
+
+    Args:
+        core: The per-cycle decision.
+        ethernet: The controller's ETHERNET config (SENTYPE, tag names).
+        listen: (host, port) the bridge binds.
+        controller: The controller's host address; datagrams from others are refused.
+        timeout_s: Silence after which the link fails, s.
+        on_cycle: Called after each answer with the cycle's `Rob` (from the link's thread).
+    """
+
+    def __init__(self, core: BridgeCore, ethernet: EthernetConfig, listen: tuple[str, int],
+                 controller: str, timeout_s: float,
+                 on_cycle: Callable[[Rob], None] | None = None) -> None:  # fmt: skip
+        self.core = core
+        self._parser = RobParser()
+        self._writer = SenWriter(ethernet)
+        self._controller = controller
+        self._timeout_s = timeout_s
+        self._on_cycle = on_cycle
+        self.refused: collections.Counter[str] = collections.Counter()
+        self.latencies_us: list[float] = []
+        self.failure = ""
+        self.last_arrival = 0.0
+        """Monotonic time of the newest controller cycle (0: none yet)."""
+        self._closing = threading.Event()
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._sock.bind(listen)
+        except OSError as err:
+            self._sock.close()
+            raise StartupError(
+                f"plant.rsi.listen = '{listen[0]}:{listen[1]}': cannot bind ({err.strerror})"
+            ) from None
+        self._sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+        self._sock.settimeout(min(0.05, timeout_s / 4))
+        self.address = self._sock.getsockname()
+        self._thread = threading.Thread(target=self._run, name="rsi-link", daemon=True)
+
+    def start(self) -> None:
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        self._thread.start()
+
+    def close(self) -> None:
+        self._closing.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=1.0)
+        self._sock.close()
+
+    def _run(self) -> None:
+        sock, core, parser, writer = self._sock, self.core, self._parser, self._writer
+        latencies, refused = self.latencies_us, self.refused
+        while not self._closing.is_set():
+            try:
+                data, ancillary, _, sender = sock.recvmsg(65536, 64)
+            except TimeoutError:
+                if self.last_arrival and time.monotonic() - self.last_arrival > self._timeout_s:
+                    self._fail(f"the controller sent nothing for {self._timeout_s} s "
+                               "(plant.rsi.timeout_s)")  # fmt: skip
+                continue
+            except OSError:
+                return  # closed
+            arrived_ns = _kernel_time_ns(ancillary)
+            if sender[0] != self._controller:
+                refused[Refusal.FOREIGN_ADDRESS] += 1
+                continue
+            rob = parser.parse(data)
+            if not isinstance(rob, Rob):
+                refused[rob] += 1
+                continue
+            correction, stop = core.cycle(rob)
+            sock.sendto(writer.format(rob.ipoc, correction, stop), sender)
+            latencies.append((time.time_ns() - arrived_ns) / 1000.0)
+            self.last_arrival = time.monotonic()
+            if core.phase is Phase.FAILED:
+                self._fail(core.failure)
+            if self._on_cycle is not None:
+                self._on_cycle(rob)
+
+    def _fail(self, why: str) -> None:
+        self.failure = self.failure or why
+
+
+def _kernel_time_ns(ancillary: list[tuple[int, int, bytes]]) -> int:
+    """The arrival time the kernel stamped (wall clock, ns), or now if it did not."""
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(data) >= _TIMESPEC.size:
+            seconds, nanoseconds = _TIMESPEC.unpack_from(data)
+            return seconds * 1_000_000_000 + nanoseconds
+    return time.time_ns()
