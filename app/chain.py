@@ -132,6 +132,22 @@ def start_plant(plant: Plant, command: JointCommand, dt: float) -> None:
         plant.start_at(np.subtract(command.q, np.multiply(dt, command.qd)))
 
 
+def run_start_pose(scenario: Scenario, robot: Robot | None = None) -> np.ndarray:
+    """The joint position (7,), m and rad, where a run of `scenario` starts (`start_planner`'s,
+    from the washout's first reference of its first cue), known before the run: what an RSI
+    bridge drives the real robot to first (docs/rsi.md). A live cue stream's first cue is not
+    known before it comes: the home pose then."""
+    from app.flight.core import make_cue_source  # JSBSim: only where a start pose is needed
+
+    robot = robot or load_robot()
+    if scenario.live:
+        return robot.q_home.copy()
+    source = make_cue_source(scenario)
+    reference = washout_step(make_washout(scenario.washout, scenario.sample_time_s, robot),
+                             source.step())  # fmt: skip
+    return start_position(robot, np.asarray(reference.p_WH), np.asarray(reference.q_WH))
+
+
 def start_mpc(mpc: Mpc, reference: HeadReference) -> list[Plan]:
     """The MPC's plans 0 and 1, from rest where the planner starts (`start_planner`): at the
     joint position whose head pose is `reference`'s, the run's first. With the oracle preview

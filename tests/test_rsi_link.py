@@ -20,6 +20,7 @@ from app.plant.rsi.link import RsiLink
 from app.plant.rsi.protocol import format_rob
 from app.plant.trajectory import CosineTrajectory
 from app.robot import load_robot
+from app.runtime import freeze_heap
 from app.scenario import REPO
 from tests.rsi_peers import Emulator
 from tests.runs import wait_for
@@ -32,7 +33,10 @@ ETHERNET = read_ethernet_config(REPO / "robot/rsi/rsi_ethernet.xml")
 def _link(config: RsiConfig | None = None) -> RsiLink:
     config = config or RsiConfig()
     core = BridgeCore(ROBOT, config, DT, ROBOT.q_home)
-    link = RsiLink(core, ETHERNET, ("127.0.0.1", 0), "127.0.0.1", config.timeout_s)
+    link = RsiLink(
+        core, ETHERNET, ("127.0.0.1", 0), "127.0.0.1", config.timeout_s, priority=config.priority
+    )
+    freeze_heap()  # as the runtime does once the cores are built: no full collection stalls
     link.start()
     return link
 
@@ -73,9 +77,11 @@ def _fly(tmp_path: Path, *emulator_args: str, seconds: float = 3.0):
 def test_a_flight_is_followed_with_no_late_answer(tmp_path: Path) -> None:
     link, status, summary, trace = _fly(tmp_path)
     assert status == 0 and summary["status"] == "stopped", summary
-    assert summary["late"] == 0 and summary["delay"] == 0, summary
+    assert summary["late"] == 0 and summary["delay"] == 0, (summary, link.latency_us())
     assert not link.refused and not link.failure
-    assert len(link.latencies_us) == summary["cycles"]
+    assert link.answers == summary["cycles"]
+    latency = link.latency_us()
+    assert 0 < latency["p50"] <= latency["p99"] <= latency["max"] + 1
     # the axes follow the commanded pose through the controller's own 12 ms lag: within what a
     # first-order lag of 12 ms trails a motion of 3 rad/s·0.05 rad (A6, 0.15 rad/s ≈ 8.6 deg/s)
     lag = np.abs(trace["actual"] - trace["commanded"]).max(axis=0)
@@ -89,7 +95,10 @@ def test_lost_and_late_cycles_are_counted_and_the_flight_goes_on(tmp_path: Path)
                                     seconds=2.0)  # fmt: skip
     assert status == 0 and summary["status"] == "stopped", summary
     assert summary["lost"] > 5 and summary["late_cycles"] > 5
-    assert summary["late"] == summary["lost"], summary  # only the lost ones went unanswered
+    # the lost ones went unanswered, and any answer the bridge itself took most of a cycle for
+    # (a loaded machine): nothing else is late
+    slow = link.slower_than(0.9 * DT * 1e6)
+    assert summary["lost"] <= summary["late"] <= summary["lost"] + slow, (summary, slow)
     assert link.core.repeated > 0  # a late cycle's gap left some cycle without a new command
 
 

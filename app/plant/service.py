@@ -27,10 +27,18 @@ from app.scenario import Scenario
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Plant:
+    if scenario.plant.kind == "rsi":  # the real robot, through its controller (docs/rsi.md)
+        from app.plant.rsi.service import make_core as make_bridge
+
+        return make_bridge(scenario, clock)  # type: ignore[return-value]
     return make_plant(scenario.plant, clock.dt)
 
 
 def run(shell: ServiceShell, plant: Plant, scenario: Scenario, clock: RunClock) -> Inputs:
+    if scenario.plant.kind == "rsi":
+        from app.plant.rsi import service as bridge
+
+        return (yield from bridge.run(shell, plant, scenario, clock))  # type: ignore[arg-type]
     shell.subscribe(m.Command)
     shell.subscribe(m.Control)
     shell.wake_on = frozenset({"planner"})  # hold at once when the planner vanishes

@@ -83,6 +83,8 @@ class BridgeCore:
         self.repeated = 0
         """Cycles in FOLLOWING without a new command."""
         self.restarts = 0
+        self.delay = 0
+        """The controller's own count of late answers (`<Delay D>` of the newest cycle)."""
         self._limits: CorrectionLimits | None = None
         self._approach: collections.deque[np.ndarray] = collections.deque()
         self._command: tuple[int, np.ndarray] | None = None
@@ -107,7 +109,7 @@ class BridgeCore:
         """The answer to `rob`: correction (7,), E1 mm then A1–A6 deg, and the stop flag."""
         self.cycles += 1
         restarted = self.ipoc >= 0 and not self.ipoc < rob.ipoc <= self.ipoc + self._restart_gap_ms
-        self.ipoc = rob.ipoc
+        self.ipoc, self.delay = rob.ipoc, rob.delay
         if restarted:
             self.restarts += 1
             self.start = rob.axes.copy()

@@ -32,6 +32,9 @@ class RsiConfig(Config):
     timeout_s: float = Field(0.5, ge=0.012, le=10.0)
     """No datagram from the controller for this long once RSI runs (or before it starts: 30 s
     after the bridge is up) and the run fails, s."""
+    priority: int = Field(50, ge=0, le=99)
+    """`SCHED_FIFO` priority of the thread that answers the controller (app/plant/rsi/link.py),
+    if the process may (root or CAP_SYS_NICE; reported as `rsi_realtime`); 0: normal."""
     sign: Seven = (1.0,) * 7
     """Joint map: ±1 per axis E1, A1–A6 (+1: KUKA's positive direction is the model's)."""
     offset: Seven = (0.0,) * 7

@@ -1,8 +1,9 @@
 """`rms rsi-emulator`: the emulated controller (`emulator.py`) as a UDP peer in its own process.
 
 It owns the cycle: every T it sends the cycle's `<Rob>` to `--connect` from its own socket,
-then waits until the next cycle for the answer with this cycle's `IPOC` (older ones are late:
-dropped, counted). Faults, by cycle number: `--late-every N` sends every Nth cycle
+then waits one cycle T for the answer with this cycle's `IPOC`: an answer in time is one the
+kernel stamped (`SO_TIMESTAMPNS`) within T of the send; older `IPOC`s and later arrivals are
+late (dropped, counted). Faults, by cycle number: `--late-every N` sends every Nth cycle
 `--late-ms` late (the controller's own jitter), `--lose-every N` drops every Nth `<Rob>` (the
 cycle still counts as unanswered), `--restart-at N` switches RSI off and on at cycle N,
 `--silent-after N` stops sending after cycle N (a controller that hangs) and ends
@@ -27,6 +28,7 @@ from app.errors import EXIT_FAILED, EXIT_OK, UsageError
 from app.plant.rsi.emulator import EmulatedController
 from app.plant.rsi.ethernet import EthernetConfig, read_ethernet_config
 from app.plant.rsi.joints import AXES
+from app.plant.rsi.link import SO_TIMESTAMPNS, kernel_time_ns, raise_priority
 from app.plant.rsi.protocol import Sen, format_rob, parse_sen
 from app.robot import ROBOT_DIR
 
@@ -83,6 +85,7 @@ def add_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--restart-at", type=int, default=-1, help="RSI off and on at this cycle")
     p.add_argument("--silent-after", type=int, default=0, help="stop sending after cycle N")
     p.add_argument("--silent-for", type=float, default=2.0, help="… and end after this, s")
+    p.add_argument("--priority", type=int, default=60, help="SCHED_FIFO priority, if allowed")
     p.add_argument("--trace", default="", metavar="FILE.npz", help="save every cycle's axes")
 
 
@@ -95,11 +98,14 @@ def run_emulator(args: argparse.Namespace) -> int:
         sock.bind((args.bind, 0))
     except OSError as err:
         raise UsageError(f"rms rsi-emulator: --bind {args.bind}: {err.strerror}") from None
+    raise_priority(args.priority)  # a controller's cycle is hard real time
     counts = {"lost": 0, "late_cycles": 0, "stale_answers": 0, "bad_answers": 0, "restarts": 0}
     latencies: list[float] = []
     actual: list[np.ndarray] = []
     commanded: list[np.ndarray] = []
     dt = controller.dt
+    dt_ns = round(dt * 1e9)
+    sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
     t_next = time.monotonic()
     try:
         while controller.status == "running" and controller.cycles < args.cycles:
@@ -115,16 +121,16 @@ def run_emulator(args: argparse.Namespace) -> int:
                 t_next += args.late_ms / 1000.0
                 counts["late_cycles"] += 1
             time.sleep(max(0.0, t_next - time.monotonic()))
-            sent = time.monotonic()
+            sent_ns = time.time_ns()
             if args.lose_every and k % args.lose_every == args.lose_every - 1:
                 counts["lost"] += 1
             else:
                 sock.sendto(format_rob(controller.ipoc, controller.axes, controller.delay),
                             args.connect)  # fmt: skip
             t_next += dt
-            sen = _answer(sock, config, controller.ipoc, t_next, counts)
+            sen, arrived_ns = _answer(sock, config, controller.ipoc, sent_ns + dt_ns, counts)
             if sen is not None:
-                latencies.append((time.monotonic() - sent) * 1000.0)
+                latencies.append((arrived_ns - sent_ns) / 1e6)
             controller.answer(sen)
             actual.append(controller.axes.copy())
             commanded.append(controller.commanded.copy())
@@ -143,20 +149,22 @@ def run_emulator(args: argparse.Namespace) -> int:
     return EXIT_FAILED if controller.status == "broken_off" else EXIT_OK
 
 
-def _answer(sock: socket.socket, config: EthernetConfig, ipoc: int, deadline: float,
-            counts: dict) -> Sen | None:  # fmt: skip
-    """The answer with `ipoc` received before `deadline` (monotonic s), or None."""
-    while (left := deadline - time.monotonic()) > 0.0:
-        sock.settimeout(left)
+def _answer(sock: socket.socket, config: EthernetConfig, ipoc: int, deadline_ns: int,
+            counts: dict) -> tuple[Sen | None, int]:  # fmt: skip
+    """The answer with `ipoc` that arrived (the kernel's stamp, wall clock ns) by `deadline_ns`,
+    and when; (None, 0) if none did. The kernel's stamp decides, not when this process got to
+    read it: the emulator's own scheduling delays are not the bridge's lateness."""
+    while True:
+        sock.settimeout(max(0.0, (deadline_ns - time.time_ns()) / 1e9))
         try:
-            data = sock.recv(65536)
-        except TimeoutError:
-            return None
+            data, ancillary, _, _ = sock.recvmsg(65536, 64)
+        except (TimeoutError, BlockingIOError):
+            return None, 0
+        arrived_ns = kernel_time_ns(ancillary)
         sen = parse_sen(data, config)
         if not isinstance(sen, Sen):
             counts["bad_answers"] += 1
-        elif sen.ipoc != ipoc:
+        elif sen.ipoc != ipoc or arrived_ns > deadline_ns:
             counts["stale_answers"] += 1
         else:
-            return sen
-    return None
+            return sen, arrived_ns

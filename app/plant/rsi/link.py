@@ -5,12 +5,16 @@ The thread blocks on its socket; a datagram is checked (from the controller's ho
 pipeline) and answered (`SenWriter`) before the thread looks at anything else. Refused datagrams
 are counted by reason and get no answer. The latency of an answer is from the datagram's arrival
 in the kernel (`SO_TIMESTAMPNS`, so the time it waited for this thread counts) to the return of
-`sendto`; `latencies_us` keeps every one. Each cycle's measured axes go to `on_cycle` (the
-service's state), from this thread.
+`sendto`, kept in a histogram of 1 µs bins (`latency_us`: p50, p99, max). Each cycle's
+measured axes go to `on_cycle` (the service's state), from this thread.
 
 Python threads share one interpreter lock: a thread holding it keeps it up to the switch
 interval (5 ms by default) before a woken thread gets it. `start` lowers the process's switch
 interval to `SWITCH_INTERVAL_S`, so that the answer never waits for another thread's 5 ms.
+
+Priority: the thread asks for `SCHED_FIFO` at `priority` (Linux; root or `CAP_SYS_NICE`), as a
+site runs the RSI client of a real controller; without the right it runs at normal priority and
+says so (`realtime` False). At 4 ms it needs some 0.1 ms a cycle, so it takes little from the rest.
 
 The link fails (`failure`, one line) when the controller has sent nothing for `timeout_s` once
 its first cycle came, or when the core fails.
@@ -19,12 +23,15 @@ its first cycle came, or when the core fails.
 from __future__ import annotations
 
 import collections
+import os
 import socket
 import struct
 import sys
 import threading
 import time
 from collections.abc import Callable
+
+import numpy as np
 
 from app.errors import StartupError
 from app.plant.rsi.bridge import BridgeCore, Phase
@@ -33,6 +40,8 @@ from app.plant.rsi.protocol import Refusal, Rob, RobParser, SenWriter
 
 SWITCH_INTERVAL_S = 0.0002
 """The interpreter's thread switch interval while a link runs, s."""
+HISTOGRAM_US = 100_000
+"""The latency histogram's last bin, µs (it holds everything later)."""
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
 
@@ -47,19 +56,25 @@ class RsiLink:
         controller: The controller's host address; datagrams from others are refused.
         timeout_s: Silence after which the link fails, s.
         on_cycle: Called after each answer with the cycle's `Rob` (from the link's thread).
+        priority: `SCHED_FIFO` priority of the link's thread (0: normal scheduling).
     """
 
     def __init__(self, core: BridgeCore, ethernet: EthernetConfig, listen: tuple[str, int],
-                 controller: str, timeout_s: float,
-                 on_cycle: Callable[[Rob], None] | None = None) -> None:  # fmt: skip
+                 controller: str, timeout_s: float, on_cycle: Callable[[Rob], None] | None = None,
+                 priority: int = 0) -> None:  # fmt: skip
         self.core = core
         self._parser = RobParser()
         self._writer = SenWriter(ethernet)
         self._controller = controller
         self._timeout_s = timeout_s
         self._on_cycle = on_cycle
+        self._priority = priority
+        self.realtime = False
+        """The link's thread runs at `SCHED_FIFO` priority."""
         self.refused: collections.Counter[str] = collections.Counter()
-        self.latencies_us: list[float] = []
+        self.answers = 0
+        self._histogram = np.zeros(HISTOGRAM_US + 1, dtype=np.int64)
+        self._max_us = 0.0
         self.failure = ""
         self.last_arrival = 0.0
         """Monotonic time of the newest controller cycle (0: none yet)."""
@@ -88,8 +103,9 @@ class RsiLink:
         self._sock.close()
 
     def _run(self) -> None:
+        self.realtime = raise_priority(self._priority)
         sock, core, parser, writer = self._sock, self.core, self._parser, self._writer
-        latencies, refused = self.latencies_us, self.refused
+        histogram, refused = self._histogram, self.refused
         while not self._closing.is_set():
             try:
                 data, ancillary, _, sender = sock.recvmsg(65536, 64)
@@ -100,7 +116,7 @@ class RsiLink:
                 continue
             except OSError:
                 return  # closed
-            arrived_ns = _kernel_time_ns(ancillary)
+            arrived_ns = kernel_time_ns(ancillary)
             if sender[0] != self._controller:
                 refused[Refusal.FOREIGN_ADDRESS] += 1
                 continue
@@ -110,7 +126,10 @@ class RsiLink:
                 continue
             correction, stop = core.cycle(rob)
             sock.sendto(writer.format(rob.ipoc, correction, stop), sender)
-            latencies.append((time.time_ns() - arrived_ns) / 1000.0)
+            latency_us = (time.time_ns() - arrived_ns) / 1000.0
+            histogram[min(int(latency_us), HISTOGRAM_US)] += 1
+            self._max_us = max(self._max_us, latency_us)
+            self.answers += 1
             self.last_arrival = time.monotonic()
             if core.phase is Phase.FAILED:
                 self._fail(core.failure)
@@ -120,8 +139,31 @@ class RsiLink:
     def _fail(self, why: str) -> None:
         self.failure = self.failure or why
 
+    def slower_than(self, us: float) -> int:
+        """Answers that took `us` (µs) or longer."""
+        return int(self._histogram[int(us) :].sum())
 
-def _kernel_time_ns(ancillary: list[tuple[int, int, bytes]]) -> int:
+    def latency_us(self) -> dict[str, float]:
+        """The answers' latency so far, µs: p50 and p99 (to the 1 µs bin's top), max."""
+        counts = np.cumsum(self._histogram)
+        if not self.answers:
+            return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+        p50, p99 = np.searchsorted(counts, [0.5 * counts[-1], 0.99 * counts[-1]]) + 1
+        return {"p50": float(p50), "p99": float(p99), "max": self._max_us}
+
+
+def raise_priority(priority: int) -> bool:
+    """The calling thread at `SCHED_FIFO` `priority`, if allowed (True) and asked (> 0)."""
+    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError:
+        return False
+    return True
+
+
+def kernel_time_ns(ancillary: list[tuple[int, int, bytes]]) -> int:
     """The arrival time the kernel stamped (wall clock, ns), or now if it did not."""
     for level, kind, data in ancillary:
         if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(data) >= _TIMESPEC.size:
