@@ -50,7 +50,7 @@ def test_wild_targets_never_leave_the_limits(seed: int) -> None:
                 target[rng.integers(7)] = np.nan if k % 2 else np.inf
             qs.append(limiter.step(target).copy())
         else:
-            qs.append(limiter.step(hi + 1.0, settle=True).copy())
+            qs.append(limiter.step(hi + 1.0, hi + 1.0).copy())
     _check(np.array(qs), lo, hi, q0)
     assert limiter.limited > 0
 
@@ -73,7 +73,7 @@ def test_settling_on_a_target_that_stopped_brakes_onto_it() -> None:
     limiter = CorrectionLimits(LIMITS, DT, LIMITS.q_min, LIMITS.q_max, q0)
     qs = [limiter.step(q0 + LIMITS.qd_max * DT * k).copy() for k in range(1, 200)]
     target = qs[-1].copy()  # the last command, repeated: the planner's command is late
-    qs += [limiter.step(target, settle=True).copy() for _ in range(2000)]
+    qs += [limiter.step(target, target).copy() for _ in range(2000)]
     _check(np.array(qs), LIMITS.q_min, LIMITS.q_max, q0)
     assert limiter.at_rest
     overshoot = np.abs(qs[-1] - target)

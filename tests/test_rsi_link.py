@@ -16,7 +16,7 @@ from app.errors import StartupError
 from app.plant.rsi.bridge import BridgeCore, Phase
 from app.plant.rsi.config import RsiConfig
 from app.plant.rsi.ethernet import read_ethernet_config
-from app.plant.rsi.link import RsiLink
+from app.plant.rsi.link import RsiLink, raise_priority
 from app.plant.rsi.protocol import format_rob
 from app.plant.trajectory import CosineTrajectory
 from app.robot import load_robot
@@ -49,10 +49,11 @@ class Feed(threading.Thread):
         self.core, self.trajectory, self.ticks = core, trajectory, round(seconds / DT)
 
     def run(self) -> None:
+        raise_priority(RsiConfig().priority - 1)  # as the service's loop (app/plant/rsi/link.py)
         t0 = time.monotonic()
         for k in range(1, self.ticks + 1):
             time.sleep(max(0.0, t0 + k * DT - time.monotonic()))
-            self.core.command(k, self.trajectory.sample(k * DT)[0])
+            self.core.command(self.trajectory.sample(k * DT)[0])
 
 
 def _fly(tmp_path: Path, *emulator_args: str, seconds: float = 3.0):
@@ -99,7 +100,8 @@ def test_lost_and_late_cycles_are_counted_and_the_flight_goes_on(tmp_path: Path)
     # (a loaded machine): nothing else is late
     slow = link.slower_than(0.9 * DT * 1e6)
     assert summary["lost"] <= summary["late"] <= summary["lost"] + slow, (summary, slow)
-    assert link.core.repeated > 0  # a late cycle's gap left some cycle without a new command
+    # a lost or late cycle leaves one more command queued: past MAX_QUEUED the oldest go
+    assert link.core.skipped > 0
 
 
 def test_bad_and_foreign_datagrams_are_refused_and_counted() -> None:

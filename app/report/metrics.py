@@ -203,7 +203,8 @@ def _saturation(state: Series, limits: Limits) -> dict:
 
 def _plant(run: RunData) -> dict:
     """The plant's holds (docs/runtime.md#the-plants-hold-and-the-rejoin): how many, why, the
-    ticks in each status, the stale commands it dropped and the planner's rejoins."""
+    ticks in each status, the stale commands it dropped and the planner's rejoins; with
+    `plant.kind = "rsi"` the bridge's counters (docs/rsi.md), else an empty `rsi`."""
     statuses = run.state.text.get("status", [])
     plant = run.stats.get("plant")
     planner = run.stats.get("planner")
@@ -213,6 +214,13 @@ def _plant(run: RunData) -> dict:
         "status_ticks": {s.value: statuses.count(s.value) for s in m.PlantStatus},
         "stale_commands": int(plant.counters.get("stale_commands", 0)) if plant else 0,
         "rejoins": int(planner.counters.get("rejoins", 0)) if planner else 0,
+        "rsi": {
+            key.removeprefix("rsi_"): value
+            for key, value in plant.counters.items()
+            if key.startswith("rsi_")
+        }
+        if plant
+        else {},  # fmt: skip
     }
 
 

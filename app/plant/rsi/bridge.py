@@ -3,17 +3,28 @@
 `BridgeCore.cycle` is called with every valid `<Rob>` and returns the correction to send
 (E1 mm, A1–A6 deg, absolute from the pose at RSI start) and the stop flag:
 
-1. the first cycle takes the pose at RSI start, `start`. With `approach = "refuse"` the run
-   fails (`failure`) unless every axis is within the tolerance of the run's start pose; with
-   `"move"` the bridge plans, once, a joint move from `start` to the start pose inside
-   `approach_share` of every speed and acceleration limit (the correction limits' own profile,
-   `limits.py`, each axis braking onto the target) and checks the motor torque of every cycle
-   of it (`Robot.motor_torque`, eq. 10) before the first step: `phase = APPROACH`, then `READY`
-   at the start pose until the first command;
-2. `FOLLOWING`: the newest command (`command`, from the shell's other thread) is the target; a
-   cycle without a new one is a late command, counted (`repeated`): the last command is
-   repeated as the target, and the axes brake onto it within the limits (a correction repeated
-   as such would stop an axis moving at speed in one cycle);
+1. the first cycle takes the pose at RSI start, `start`; until `plan` (called once from another
+   thread, so that no cycle waits for it) has checked it, the answers are zero. With
+   `approach = "refuse"` the run fails (`failure`) unless every axis is within the tolerance of
+   the run's start pose; with `"move"` the bridge plans a joint move from `start` to the start
+   pose inside `approach_share` of every speed and acceleration limit (the correction limits'
+   own profile, `limits.py`, each axis braking onto the target) and checks the motor torque of
+   every cycle of it (`Robot.motor_torque`, eq. 10) before the first step: `phase = APPROACH`,
+   then `READY` at the start pose until the first commands;
+2. `FOLLOWING`: each cycle takes the next command in order (`command`, from the shell's other
+   thread) as its target. The commands come over the bus with a jitter of a fraction of a cycle,
+   from a clock (the flight's) that is not the controller's: a playout buffer absorbs it. The
+   bridge starts following once `PLAYOUT` commands are queued (one cycle, 4 ms, of delay). A
+   cycle with no command is a late command, counted (`repeated`): the axes go on at the speed
+   they had (the last command's motion continued, within the limits), and when the late
+   command comes it is dropped (its cycle went by) unless it is the only one queued. More than
+   `MAX_QUEUED` queued (the flight's clock ran ahead) and the oldest are dropped. Dropped
+   commands are counted (`skipped`) and the next one is followed from the last dropped, so
+   nothing jumps. After `late_cycles` cycles in a row without a command (the plant's
+   `command_timeout_s`) the bridge stops as for `stop` and fails the run (`failure`).
+   Repeating the last correction itself would stop an axis at speed in one cycle, beyond
+   q̈_max; braking onto it within q̈_max overshoots it by v²/(2·q̈_max), 18° for A4 at 90°/s,
+   for one late datagram of the bus;
 3. `stop` (the run's end, a safe or emergency stop): `STOPPING` brakes to rest within the
    limits, then `STOPPED` sets the stop flag;
 4. a cycle whose IPOC does not follow the last one's (an earlier one, or one more than
@@ -40,10 +51,17 @@ from app.plant.rsi.limits import CorrectionLimits, window
 from app.plant.rsi.protocol import Rob
 from app.robot import Robot
 
+PLAYOUT = 2
+"""Commands queued before the bridge starts following (module docstring)."""
+MAX_QUEUED = 3
+"""More queued commands than this and the oldest are dropped."""
+
 
 class Phase(StrEnum):
     WAITING = "waiting"
     """No cycle yet."""
+    PLANNING = "planning"
+    """The pose at RSI start is known; `plan` has not finished: the axes stand where they are."""
     APPROACH = "approach"
     READY = "ready"
     FOLLOWING = "following"
@@ -60,9 +78,11 @@ class BridgeCore:
         config: `[plant.rsi]`.
         dt: The controller's cycle T, s.
         q_start: The run's start pose (7,), m and rad.
+        late_cycles: Cycles in a row without a command after which the bridge stops.
     """
 
-    def __init__(self, robot: Robot, config: RsiConfig, dt: float, q_start: np.ndarray) -> None:
+    def __init__(self, robot: Robot, config: RsiConfig, dt: float, q_start: np.ndarray,
+                 late_cycles: int = 6) -> None:  # fmt: skip
         self.robot = robot
         self.config = config
         self.dt = dt
@@ -87,8 +107,14 @@ class BridgeCore:
         """The controller's own count of late answers (`<Delay D>` of the newest cycle)."""
         self._limits: CorrectionLimits | None = None
         self._approach: collections.deque[np.ndarray] = collections.deque()
-        self._command: tuple[int, np.ndarray] | None = None
-        self._seen = 0
+        self._queue: collections.deque[np.ndarray] = collections.deque()
+        self._last: np.ndarray | None = None
+        self.skipped = 0
+        self._late_cycles = late_cycles
+        self._late_run = 0
+        self._owed = 0
+        """Cycles whose command was late and whose motion was continued instead."""
+        """Commands dropped unplayed: the flight's clock ran ahead of the controller's."""
         self._stop = False
         self._zero = np.zeros(7)
 
@@ -97,9 +123,9 @@ class BridgeCore:
         """Corrections a limit bound (`CorrectionLimits.limited`)."""
         return self._limits.limited if self._limits is not None else 0
 
-    def command(self, seq: int, q: np.ndarray) -> None:
-        """The newest command `q` (7,), m and rad; `seq` counts up with each (any thread)."""
-        self._command = (seq, np.asarray(q, dtype=float))
+    def command(self, q: np.ndarray) -> None:
+        """The next command `q` (7,), m and rad (from any thread: a deque's append)."""
+        self._queue.append(np.asarray(q, dtype=float))
 
     def stop(self) -> None:
         """Brake to rest, then set the stop flag (the run's end, a safe stop)."""
@@ -117,15 +143,18 @@ class BridgeCore:
         self.measured = self.joints.to_model(rob.axes)
         if self.start is None:
             self.start = rob.axes.copy()
-            self._begin()
-        if self.phase is Phase.FAILED or self._limits is None:
+            self.phase = Phase.PLANNING
+        if self.phase is Phase.FAILED:
             return self._zero, True
+        if self.phase is Phase.PLANNING:
+            return self._zero, False
         limits = self._limits
+        assert limits is not None  # set by `plan` before its phase
         if self._stop and self.phase is not Phase.STOPPED:
             self.phase = Phase.STOPPING
         phase = self.phase
         if phase is Phase.APPROACH:
-            q = limits.step(self._approach.popleft())
+            q = limits.step(self._approach.popleft())  # a path within the limits
             if not self._approach:
                 self.phase = Phase.READY
         elif phase is Phase.STOPPING:
@@ -135,25 +164,47 @@ class BridgeCore:
         elif phase is Phase.STOPPED:
             q = limits.q
         else:
-            command = self._command
-            fresh = command is not None and command[0] != self._seen
-            if fresh:
-                self._seen = command[0]
-                self.phase = Phase.FOLLOWING
-            elif phase is Phase.FOLLOWING:
-                self.repeated += 1
-            target = self.q_start if command is None else command[1]
-            q = limits.step(target, settle=not fresh)
+            queue, fresh = self._queue, False
+            if phase is Phase.FOLLOWING or len(queue) >= PLAYOUT:
+                previous = self._last if self._last is not None else limits.q
+                # a command whose cycle went by continued (`_owed`), or one too many queued:
+                # dropped, and the next one followed from it, so that nothing jumps
+                while len(queue) > MAX_QUEUED or (self._owed and len(queue) > 1):
+                    previous = queue.popleft()
+                    self._owed = max(0, self._owed - 1)
+                    self.skipped += 1
+                fresh = bool(queue)
+                if fresh:
+                    self._last = queue.popleft()
+                    self.phase = Phase.FOLLOWING
+                    self._late_run = self._owed = 0
+                else:
+                    self.repeated += 1
+                    self._late_run += 1
+                    self._owed += 1
+            if fresh or self._last is None:
+                target = self.q_start if self._last is None else self._last
+                q = limits.step(target, previous if fresh else target)
+            elif self._late_run <= self._late_cycles:
+                q = limits.step(limits.q + limits.v * self.dt)  # the motion continued
+            else:
+                self.failure = self.failure or (
+                    f"no command from the planner for {self._late_run} controller cycles"
+                )
+                self.phase = Phase.STOPPING
+                q = limits.brake()
         return self.joints.to_kuka(q) - self.start, self.phase is Phase.STOPPED
 
     def _fail(self, why: str) -> None:
         self.phase = Phase.FAILED
         self.failure = self.failure or why
 
-    def _begin(self) -> None:
-        """The first cycle: check where the robot stands, plan the approach."""
+    def plan(self) -> None:
+        """After the first cycle (phase PLANNING), from another thread than the cycles': check
+        where the robot stands and plan the approach (tens of ms: the cycles meanwhile answer
+        zero, the axes stand still). Then the phase is APPROACH, READY or FAILED."""
         limits = self.robot.limits
-        q0 = self.measured
+        q0 = self.measured.copy()
         if not np.all((limits.q_min <= q0) & (q0 <= limits.q_max)):
             self._fail(f"the robot stands outside its limits at RSI start: {_axes(self.start)}")
             return
@@ -194,7 +245,7 @@ class BridgeCore:
         path, v, cycles = [], np.zeros(7), 0
         while cycles == 0 or not (mover.at_rest and np.allclose(mover.q, self.q_start, atol=1e-9)):
             cycles += 1
-            q = mover.step(self.q_start, settle=True).copy()
+            q = mover.step(self.q_start, self.q_start).copy()
             a = (mover.v - v) / self.dt
             v = mover.v.copy()
             tau = self.robot.motor_torque(data, q, v, a)

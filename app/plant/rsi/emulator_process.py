@@ -12,7 +12,8 @@ cycle still counts as unanswered), `--restart-at N` switches RSI off and on at c
 It ends when the stop flag comes (status 0), after `--cycles` (0), when RSI breaks off after
 `Timeout` late cycles (1), or silent (0); it prints one JSON line: what it counted, the answer
 latencies it measured (send → answer received, ms), its final axes. `--trace FILE` saves the
-actual and commanded axes of every cycle (`numpy.savez`: `actual`, `commanded`, (n, 7)).
+actual and commanded axes of every cycle (`numpy.savez`: `actual`, `commanded`, (n, 7)) and
+whether its answer was late (`late`, (n,)).
 """
 
 from __future__ import annotations
@@ -103,6 +104,7 @@ def run_emulator(args: argparse.Namespace) -> int:
     latencies: list[float] = []
     actual: list[np.ndarray] = []
     commanded: list[np.ndarray] = []
+    late: list[bool] = []
     dt = controller.dt
     dt_ns = round(dt * 1e9)
     sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
@@ -132,12 +134,14 @@ def run_emulator(args: argparse.Namespace) -> int:
             if sen is not None:
                 latencies.append((arrived_ns - sent_ns) / 1e6)
             controller.answer(sen)
+            late.append(sen is None)
             actual.append(controller.axes.copy())
             commanded.append(controller.commanded.copy())
     finally:
         sock.close()
     if args.trace:
-        np.savez(args.trace, actual=np.array(actual), commanded=np.array(commanded))
+        np.savez(args.trace, actual=np.array(actual), commanded=np.array(commanded),
+                 late=np.array(late, dtype=bool))  # fmt: skip
     ms = np.array(latencies) if latencies else np.array([np.nan])
     print(json.dumps({
         "status": controller.status, "cycles": controller.cycles, "late": controller.late_total,

@@ -13,10 +13,13 @@ axis, by
 and `q_new` clipped into [lo, hi] last, so that no target, however wrong, moves the axes out of
 the window: `lo`, `hi` are the robot's position range (app/robot.py) intersected with the
 AXISCORR window (Lower/Upper, relative to the pose at RSI start, in the controller's units).
-With `settle` the speed toward the target is also capped by the stopping bound to the target
-itself (the same root with |target − q|): the axes brake onto a target that no longer moves
-instead of overshooting it. A step whose speed differs from the wanted (target − q)/T by more
-than rounding is counted in `limited`.
+The wanted speed is the target's own, (target − previous)/T, plus a catch-up of the lag
+e = previous − q (where the axes should have been by the last target) at most
+−a·T + √((a·T)² + 2·a·|e|), a = `CATCH_UP_SHARE`·q̈_max: a lag is taken back without
+overshooting it (a target that stopped is braked onto), and a target that jumps (a command
+dropped, a wild one) is followed at the limits. Without `previous` the target of the cycle is
+where the axes stand (a step to reach it in one cycle). A step whose speed differs from the
+wanted one by more than rounding is counted in `limited`.
 
 `brake` decelerates every axis at the rate −v/T_stop, T_stop = max |v_i|/q̈_max,i, all stopping
 together (the direction in joint space is kept, as the plant's hold does), then holds; an axis
@@ -29,6 +32,9 @@ import numpy as np
 
 from app.robot import Limits
 
+CATCH_UP_SHARE = 0.5
+"""Share of q̈_max within which a lag behind the target is taken back: the rest is the
+target's own motion's."""
 ROUNDING = 1e-9
 """rad/s or m/s: a speed change below this is not a limited correction."""
 
@@ -63,18 +69,25 @@ class CorrectionLimits:
         self.limited = 0
         """Steps that could not move as wanted (a limit bound them)."""
 
-    def _stop_speed(self, distance: np.ndarray) -> np.ndarray:
-        """The largest speed toward a point `distance` ahead (≥ 0) that can still stop there."""
-        at = self._at
-        return -at + np.sqrt(at * at + 2.0 * self._a * np.maximum(distance, 0.0))
+    def _stop_speed(self, distance: np.ndarray, share: float = 1.0) -> np.ndarray:
+        """The largest speed toward a point `distance` ahead (≥ 0) that can still stop there,
+        braking at `share`·q̈_max."""
+        a = share * self._a
+        at = a * self.dt
+        return -at + np.sqrt(at * at + 2.0 * a * np.maximum(distance, 0.0))
 
-    def step(self, target: np.ndarray, settle: bool = False) -> np.ndarray:
-        """Move toward `target` (7,), m and rad, for one cycle; the new position (owned)."""
+    def step(self, target: np.ndarray, previous: np.ndarray | None = None) -> np.ndarray:
+        """Move toward `target` (7,), m and rad, for one cycle; the new position (owned).
+
+        `previous`: the target of the cycle before (default: where the axes stand), so that
+        the wanted speed is the target's own, (target − previous)/T, plus a correction of the
+        lag e = previous − q toward it that can still brake onto it (module docstring)."""
         q, dt = self.q, self.dt
-        error = np.asarray(target, dtype=float) - q
-        want = error / dt
-        if settle:
-            want = np.sign(error) * np.minimum(np.abs(want), self._stop_speed(np.abs(error)))
+        target = np.asarray(target, dtype=float)
+        previous = q if previous is None else np.asarray(previous, dtype=float)
+        lag = previous - q
+        catch_up = np.minimum(np.abs(lag) / dt, self._stop_speed(np.abs(lag), CATCH_UP_SHARE))
+        want = (target - previous) / dt + np.sign(lag) * catch_up
         want = np.nan_to_num(want, nan=0.0, posinf=0.0, neginf=0.0)
         v = np.clip(want, self.v - self._at, self.v + self._at)
         v = np.clip(v, -self._vmax, self._vmax)

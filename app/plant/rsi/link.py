@@ -15,6 +15,13 @@ interval to `SWITCH_INTERVAL_S`, so that the answer never waits for another thre
 Priority: the thread asks for `SCHED_FIFO` at `priority` (Linux; root or `CAP_SYS_NICE`), as a
 site runs the RSI client of a real controller; without the right it runs at normal priority and
 says so (`realtime` False). At 4 ms it needs some 0.1 ms a cycle, so it takes little from the rest.
+A thread that shares the interpreter lock with it must run at `SCHED_FIFO` too (the service's
+loop does, one below): a normal thread preempted by other processes while it holds the lock
+would hold up the answer until it runs again (a priority inversion, seen as 4–6 ms answers on a
+loaded machine).
+
+After the first cycle the core plans the approach (`BridgeCore.plan`) on a thread of its own,
+so no answer waits for it.
 
 The link fails (`failure`, one line) when the controller has sent nothing for `timeout_s` once
 its first cycle came, or when the core fails.
@@ -106,6 +113,7 @@ class RsiLink:
         self.realtime = raise_priority(self._priority)
         sock, core, parser, writer = self._sock, self.core, self._parser, self._writer
         histogram, refused = self._histogram, self.refused
+        planning = threading.Thread(target=core.plan, name="rsi-plan", daemon=True)
         while not self._closing.is_set():
             try:
                 data, ancillary, _, sender = sock.recvmsg(65536, 64)
@@ -131,8 +139,10 @@ class RsiLink:
             self._max_us = max(self._max_us, latency_us)
             self.answers += 1
             self.last_arrival = time.monotonic()
-            if core.phase is Phase.FAILED:
+            if core.failure:
                 self._fail(core.failure)
+            elif core.phase is Phase.PLANNING and planning.ident is None:
+                planning.start()  # once: `plan` must not hold up the cycles
             if self._on_cycle is not None:
                 self._on_cycle(rob)
 

@@ -18,12 +18,15 @@ messages:
 
 Which clock drives the ticks: the flight's. The run stays paced by the flight service at
 ΔT = 4 ms of this machine's clock (app/bus/clock.py); the controller's cycle is what the bridge
-answers, from the newest command. The two clocks drift apart by their rates' difference (ppm):
-a cycle with no new command repeats the last one (counted), a cycle with two takes the newer.
+answers, from its playout buffer of commands (`bridge.py`). The two clocks drift apart by their
+rates' difference (ppm): now and then a cycle finds no command and repeats the last one, or the
+buffer overflows and drops the oldest; both are counted.
 """
 
 from __future__ import annotations
 
+import gc
+import sys
 import threading
 import time
 
@@ -35,7 +38,7 @@ from app.errors import ConfigError, RunFailed, StartupError
 from app.plant.rsi.bridge import BridgeCore, Phase
 from app.plant.rsi.ethernet import read_ethernet_config
 from app.plant.rsi.kinematics import MeasuredMotion, MeasuredState
-from app.plant.rsi.link import RsiLink
+from app.plant.rsi.link import RsiLink, raise_priority
 from app.plant.rsi.protocol import Rob
 from app.robot import load_robot
 from app.scenario import REPO, Scenario
@@ -80,11 +83,16 @@ def make_core(scenario: Scenario, clock: RunClock) -> RsiPlant:
     ethernet = read_ethernet_config(path)
     host, _, port = config.listen.rpartition(":")
     robot = load_robot()
-    core = BridgeCore(robot, config, clock.dt, run_start_pose(scenario, robot))
+    late_cycles = round(scenario.plant.command_timeout_s / clock.dt)
+    core = BridgeCore(robot, config, clock.dt, run_start_pose(scenario, robot), late_cycles)
     plant = RsiPlant(core, MeasuredMotion(robot, core.q_start))
     plant.link = RsiLink(core, ethernet, (host, int(port)), config.controller, config.timeout_s,
                          on_cycle=plant.on_cycle, priority=config.priority)  # fmt: skip
+    gc.collect()  # as app.runtime.freeze_heap, before the link answers: a full collection
+    gc.freeze()  # later would hold the interpreter lock for tens of ms, many cycles
     plant.link.start()
+    print(f"plant (rsi): waiting on udp {config.listen} for the controller's RSI "
+          f"({config.controller})", file=sys.stderr, flush=True)  # fmt: skip
     if not plant.ready.wait(CONNECT_S + 600.0 * (config.approach == "move")):
         plant.link.close()
         raise StartupError(f"plant.rsi.listen = {config.listen!r}: no RSI cycle from "
@@ -103,7 +111,8 @@ def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunCloc
     shell.wake_on = frozenset({"planner"})
     shell.ready()
     shell.extra_stats = lambda: _counters(plant)
-    tick, seq, why = 0, 0, ""
+    raise_priority(scenario.plant.rsi.priority - 1)  # it shares the interpreter lock (link.py)
+    tick, why = 0, ""
     try:
         while True:
             if link.failure:
@@ -120,8 +129,7 @@ def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunCloc
                     why = "emergency stop"
                     break
             elif isinstance(msg, m.Command):
-                seq += 1
-                core.command(seq, msg.q)
+                core.command(msg.q)
                 tick = max(msg.tick, tick + 1)
                 shell.publish(m.from_core(m.PlantState, plant.state, tick, clock.t_s(tick)))
                 shell.maybe_publish_stats(tick, clock.t_s(tick))
@@ -144,6 +152,7 @@ def _counters(plant: RsiPlant) -> dict[str, float]:
     return {
         "rsi_cycles": core.cycles,
         "rsi_repeated_corrections": core.repeated,
+        "rsi_skipped_commands": core.skipped,
         "rsi_limited_corrections": core.limited,
         "rsi_restarts": core.restarts,
         "rsi_realtime": float(link.realtime),
