@@ -6,11 +6,13 @@ driven there first, or refused; a controller that falls silent fails the run."""
 from __future__ import annotations
 
 import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from tests.rsi_peers import EmulatorOnceBound
+from tests.rsi_peers import REPO, EmulatorOnceBound
 from tests.runs import run_pipeline
 
 SHORT_OVERHEAD = ("duration_s=14.0", "segments.0.duration_s=1.5", "segments.1.duration_s=3.5")
@@ -54,3 +56,54 @@ def test_an_overhead_flight_through_rsi_completes_with_no_late_answer(tmp_path: 
     np.testing.assert_allclose(actual.max(axis=0), commanded.max(axis=0), atol=0.5)
     np.testing.assert_allclose(actual[-1], commanded[-1], atol=0.5)
     assert rsi["repeated_corrections"] + rsi["skipped_commands"] < 0.01 * rsi["cycles"], rsi
+
+
+def _rms_run(tmp_path: Path, port: int, *sets: str) -> subprocess.CompletedProcess:
+    overrides = [*SHORT_OVERHEAD, 'plant.kind="rsi"', f'plant.rsi.listen="127.0.0.1:{port}"',
+                 *sets]  # fmt: skip
+    cmd = [sys.executable, "-m", "app", "run", "scenarios/overhead.toml", "--headless",
+           "--realtime", "--exit", "--layout", "processes", "--out", str(tmp_path / "run"),
+           *(a for o in overrides for a in ("--set", o))]  # fmt: skip
+    return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=240)
+
+
+def _failure_lines(result: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in result.stderr.splitlines() if line.startswith("rms")]
+
+
+def test_refuse_with_the_robot_off_the_start_pose_fails_at_start_with_one_line(
+    tmp_path: Path,
+) -> None:
+    port = _udp_port()
+    emulator = EmulatorOnceBound(port, "--start", "0,0,-61,90,0,-30,0")  # A2 1° off home
+    try:
+        result = _rms_run(tmp_path, port, 'plant.rsi.approach="refuse"')
+        status, summary = emulator.finish()
+    finally:
+        emulator.kill()
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    # the launcher's summary and its list of failures carry the same line
+    lines = {line.partition("plant (rsi): ")[2] for line in _failure_lines(result)
+             if "refuse" in line}  # fmt: skip
+    assert len(lines) == 1, result.stderr
+    line = lines.pop()
+    assert "A2 -2.387" in line and "E1 +16.539" in line and "A1" not in line, line
+    assert summary["status"] == "stopped"  # the stop flag, the robot never moved
+    start = np.array([0, 0, -61, 90, 0, -30, 0.0])
+    np.testing.assert_allclose(summary["axes"], start)
+
+
+def test_a_controller_silent_during_the_flight_fails_the_run_with_one_line(
+    tmp_path: Path,
+) -> None:
+    port = _udp_port()
+    emulator = EmulatorOnceBound(port, "--silent-after", "2500", "--silent-for", "3")
+    try:
+        result = _rms_run(tmp_path, port, "plant.rsi.timeout_s=0.2")
+        emulator.finish()
+    finally:
+        emulator.kill()
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    assert any("sent nothing for 0.2 s" in line for line in _failure_lines(result)), result.stderr

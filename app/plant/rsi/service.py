@@ -26,7 +26,6 @@ buffer overflows and drops the oldest; both are counted.
 from __future__ import annotations
 
 import gc
-import sys
 import threading
 import time
 
@@ -91,17 +90,12 @@ def make_core(scenario: Scenario, clock: RunClock) -> RsiPlant:
     gc.collect()  # as app.runtime.freeze_heap, before the link answers: a full collection
     gc.freeze()  # later would hold the interpreter lock for tens of ms, many cycles
     plant.link.start()
-    print(f"plant (rsi): waiting on udp {config.listen} for the controller's RSI "
-          f"({config.controller})", file=sys.stderr, flush=True)  # fmt: skip
     if not plant.ready.wait(CONNECT_S + 600.0 * (config.approach == "move")):
         plant.link.close()
         raise StartupError(f"plant.rsi.listen = {config.listen!r}: no RSI cycle from "
                            f"{config.controller} within {CONNECT_S} s, or the approach move did "
                            "not end")  # fmt: skip
-    if core.phase is Phase.FAILED:
-        plant.link.close()
-        raise RunFailed(f"plant (rsi): {core.failure}")
-    return plant
+    return plant  # a bridge that failed at start ('refuse') fails the run when it begins
 
 
 def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunClock) -> Inputs:
@@ -112,17 +106,19 @@ def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunCloc
     shell.ready()
     shell.extra_stats = lambda: _counters(plant)
     raise_priority(scenario.plant.rsi.priority - 1)  # it shares the interpreter lock (link.py)
-    tick, why = 0, ""
+    tick, why, begun = 0, "", False
     try:
-        while True:
-            if link.failure:
-                why = link.failure
-                break
+        while not (link.failure and begun):  # a failure at start ('refuse') fails the run begun
+            if link.failure and time.monotonic() - link.last_arrival > STOPPED_S:
+                break  # no run began
+
             if "planner" in shell.vanished and not (yield from shell.stop_arrives(STOP_RACE_S)):
                 why = "the planner vanished"
                 break
             msg = yield 0.05
+            begun = begun or isinstance(msg, m.Command)
             if isinstance(msg, m.Control):
+                begun = begun or msg.action is m.ControlAction.START
                 if msg.action is m.ControlAction.STOP:
                     break
                 if msg.action is m.ControlAction.EMERGENCY_STOP:
@@ -136,8 +132,8 @@ def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunCloc
         core.stop()
         deadline = time.monotonic() + STOPPED_S
         while core.phase not in (Phase.STOPPED, Phase.FAILED) and time.monotonic() < deadline:
-            if link.failure:
-                break
+            if time.monotonic() - link.last_arrival > scenario.plant.rsi.timeout_s:
+                break  # no controller to stop: it broke off RSI itself
             yield from shell.sleep_until(time.monotonic() + 0.02)
         yield from shell.sleep_until(time.monotonic() + 0.05)  # more cycles carry the stop flag
         shell.maybe_publish_stats(tick, clock.t_s(tick), force=True)
