@@ -88,8 +88,10 @@ class BridgeCore:
         self.dt = dt
         self.q_start = np.asarray(q_start, dtype=float)
         self.joints = JointMap(config.sign, config.offset)
-        self._lower = np.asarray(config.axiscorr_lower)
-        self._upper = np.asarray(config.axiscorr_upper)
+        unbounded = (np.inf,) * 7
+        self._lower = -np.asarray(unbounded) if config.axiscorr_lower is None else np.asarray(
+            config.axiscorr_lower)  # fmt: skip
+        self._upper = np.asarray(config.axiscorr_upper or unbounded)
         self._restart_gap_ms = 1000.0 * config.timeout_s
         self.phase = Phase.WAITING
         self.failure = ""

@@ -39,9 +39,9 @@ class RsiConfig(Config):
     """Joint map: ±1 per axis E1, A1–A6 (+1: KUKA's positive direction is the model's)."""
     offset: Seven = (0.0,) * 7
     """Joint map: the controller's reading where the model's axis is zero, E1 mm, A1–A6 deg."""
-    axiscorr_lower: Seven = (-9000.0, -370.0, -370.0, -370.0, -370.0, -370.0, -700.0)
+    axiscorr_lower: Seven | None = None
     """The AXISCORR object's lower limits (LowerLimE1, LowerLimA1…A6), relative to the pose at
-    RSI start, mm and deg: the same numbers as in the controller's context (robot/rsi/README.md).
-    The default leaves the robot's own range (app/robot.py) as the bound."""
-    axiscorr_upper: Seven = (9000.0, 370.0, 370.0, 370.0, 370.0, 370.0, 700.0)
+    RSI start, mm and deg: the same numbers as the controller's context (robot/rsi/README.md).
+    None: no window beyond the robot's own range (app/robot.py)."""
+    axiscorr_upper: Seven | None = None
     """The AXISCORR object's upper limits, relative to the pose at RSI start, mm and deg."""
