@@ -62,6 +62,14 @@ FIGURES = {
         "real-time lateness max",
         "real-time deadline misses",
     ],
+    "rsi_latency": [
+        "rsi run completed",
+        "rsi answer p50",
+        "rsi answer p99",
+        "rsi answer max",
+        "rsi late answers",
+        "rsi refused datagrams",
+    ],
     "soak": [
         "soak runs",
         "soak runs completed",

@@ -21,6 +21,9 @@ from __future__ import annotations
 import argparse
 import json
 import socket
+import subprocess
+import sys
+import threading
 import time
 
 import numpy as np
@@ -32,6 +35,7 @@ from app.plant.rsi.joints import AXES
 from app.plant.rsi.link import SO_TIMESTAMPNS, kernel_time_ns, raise_priority
 from app.plant.rsi.protocol import Sen, format_rob, parse_sen
 from app.robot import ROBOT_DIR
+from app.scenario import REPO
 
 
 def address(text: str) -> tuple[str, int]:
@@ -172,3 +176,53 @@ def _answer(sock: socket.socket, config: EthernetConfig, ipoc: int, deadline_ns:
             counts["stale_answers"] += 1
         else:
             return sen, arrived_ns
+
+
+def udp_bound(port: int) -> bool:
+    """Some socket of this machine is bound to UDP `port` (IPv4, Linux's /proc/net/udp): for a
+    test or benchmark that starts the emulator once the bridge waits for it, as a site starts
+    the controller's RSI program."""
+    with open("/proc/net/udp") as table:
+        return any(int(line.split()[1].split(":")[1], 16) == port for line in list(table)[1:])
+
+
+class EmulatorProcess:
+    """`rms rsi-emulator --connect 127.0.0.1:PORT ARGS…` in its own process, for tests and
+    benchmarks; with `once_bound`, started (from a thread) once something binds UDP `port`, as
+    a site starts the controller's RSI program once the bridge waits for it."""
+
+    def __init__(self, port: int, *args: str, once_bound: bool = False,
+                 within_s: float = 120.0) -> None:  # fmt: skip
+        self._cmd = [sys.executable, "-m", "app", "rsi-emulator", "--connect",
+                     f"127.0.0.1:{port}", *args]  # fmt: skip
+        self._port, self._within_s = port, within_s
+        self.process: subprocess.Popen[str] | None = None
+        self._starter = threading.Thread(target=self._start, args=(once_bound,), daemon=True)
+        self._starter.start()
+        if not once_bound:
+            self._starter.join()
+
+    def _start(self, once_bound: bool) -> None:
+        deadline = time.monotonic() + self._within_s
+        while once_bound and not udp_bound(self._port) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.process = subprocess.Popen(self._cmd, cwd=REPO, stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+    def finish(self, timeout_s: float = 60.0) -> tuple[int, dict]:
+        """Its exit status and summary (the JSON line it prints)."""
+        self._starter.join(timeout_s)
+        if self.process is None:
+            raise RuntimeError(f"the emulator was not started: nothing bound udp {self._port}")
+        out, err = self.process.communicate(timeout=timeout_s)
+        lines = [line for line in out.splitlines() if line.startswith("{")]
+        if not lines:
+            raise RuntimeError(f"the emulator printed no summary (status "
+                               f"{self.process.returncode}): {err.strip()}")  # fmt: skip
+        return self.process.returncode, json.loads(lines[-1])
+
+    def kill(self) -> None:
+        self._starter.join(1.0)
+        if self.process is not None and self.process.poll() is None:
+            self.process.kill()
+            self.process.communicate()
