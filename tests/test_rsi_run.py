@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.rsi_peers import REPO, EmulatorOnceBound
 from tests.runs import run_pipeline
@@ -107,3 +108,23 @@ def test_a_controller_silent_during_the_flight_fails_the_run_with_one_line(
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr
     assert any("sent nothing for 0.2 s" in line for line in _failure_lines(result)), result.stderr
+
+
+@pytest.mark.parametrize(
+    ("sets", "says"),
+    [
+        (
+            ('plant.rsi.config="robot/rsi/missing.xml"',),
+            "plant.rsi.config = 'robot/rsi/missing.xml'",
+        ),
+        (("sample_time_s=0.012", "plant.timestep_s=0.001"), "sample_time_s = 0.012"),
+        (('plant.rsi.approach="jump"',), "plant.rsi.approach"),
+        (('plant.rsi.listen="nowhere"',), "plant.rsi.listen"),
+    ],
+)
+def test_bad_rsi_settings_are_one_line_and_status_2(tmp_path: Path, sets: tuple[str, ...],
+                                                    says: str) -> None:  # fmt: skip
+    result = _rms_run(tmp_path, _udp_port(), *sets)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert any(says in line for line in _failure_lines(result)), result.stderr

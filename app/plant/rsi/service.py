@@ -78,8 +78,10 @@ def make_core(scenario: Scenario, clock: RunClock) -> RsiPlant:
     if abs(clock.dt - IPO_FAST_S) > 1e-9:
         raise ConfigError(f"plant.kind = 'rsi': sample_time_s = {clock.dt} must be "
                           f"{IPO_FAST_S} (the controller's #IPO_FAST cycle)")  # fmt: skip
-    path = REPO / config.config
-    ethernet = read_ethernet_config(path)
+    try:
+        ethernet = read_ethernet_config(REPO / config.config)
+    except ConfigError as err:
+        raise ConfigError(f"plant.rsi.config = {config.config!r}: {err}") from None
     host, _, port = config.listen.rpartition(":")
     robot = load_robot()
     late_cycles = round(scenario.plant.command_timeout_s / clock.dt)
