@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from app.config import Config
 
@@ -45,3 +45,10 @@ class RsiConfig(Config):
     None: no window beyond the robot's own range (app/robot.py)."""
     axiscorr_upper: Seven | None = None
     """The AXISCORR object's upper limits, relative to the pose at RSI start, mm and deg."""
+
+    @field_validator("sign")
+    @classmethod
+    def _unit_signs(cls, sign: Seven) -> Seven:
+        if any(value not in (-1.0, 1.0) for value in sign):
+            raise ValueError("each must be +1 or -1")
+        return sign

@@ -31,10 +31,10 @@ import numpy as np
 from app.errors import EXIT_FAILED, EXIT_OK, UsageError
 from app.plant.rsi.emulator import EmulatedController
 from app.plant.rsi.ethernet import EthernetConfig, read_ethernet_config
-from app.plant.rsi.joints import AXES
+from app.plant.rsi.joints import AXES, JointMap
 from app.plant.rsi.link import SO_TIMESTAMPNS, kernel_time_ns, raise_priority
 from app.plant.rsi.protocol import Sen, format_rob, parse_sen
-from app.robot import ROBOT_DIR
+from app.robot import ROBOT_DIR, load_robot
 from app.scenario import REPO
 
 
@@ -75,9 +75,9 @@ def add_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--start",
         type=axes,
-        default=axes("0,0,-60,90,0,-30,0"),
+        default=None,
         metavar="E1,A1..A6",
-        help="where the axes stand at RSI start, mm and deg (default: home)",
+        help="where the axes stand at RSI start, mm and deg (default: the robot's home pose)",
     )
     p.add_argument("--bind", default="127.0.0.1", help="the emulator's own address")
     p.add_argument("--cycles", type=int, default=10**9, help="end after this many cycles")
@@ -96,7 +96,9 @@ def add_options(p: argparse.ArgumentParser) -> None:
 
 def run_emulator(args: argparse.Namespace) -> int:
     config = read_ethernet_config(args.config)
-    controller = EmulatedController(args.start, args.cycle_ms / 1000.0, args.tau_s,
+    start = args.start if args.start is not None else JointMap((1.0,) * 7, (0.0,) * 7).to_kuka(
+        load_robot().q_home)  # fmt: skip
+    controller = EmulatedController(start, args.cycle_ms / 1000.0, args.tau_s,
                                     args.timeout_cycles)  # fmt: skip
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
