@@ -13,8 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app import messages as m
+from app.plant.rsi.protocol import DECIMALS
+from app.robot import load_robot
 from tests.rsi_peers import REPO, EmulatorOnceBound
-from tests.runs import run_pipeline
+from tests.runs import OnceAt, poisoner_and_overrides, run_pipeline
 
 SHORT_OVERHEAD = ("duration_s=14.0", "segments.0.duration_s=1.5", "segments.1.duration_s=3.5")
 
@@ -25,14 +28,16 @@ def _udp_port() -> int:
         return probe.getsockname()[1]
 
 
-def _run(tmp_path: Path, *emulator_args: str, overrides: tuple[str, ...] = ()):
+def _run(tmp_path: Path, *emulator_args: str, overrides: tuple[str, ...] = (), monitor=None,
+         key=None):  # fmt: skip
     port = _udp_port()
     trace = tmp_path / "trace.npz"
     emulator = EmulatorOnceBound(port, "--trace", str(trace), *emulator_args)
     sets = (*SHORT_OVERHEAD, 'plant.kind="rsi"', f'plant.rsi.listen="127.0.0.1:{port}"',
             *overrides)  # fmt: skip
     try:
-        run = run_pipeline(tmp_path / "run", "overhead", sets, realtime=True, layout="processes")
+        run = run_pipeline(tmp_path / "run", "overhead", sets, realtime=True, layout="processes",
+                           monitor=monitor, key=key)  # fmt: skip
         status, summary = emulator.finish()
     finally:
         emulator.kill()
@@ -57,6 +62,31 @@ def test_an_overhead_flight_through_rsi_completes_with_no_late_answer(tmp_path: 
     np.testing.assert_allclose(actual.max(axis=0), commanded.max(axis=0), atol=0.5)
     np.testing.assert_allclose(actual[-1], commanded[-1], atol=0.5)
     assert rsi["repeated_corrections"] + rsi["skipped_commands"] < 0.01 * rsi["cycles"], rsi
+
+
+def test_an_emergency_stop_in_the_roll_brakes_to_rest_then_sets_the_stop_flag(
+    tmp_path: Path,
+) -> None:
+    poisoner, bus = poisoner_and_overrides("rsi-estop")
+    press = OnceAt(3.0, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s))
+    try:
+        run, status, summary, trace = _run(tmp_path, overrides=bus, monitor=press,
+                                           key=poisoner.key)  # fmt: skip
+    finally:
+        poisoner.close()
+    assert not run.result.completed
+    assert status == 0 and summary["status"] == "stopped" and summary["late"] == 0, summary
+    # the bridge's output (the commanded axes) inside the speed and acceleration limits to the
+    # end, but for the datagrams' rounding, and at rest when the stop flag went up
+    limits, dt = load_robot().limits, 0.004
+    rounding = np.radians(10.0**-DECIMALS)
+    q = np.radians(trace["commanded"][:, 1:])
+    v = np.diff(q, axis=0) / dt
+    a = np.diff(v, axis=0) / dt
+    assert np.all(np.abs(v) <= limits.qd_max[1:] + rounding / dt)
+    assert np.all(np.abs(a) <= limits.qdd_max[1:] + 2 * rounding / dt**2)
+    np.testing.assert_allclose(v[-1], 0.0, atol=rounding / dt)
+    assert np.abs(v).max() > 0.5  # rad/s: it was rolling when the stop came
 
 
 def _rms_run(tmp_path: Path, port: int, *sets: str) -> subprocess.CompletedProcess:

@@ -28,6 +28,8 @@ import numpy as np
 
 from app.plant.rsi.ethernet import ARM_AXES, EthernetConfig
 
+DECIMALS = 6
+"""Decimals of every number written (mm, deg): 1e-6 is below any axis's resolution."""
 MAX_DATAGRAM = 4096
 """Bytes; a `<Rob>` of the SEND list above is under 1 kB."""
 
@@ -96,10 +98,10 @@ class SenWriter:
     """
 
     def __init__(self, config: EthernetConfig) -> None:
-        arm = " ".join(f'{a}="%.6f"' for a in ARM_AXES)
+        arm = " ".join(f'{a}="%.{DECIMALS}f"' for a in ARM_AXES)
         self._template = (
             f'<Sen Type="{config.sentype}"><{config.arm_tag} {arm}/>'
-            f'<{config.track_tag} E1="%.6f"/><{config.stop_tag}>%d</{config.stop_tag}>'
+            f'<{config.track_tag} E1="%.{DECIMALS}f"/><{config.stop_tag}>%d</{config.stop_tag}>'
             "<IPOC>%d</IPOC></Sen>"
         )
 
