@@ -15,10 +15,10 @@ interval to `SWITCH_INTERVAL_S`, so that the answer never waits for another thre
 Priority: the thread asks for `SCHED_FIFO` at `priority` (Linux; root or `CAP_SYS_NICE`), as a
 site runs the RSI client of a real controller; without the right it runs at normal priority and
 says so (`realtime` False). At 4 ms it needs some 0.1 ms a cycle, so it takes little from the rest.
-A thread that shares the interpreter lock with it must run at `SCHED_FIFO` too (the service's
-loop does, one below): a normal thread preempted by other processes while it holds the lock
-would hold up the answer until it runs again (a priority inversion, seen as 4–6 ms answers on a
-loaded machine).
+Every thread that shares the interpreter lock with it must run at `SCHED_FIFO` too (the service
+raises the whole process's, one below: its loop, Zenoh's threads that call into Python): a
+normal thread preempted by other processes while it holds the lock holds up the answer until it
+runs again (a priority inversion, seen as 4–6 ms answers on a loaded machine).
 
 After the first cycle the core plans the approach (`BridgeCore.plan`) on a thread of its own,
 so no answer waits for it.
@@ -162,12 +162,16 @@ class RsiLink:
         return {"p50": float(p50), "p99": float(p99), "max": self._max_us}
 
 
-def raise_priority(priority: int) -> bool:
-    """The calling thread at `SCHED_FIFO` `priority`, if allowed (True) and asked (> 0)."""
+def raise_priority(priority: int, whole_process: bool = False) -> bool:
+    """The calling thread (`whole_process`: every thread of the process that runs below
+    `priority`) at `SCHED_FIFO` `priority`, if allowed (True) and asked (> 0)."""
     if priority <= 0 or not hasattr(os, "sched_setscheduler"):
         return False
+    tasks = [int(t) for t in os.listdir("/proc/self/task")] if whole_process else [0]
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        for task in tasks:
+            if os.sched_getscheduler(task) != os.SCHED_FIFO:
+                os.sched_setscheduler(task, os.SCHED_FIFO, os.sched_param(priority))
     except OSError:
         return False
     return True

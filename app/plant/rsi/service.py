@@ -107,7 +107,8 @@ def run(shell: ServiceShell, plant: RsiPlant, scenario: Scenario, clock: RunCloc
     shell.wake_on = frozenset({"planner"})
     shell.ready()
     shell.extra_stats = lambda: _counters(plant)
-    raise_priority(scenario.plant.rsi.priority - 1)  # it shares the interpreter lock (link.py)
+    # every thread that shares the interpreter lock with the link's (link.py), Zenoh's included
+    raise_priority(scenario.plant.rsi.priority - 1, whole_process=True)
     tick, why, begun = 0, "", False
     try:
         while not (link.failure and begun):  # a failure at start ('refuse') fails the run begun
