@@ -1,0 +1,168 @@
+"""A real-time run with `plant.kind = "rsi"` against the emulator process over UDP loopback:
+an overhead flight (roll into inverted flight, hold, roll back) completes answered in time for
+the controller (late answers are the benchmark's figure), the emulator's axes following the
+planner's commands; a robot standing off the start pose is
+driven there first, or refused; a controller that falls silent fails the run."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rsi_peers import REPO, EmulatorOnceBound
+from runs import OnceAt, poisoner_and_overrides, run_pipeline
+
+from app import messages as m
+from app.plant.rsi.protocol import DECIMALS
+from app.robot import load_robot
+
+SHORT_OVERHEAD = ("duration_s=14.0", "segments.0.duration_s=1.5", "segments.1.duration_s=3.5")
+
+
+def _udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _run(tmp_path: Path, *emulator_args: str, overrides: tuple[str, ...] = (), monitor=None,
+         key=None):  # fmt: skip
+    port = _udp_port()
+    trace = tmp_path / "trace.npz"
+    emulator = EmulatorOnceBound(port, "--trace", str(trace), *emulator_args)
+    sets = (*SHORT_OVERHEAD, 'plant.kind="rsi"', f'plant.rsi.listen="127.0.0.1:{port}"',
+            *overrides)  # fmt: skip
+    try:
+        run = run_pipeline(tmp_path / "run", "overhead", sets, realtime=True, layout="processes",
+                           monitor=monitor, key=key)  # fmt: skip
+        status, summary = emulator.finish()
+    finally:
+        emulator.kill()
+    return run, status, summary, np.load(trace)
+
+
+def test_an_overhead_flight_through_rsi_completes_with_the_controller_answered(
+    tmp_path: Path,
+) -> None:
+    """How many answers come late is a figure of the machine (benchmarks/rsi_latency.py: 0 of
+    15,496 on a quiet one), not a timed test: a suite beside other real-time tests on two
+    shared cores has seen 1-3 late in 4,000 cycles. What the protocol needs is asserted: the
+    controller never broke off (its `Timeout` of late cycles in a row), no answer was lost, the
+    run completed, the axes followed."""
+    run, status, summary, trace = _run(tmp_path)
+    assert run.result.completed, run.result.failures
+    assert status == 0 and summary["status"] == "stopped", summary  # the stop flag at the end
+    assert summary["lost"] == 0, summary
+    rsi = run.metrics["plant"]["rsi"]
+    assert rsi["cycles"] >= summary["cycles"] - 1, rsi
+    assert not [key for key in rsi if key.startswith("refused_")], rsi
+    # the emulator's axes made the planner's travel on every arm axis (A6 rolled the cell over
+    # 90° here) and stood where it ended (the run ends in level flight: the last commands are
+    # slow, the brake for the stop flag is short)
+    commanded = np.degrees(run.data.command["q"][:, 1:])
+    actual = trace["actual"][:, 1:]
+    assert np.ptp(commanded[:, 5]) > 90.0
+    np.testing.assert_allclose(actual.min(axis=0), commanded.min(axis=0), atol=0.5)
+    np.testing.assert_allclose(actual.max(axis=0), commanded.max(axis=0), atol=0.5)
+    np.testing.assert_allclose(actual[-1], commanded[-1], atol=0.5)
+    assert rsi["repeated_corrections"] + rsi["skipped_commands"] < 0.01 * rsi["cycles"], rsi
+
+
+def test_an_emergency_stop_in_the_roll_brakes_to_rest_then_sets_the_stop_flag(
+    tmp_path: Path,
+) -> None:
+    poisoner, bus = poisoner_and_overrides("rsi-estop")
+    press = OnceAt(3.0, lambda s: poisoner.control(m.ControlAction.EMERGENCY_STOP, s.tick, s.t_s))
+    try:
+        run, status, summary, trace = _run(tmp_path, overrides=bus, monitor=press,
+                                           key=poisoner.key)  # fmt: skip
+    finally:
+        poisoner.close()
+    assert not run.result.completed
+    assert status == 0 and summary["status"] == "stopped", summary
+    # the bridge's output (the commanded axes) inside the speed and acceleration limits to the
+    # end, but for the datagrams' rounding, and at rest when the stop flag went up
+    limits, dt = load_robot().limits, 0.004
+    rounding = np.radians(10.0**-DECIMALS)
+    q = np.radians(trace["commanded"][:, 1:])
+    v = np.diff(q, axis=0) / dt
+    a = np.diff(v, axis=0) / dt
+    assert np.all(np.abs(v) <= limits.qd_max[1:] + rounding / dt)
+    assert np.all(np.abs(a) <= limits.qdd_max[1:] + 2 * rounding / dt**2)
+    np.testing.assert_allclose(v[-1], 0.0, atol=rounding / dt)
+    assert np.abs(v).max() > 0.5  # rad/s: it was rolling when the stop came
+
+
+def _rms_run(tmp_path: Path, port: int, *sets: str) -> subprocess.CompletedProcess:
+    overrides = [*SHORT_OVERHEAD, 'plant.kind="rsi"', f'plant.rsi.listen="127.0.0.1:{port}"',
+                 *sets]  # fmt: skip
+    cmd = [sys.executable, "-m", "app", "run", "scenarios/overhead.toml", "--headless",
+           "--realtime", "--exit", "--layout", "processes", "--out", str(tmp_path / "run"),
+           *(a for o in overrides for a in ("--set", o))]  # fmt: skip
+    return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=240)
+
+
+def _failure_lines(result: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in result.stderr.splitlines() if line.startswith("rms")]
+
+
+def test_refuse_with_the_robot_off_the_start_pose_fails_at_start_with_one_line(
+    tmp_path: Path,
+) -> None:
+    port = _udp_port()
+    emulator = EmulatorOnceBound(port, "--start", "0,0,-61,90,0,-30,0")  # A2 1° off home
+    try:
+        result = _rms_run(tmp_path, port, 'plant.rsi.approach="refuse"')
+        status, summary = emulator.finish()
+    finally:
+        emulator.kill()
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    # the launcher's summary and its list of failures carry the same line
+    lines = {line.partition("plant (rsi): ")[2] for line in _failure_lines(result)
+             if "refuse" in line}  # fmt: skip
+    assert len(lines) == 1, result.stderr
+    line = lines.pop()
+    assert "A2 -2.387" in line and "E1 +16.539" in line and "A1" not in line, line
+    assert summary["status"] == "stopped"  # the stop flag, the robot never moved
+    start = np.array([0, 0, -61, 90, 0, -30, 0.0])
+    np.testing.assert_allclose(summary["axes"], start)
+
+
+def test_a_controller_silent_during_the_flight_fails_the_run_with_one_line(
+    tmp_path: Path,
+) -> None:
+    port = _udp_port()
+    emulator = EmulatorOnceBound(port, "--silent-after", "2500", "--silent-for", "3")
+    try:
+        result = _rms_run(tmp_path, port, "plant.rsi.timeout_s=0.2")
+        emulator.finish()
+    finally:
+        emulator.kill()
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    assert any("sent nothing for 0.2 s" in line for line in _failure_lines(result)), result.stderr
+
+
+@pytest.mark.parametrize(
+    ("sets", "says"),
+    [
+        (
+            ('plant.rsi.config="robot/rsi/missing.xml"',),
+            "plant.rsi.config = 'robot/rsi/missing.xml'",
+        ),
+        (("sample_time_s=0.012", "plant.timestep_s=0.001"), "sample_time_s = 0.012"),
+        (('plant.rsi.approach="jump"',), "plant.rsi.approach"),
+        (('plant.rsi.listen="nowhere"',), "plant.rsi.listen"),
+    ],
+)
+def test_bad_rsi_settings_are_one_line_and_status_2(tmp_path: Path, sets: tuple[str, ...],
+                                                    says: str) -> None:  # fmt: skip
+    result = _rms_run(tmp_path, _udp_port(), *sets)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert any(says in line for line in _failure_lines(result)), result.stderr
