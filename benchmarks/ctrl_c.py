@@ -128,7 +128,7 @@ def _status_rule(status: int, out: Path, steps: int) -> list[str]:
     elif status not in (0, 1):
         broken.append(f"exit {status} after Ctrl-C (allowed: 0 or 1)")
     elif status == 0 and (data is None or len(data.state) == 0
-                          or int(data.state["tick"][-1]) < steps):  # fmt: skip
+                          or int(data.state.tick[-1]) < steps):  # fmt: skip
         broken.append("exit 0 with no metrics.json and a flight that did not reach its end")
     return broken
 
