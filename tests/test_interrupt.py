@@ -56,8 +56,8 @@ def test_a_process_that_does_not_end_is_ended_at_the_deadline_with_its_status() 
         quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # not our pipes
         other = subprocess.Popen(["sleep", "30"], **quiet)
         writer = subprocess.Popen({writer!r}, **quiet)
-        print(other.pid, writer.pid, flush=True)
         with interrupt.shielded():  # a hang that never looks at the request
+            print(other.pid, writer.pid, flush=True)  # inside: the test signals on this line
             while True:
                 time.sleep(0.05)
     """)
@@ -80,8 +80,8 @@ def test_a_second_signal_ends_the_process_at_once() -> None:
         import time
         from app import interrupt
         interrupt.install()
-        print("ready", flush=True)
         with interrupt.shielded():
+            print("ready", flush=True)  # inside: the test signals on this line
             while True:
                 time.sleep(0.05)
     """)

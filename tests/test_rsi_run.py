@@ -6,15 +6,18 @@ driven there first, or refused; a controller that falls silent fails the run."""
 
 from __future__ import annotations
 
+import os
+import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from rsi_peers import REPO, EmulatorOnceBound
-from runs import OnceAt, poisoner_and_overrides, run_pipeline
+from runs import OnceAt, poisoner_and_overrides, run_pipeline, wait_for
 
 from app import messages as m
 from app.plant.rsi.protocol import DECIMALS
@@ -171,3 +174,32 @@ def test_bad_rsi_settings_are_one_line_and_status_2(tmp_path: Path, sets: tuple[
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     assert any(says in line for line in _failure_lines(result)), result.stderr
+
+
+def test_ctrl_c_during_the_flight_brakes_the_robot_and_sets_the_stop_flag(tmp_path: Path) -> None:
+    """Ctrl-C to the run's process group (docs/conventions.md#exit-statuses): `rms run` ends
+    within 3 s with status 1, and its bridge, which leaves Ctrl-C to the launcher, answers the
+    launcher's stop: it brakes to rest and raises the stop flag before it goes."""
+    port = _udp_port()
+    emulator = EmulatorOnceBound(port)
+    overrides = [*SHORT_OVERHEAD, 'plant.kind="rsi"', f'plant.rsi.listen="127.0.0.1:{port}"']
+    cmd = [sys.executable, "-m", "app", "run", "scenarios/overhead.toml", "--headless",
+           "--realtime", "--layout", "processes", "--out", str(tmp_path / "run"),
+           *(a for o in overrides for a in ("--set", o))]  # fmt: skip
+    run = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    try:
+        wait_for(lambda: (tmp_path / "run" / "run.mcap").is_file(), timeout_s=60.0)
+        time.sleep(6.0)  # into the flight: the approach is short, the roll starts at 1.5 s
+        sent = time.monotonic()
+        os.killpg(run.pid, signal.SIGINT)
+        code = run.wait(timeout=3.0)
+        assert time.monotonic() - sent < 3.0
+        status, summary = emulator.finish()
+    finally:
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGKILL)
+        emulator.kill()
+    said = run.stderr.read()
+    assert code == 1 and "interrupted by SIGINT" in said and "Traceback" not in said, said
+    assert summary["status"] == "stopped", summary  # the flag, not the controller's Timeout
