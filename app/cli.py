@@ -285,6 +285,17 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+TEST_USAGE = """usage: rms test [PYTEST_ARGUMENT ...]
+
+Runs the project's whole test suite: pytest over tests/ on every core of this machine
+(pytest-xdist, -n N). The browser tests install Debian's chromium when it is missing.
+Every argument after `test` goes to pytest as it is, e.g.
+  rms test tests/test_ctrl_c.py          one file
+  rms test -k pause -x                   the tests whose names hold "pause", stop at a failure
+  rms test -p no:cacheprovider -q        pytest's own options
+pytest's own help: .venv/bin/python -m pytest --help"""
+
+
 def cmd_test(args: argparse.Namespace) -> int:
     env = dict(os.environ)
     cmd = [sys.executable, "-m", "pytest", "-n", str(os.cpu_count() or 2), *args.pytest_args]
@@ -403,6 +414,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
         if argv[:1] == ["test"]:  # everything after `test` goes to pytest, options included
+            if argv[1:] in (["-h"], ["--help"]):
+                print(TEST_USAGE)
+                return EXIT_OK
             return cmd_test(argparse.Namespace(pytest_args=argv[1:]))
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)

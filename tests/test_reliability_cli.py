@@ -117,3 +117,11 @@ def test_launcher_refuses_an_rms_python_it_cannot_run(tmp_path):
     wanted = f"rms: RMS_PYTHON={env['RMS_PYTHON']}: not a runnable Python 3.11 or newer"
     assert done.stderr.strip() == wanted
     assert not (tmp_path / ".venv").exists()
+
+
+def test_rms_test_help_is_rms_own_usage_not_pytests() -> None:
+    done = subprocess.run([sys.executable, "-m", "app", "test", "--help"], cwd=REPO,
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0] == "usage: rms test [PYTEST_ARGUMENT ...]" and len(lines) < 15, lines
