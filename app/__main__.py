@@ -13,7 +13,7 @@ interrupt.install_for_this_process()
 try:
     from app.cli import exit_main
 except KeyboardInterrupt:
-    print(f"rms: interrupted by {interrupt.signal_name()}", file=sys.stderr)
+    print(interrupt.said(), file=sys.stderr)
     sys.exit(interrupt.exit_status())
 
 exit_main()

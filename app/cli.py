@@ -427,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # the stop request (app/interrupt.py) cut the command short
         status = interrupt.exit_status()
         if status != EXIT_OK:
-            print(f"rms: interrupted by {interrupt.signal_name() or 'SIGINT'}", file=sys.stderr)
+            print(interrupt.said(), file=sys.stderr)
         return status
 
 

@@ -108,6 +108,11 @@ def signal_name() -> str:
     return _state.signal_name
 
 
+def said() -> str:
+    """The line an interrupted command ends with (stderr)."""
+    return f"rms: interrupted by {_state.signal_name or 'SIGINT'}"
+
+
 def set_outcome(status: int) -> None:
     """The work is done: an interruption from now on exits with `status`, its own."""
     _state.exit_status = status

@@ -73,21 +73,7 @@ def trial(mode: str, at_s: float, scenario: str, overrides: tuple[str, ...], out
     cmd = [sys.executable, "-m", "app", "run", f"scenarios/{scenario}.toml", "--out", str(out),
            *MODES[mode], *(a for o in overrides for a in ("--set", o))]  # fmt: skip
     with open(out.parent / f"{out.name}.stderr", "w") as err:
-        proc = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=err, start_new_session=True)  # fmt: skip
-        time.sleep(at_s)
-        sent = time.monotonic()
-        _signal_group(proc.pid, signal.SIGINT)
-        try:
-            status: int | None = proc.wait(timeout=ENDS_WITHIN_S)
-        except subprocess.TimeoutExpired:
-            status = None
-        exit_s = time.monotonic() - sent
-        time.sleep(max(0.0, sent + ENDS_WITHIN_S - time.monotonic()))
-        left = _group(proc.pid)
-        if status is None or left:
-            _signal_group(proc.pid, signal.SIGKILL)
-            proc.wait()
+        status, exit_s, left = interrupt_group(cmd, at_s, err)
     outcome = Outcome(mode, at_s, status, exit_s, left)
     if status is None:
         outcome.broken.append(f"still running {ENDS_WITHIN_S:g} s after SIGINT")
@@ -96,6 +82,31 @@ def trial(mode: str, at_s: float, scenario: str, overrides: tuple[str, ...], out
     if status is not None:
         outcome.broken += _status_rule(status, out, _steps(scenario, overrides))
     return outcome
+
+
+def interrupt_group(cmd: list[str], at_s: float, stderr, sig: int = signal.SIGINT,
+                    ) -> tuple[int | None, float, list[str]]:  # fmt: skip
+    """`cmd` in a process group of its own (as a terminal starts it), stderr to `stderr`, sent
+    `sig` to its whole group at `at_s`: its exit status (None if it had not ended within
+    `ENDS_WITHIN_S`), the time from the signal to its end, s, and the processes of its group
+    still running `ENDS_WITHIN_S` after the signal (then the group is killed)."""
+    proc = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=stderr, start_new_session=True)  # fmt: skip
+    try:
+        time.sleep(at_s)
+        sent = time.monotonic()
+        _signal_group(proc.pid, sig)
+        try:
+            status: int | None = proc.wait(timeout=ENDS_WITHIN_S)
+        except subprocess.TimeoutExpired:
+            status = None
+        exit_s = time.monotonic() - sent
+        time.sleep(max(0.0, sent + ENDS_WITHIN_S - time.monotonic()))
+        left = _group(proc.pid)
+    finally:
+        _signal_group(proc.pid, signal.SIGKILL)  # whatever is left, and a caller's failure
+        proc.wait()
+    return status, exit_s, left
 
 
 def _steps(scenario: str, overrides: tuple[str, ...]) -> int:

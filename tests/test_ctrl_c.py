@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -29,7 +28,7 @@ from app.bus.session import free_port
 
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from ctrl_c import ENDS_WITHIN_S, START_S, _group, _signal_group, trial  # noqa: E402
+from ctrl_c import ENDS_WITHIN_S, START_S, interrupt_group, trial  # noqa: E402
 
 FLIGHT = ("duration_s=2",)
 
@@ -57,19 +56,13 @@ def test_ctrl_c_ends_a_run_in_time_with_the_status_its_metrics_say(
 def _interrupt(cmd: list[str], at_s: float, sig: int = signal.SIGINT) -> tuple[int, str]:
     """`cmd` in a process group of its own, sent `sig` at `at_s`: its status and stderr once it
     has ended within the rule's 3 s with nothing of its group left."""
-    proc = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
-    try:
-        time.sleep(at_s)
-        sent = time.monotonic()
-        _signal_group(proc.pid, sig)
-        status = proc.wait(timeout=ENDS_WITHIN_S)
-        time.sleep(max(0.0, sent + ENDS_WITHIN_S - time.monotonic()))
-        assert _group(proc.pid) == []
-    finally:
-        _signal_group(proc.pid, signal.SIGKILL)
-        proc.wait()
-    return status, proc.stderr.read()
+    with tempfile.TemporaryFile("w+") as err:
+        status, exit_s, left = interrupt_group(cmd, at_s, err, sig)
+        err.seek(0)
+        said = err.read()
+    assert status is not None and exit_s < ENDS_WITHIN_S, (exit_s, said)
+    assert left == [], (left, said)
+    return status, said
 
 
 def _rms(*args: str) -> list[str]:
