@@ -44,6 +44,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 
 from app.errors import EXIT_FAILED
 
@@ -122,24 +123,16 @@ def exit_status() -> int:
     return _state.exit_status
 
 
-class shielded(contextlib.AbstractContextManager):  # noqa: N801 - used as a function
-    """A section the stop request does not cut short: inside it a signal is only recorded.
-    Either the section polls `requested()` and ends itself, or it is cleanup that must not be
-    cut in half. Leaving it after a request raises `KeyboardInterrupt` (`then_raise`, unless an
-    exception is on its way already), so that the work after it is cut short as usual; with
-    `then_raise=False` the caller looks at `requested()` itself."""
-
-    def __init__(self, then_raise: bool = True) -> None:
-        self.then_raise = then_raise
-
-    def __enter__(self) -> None:
-        _state.shield_depth += 1
-
-    def __exit__(self, exc_type: type[BaseException] | None, *_: object) -> None:
+@contextlib.contextmanager
+def shielded() -> Iterator[None]:
+    """A section the stop request does not cut short: inside it a signal is only recorded, and
+    the section looks at `requested()` itself (polls it and ends in order), also after it: it is
+    where Zenoh's callbacks may run on this thread, which would swallow a KeyboardInterrupt."""
+    _state.shield_depth += 1
+    try:
+        yield
+    finally:
         _state.shield_depth -= 1
-        outermost = _state.shield_depth == 0
-        if self.then_raise and outermost and exc_type is None and requested():
-            raise KeyboardInterrupt
 
 
 def _on_signal(signum: int, _frame: object) -> None:

@@ -256,7 +256,7 @@ def run_scenario(
     # From here on this thread may run Zenoh's callbacks (a sample published in this session is
     # handed to its subscribers in the publisher's thread), and zenoh-python catches and logs
     # whatever a callback raises, a KeyboardInterrupt too: the stop request is polled instead.
-    with interrupt.shielded(then_raise=False):
+    with interrupt.shielded():
         session = open_session(bus)
         launcher = ServiceShell("launcher", session, bus, key, clock)
         for cls in WATCHED:

@@ -30,7 +30,7 @@ def _said(proc: subprocess.Popen, line: str) -> None:
     assert got == line, (got, proc.stderr.read() if proc.poll() is not None else "")
 
 
-def test_a_shielded_section_records_the_signal_and_raises_when_it_is_left() -> None:
+def test_a_shielded_section_records_the_signal_and_raises_nothing() -> None:
     proc = _python("""
         import os, signal, time
         from app import interrupt
@@ -39,11 +39,29 @@ def test_a_shielded_section_records_the_signal_and_raises_when_it_is_left() -> N
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.2)  # the handler has run: recorded, not raised
             print("requested", interrupt.requested(), interrupt.signal_name(), flush=True)
-        print("not reached", flush=True)
+        time.sleep(0.2)  # nor after it: the section's caller looks at the request itself
+        print("after", flush=True)
     """)
     _said(proc, "requested True SIGINT")
-    assert proc.wait(timeout=10) == -signal.SIGINT  # an uncaught KeyboardInterrupt
-    assert "KeyboardInterrupt" in proc.stderr.read()
+    _said(proc, "after")
+    assert proc.wait(timeout=10) == 0
+
+
+def test_outside_a_shield_the_signal_raises_at_once() -> None:
+    proc = _python("""
+        import time
+        from app import interrupt
+        interrupt.install()
+        try:
+            print("ready", flush=True)  # inside: the test signals on this line
+            time.sleep(30)
+        except KeyboardInterrupt:
+            print("raised", interrupt.requested(), flush=True)
+    """)
+    _said(proc, "ready")
+    proc.send_signal(signal.SIGTERM)
+    _said(proc, "raised True")
+    assert proc.wait(timeout=10) == 0
 
 
 def test_a_process_that_does_not_end_is_ended_at_the_deadline_with_its_status() -> None:
