@@ -23,7 +23,11 @@ from app import messages as m
 from app.plant.rsi.protocol import DECIMALS
 from app.robot import load_robot
 
-SHORT_OVERHEAD = ("duration_s=14.0", "segments.0.duration_s=1.5", "segments.1.duration_s=3.5")
+SHORT_OVERHEAD = ("duration_s=14.0", "segments.0.duration_s=1.5", "segments.1.duration_s=3.5",
+                  # between processes on this shared 2-core machine the 25 ms watchdogs trip in
+                  # any run (docs/runtime.md#pause-and-resume; the FGNetFDM and pause tests do
+                  # the same): a 28 ms stall of the planner's process failed one CI run here
+                  "planner.watchdog_s=0.25", "plant.command_timeout_s=0.25")  # fmt: skip
 
 
 def _udp_port() -> int:
