@@ -421,20 +421,28 @@ def _decode(cls: type[T], decoder: Any, untyped: Callable[[bytes], object], payl
 
 
 def _check_plan(plan: MpcPlan) -> None:
-    """A plan's parts agree: one acceleration per step; an answer of whole steps (7 rows each),
-    no more than it has; the cue of each tick the answered steps hold (app/mpc/plan.py)."""
-    steps, rows = len(plan.step_ticks), len(plan.cue_answer)
-    answered = rows // N_JOINTS
-    held = sum(plan.step_ticks[:answered])
-    if len(plan.qdd) != steps:
-        why = f"{len(plan.qdd)} accelerations for {steps} steps"
-    elif rows % N_JOINTS or answered > steps:
-        why = f"{rows} answer rows, not 7 per step of at most {steps}"
-    elif len(plan.cue_ahead) != held:
-        why = f"the cue of {len(plan.cue_ahead)} ticks for the {held} the answered steps hold"
-    else:
-        return
-    raise InvalidMessage(f"MpcPlan: {why}")
+    why = plan_disagreement(plan.step_ticks, len(plan.qdd), len(plan.cue_answer),
+                            len(plan.cue_ahead))  # fmt: skip
+    if why is not None:
+        raise InvalidMessage(f"MpcPlan: {why}")
+
+
+def plan_disagreement(
+    step_ticks: tuple[int, ...] | list[int], accelerations: int, answer_rows: int, cue_ticks: int
+) -> str | None:
+    """Why a plan's parts disagree, or None: one acceleration per step; an answer of whole steps
+    (7 rows each), no more than it has; the cue of each tick the answered steps hold
+    (app/mpc/plan.py). The one rule for a plan on the bus (`decode`) and in the planner."""
+    steps = len(step_ticks)
+    answered = answer_rows // N_JOINTS
+    held = sum(step_ticks[:answered])
+    if accelerations != steps:
+        return f"{accelerations} accelerations for {steps} steps"
+    if answer_rows % N_JOINTS or answered > steps:
+        return f"{answer_rows} answer rows, not 7 per step of at most {steps}"
+    if cue_ticks != held:
+        return f"the cue of {cue_ticks} ticks for the {held} the answered steps hold"
+    return None
 
 
 def to_json(msg: Header) -> bytes:

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 import random
+from types import SimpleNamespace
 
 import msgspec
 import pytest
 
 from app import messages as m
+from app.mpc.plan import Plan
 
 Z3 = (0.0, 0.0, 0.0)
 Z7 = (0.0,) * 7
@@ -222,6 +224,9 @@ def test_a_plan_whose_parts_disagree_is_refused_and_one_whose_parts_agree_is_tak
         body = {**msgspec.structs.asdict(good), **changes}
         with pytest.raises(m.InvalidMessage, match=says):
             m.decode(m.MpcPlan, msgspec.msgpack.encode(body))
+        with pytest.raises(ValueError, match=says):  # the planner's plan, by the same rule
+            Plan.of(SimpleNamespace(**body), 0.004)
+    assert Plan.of(good, 0.004).cue_answer.shape == (1, 7, 6)
 
 
 def _control(stamp_ns: int, source: str, action=m.ControlAction.PAUSE) -> m.Control:

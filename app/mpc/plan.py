@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.messages import plan_disagreement
 from app.mpc.fresh_cue import FreshCueAnswer
 
 
@@ -54,20 +55,20 @@ class Plan:
         ticks = np.asarray(self.step_ticks, dtype=np.int64)
         object.__setattr__(self, "step_ticks", tuple(ticks.tolist()))
         object.__setattr__(self, "offsets", np.concatenate([[0], np.cumsum(ticks)]))
+        n = len(self.q0)
+        qdd = np.asarray(self.qdd, dtype=float).reshape(-1, n)
+        cue_ahead = np.asarray(self.cue_ahead, float).reshape(-1, 6)
+        rows = np.asarray(self.cue_answer, float).reshape(-1, 6)
+        why = plan_disagreement(self.step_ticks, len(qdd), len(rows), len(cue_ahead))
+        if why is not None:
+            raise ValueError(f"plan {self.index}: {why}")
+        answer = rows.reshape(-1, n, 6)
         h = (ticks * self.dt)[:, None]
-        qdd = np.asarray(self.qdd, dtype=float).reshape(-1, len(self.q0))
-        if len(qdd) != len(ticks):
-            raise ValueError(f"a plan of {len(ticks)} steps has {len(qdd)} accelerations")
         qd = np.vstack([self.qd0, h * qdd]).cumsum(axis=0)
         q = np.vstack([self.q0, h * qd[:-1] + 0.5 * h * h * qdd]).cumsum(axis=0)
         object.__setattr__(self, "qdd", qdd)
-        n = len(self.q0)
-        object.__setattr__(self, "cue_ahead", np.asarray(self.cue_ahead, float).reshape(-1, 6))
-        answer = np.asarray(self.cue_answer, float).reshape(-1, n, 6)
+        object.__setattr__(self, "cue_ahead", cue_ahead)
         object.__setattr__(self, "cue_answer", answer)
-        if len(answer) > len(ticks) or len(self.cue_ahead) != int(np.sum(ticks[: len(answer)])):
-            raise ValueError(f"a plan of {len(ticks)} steps answers {len(answer)} of them "
-                             f"and has the cue of {len(self.cue_ahead)} ticks")  # fmt: skip
         object.__setattr__(self, "qd", qd if len(qdd) else qd[:0])
         object.__setattr__(self, "q", q if len(qdd) else q[:0])
 
