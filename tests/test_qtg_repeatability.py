@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from app import messages as m
 from app.qtg.repeatability import LIMIT_M_S2, fly_file, max_deviation, summary
 from app.report.metrics import run_metrics
 from app.report.run_data import RunData, load_run
@@ -60,12 +61,14 @@ def test_real_time_flights_with_the_mpc_start_on_its_plans_and_repeat(tmp_path: 
         assert "planner.kind=mpc" not in given  # the default planner
         data = load_run(tmp_path / str(index))
         block = run_metrics(result, "free_flight", given, data)["mpc"]
-        # never without a plan (a late one, on a loaded machine, is stood in for by the last)
-        # but at tick 1: plans 0 and 1 are published on the launcher's start, and in the VM's
-        # slow hours they reached the planner after its first tick once (docs/runtime.md)
+        # never without a plan (a late one, on a loaded machine, is stood in for by the last):
+        # plans 0 and 1 are published before the launcher's start (app/mpc/service.py)
+        start = next(c for c in data.controls if c.action is m.ControlAction.START)
+        assert [p.index for p in data.plans[:2]] == [0, 1], [p.index for p in data.plans[:3]]
+        assert max(p.stamp_ns for p in data.plans[:2]) < start.stamp_ns
         status = data.command.text["status"]
-        assert "braking" not in status[1:], (block["braking_ticks"], status.index("braking"))
-        assert block["braking_ticks"] <= 1 and block["preview_mismatches"] == 0, block
+        assert "braking" not in status, (block["braking_ticks"], status.index("braking"))
+        assert block["braking_ticks"] == 0 and block["preview_mismatches"] == 0, block
         runs.append(data)
     deviation = max_deviation(runs)
     assert deviation["ticks"] == 250

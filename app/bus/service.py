@@ -91,13 +91,16 @@ class ServiceShell:
         self.last_tick = 0
         self.vanished: set[str] = set()
         """Services whose liveliness token disappeared (dead or disconnected)."""
+        self.seen: set[str] = set()
+        """Services whose liveliness token this shell has seen (they are subscribed and built,
+        `ready`), those that vanished since taken out."""
         self.wake_on: frozenset[str] = frozenset()
         """Services whose vanishing ends a wait at once (the loop is sent None)."""
         self.extra_stats: Callable[[], dict[str, float]] = dict
         """Service-specific figures computed when stats are published (not per tick)."""
         self._token: zenoh.LivelinessToken | None = None
         self._alive_sub = session.liveliness().declare_subscriber(
-            m.key(bus.run, "alive/*"), self._on_liveliness
+            m.key(bus.run, "alive/*"), self._on_liveliness, history=True
         )
 
     # --- inputs -------------------------------------------------------------------------------
@@ -259,7 +262,9 @@ class ServiceShell:
         )
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
-        if sample.kind == zenoh.SampleKind.DELETE:  # confirmed away from Zenoh's thread
+        if sample.kind == zenoh.SampleKind.PUT:  # the tokens already there too (history)
+            self.seen.add(str(sample.key_expr).rsplit("/", 1)[-1])
+        elif sample.kind == zenoh.SampleKind.DELETE:  # confirmed away from Zenoh's thread
             key_expr = str(sample.key_expr)
             threading.Thread(target=self._confirm_vanished, args=(key_expr,), daemon=True).start()
 
@@ -281,6 +286,7 @@ class ServiceShell:
             return
         name = key_expr.rsplit("/", 1)[-1]
         self.vanished.add(name)
+        self.seen.discard(name)
         if name in self.wake_on:
             self.queue.put((self, None, b"", b"", 0))
 

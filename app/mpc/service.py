@@ -1,9 +1,11 @@
 """MPC service shell: the planner's commands (and the aircraft cue) in, plans out.
 
-At `start` it publishes plans 0 and 1, from rest where the planner starts (the head at the first
-reference, app/chain.py `start_mpc`). Where the run's first cue is known before the run (a
-scripted flight, a stick file, a recording, a pilot's trim), they are made before the service
-says it is ready (`prime_mpc`), so in real time they are there for the first tick; for a
+Plans 0 and 1 start from rest where the planner starts (the head at the first reference,
+app/chain.py `start_mpc`). Where the run's first cue is known before the run (a scripted flight, a
+stick file, a recording, a pilot's trim), they are made before the service says it is ready
+(`prime_mpc`) and published as soon as the planner's and the recorder's liveliness tokens are
+seen (they are subscribed), before the launcher's `start`, so in real time they are there for the
+first tick however late this process wakes to the start (at the start at the latest); for a
 deterministic source the run's own messages of tick 1 are then not taken again, only compared
 (`preview_mismatches`). A stream's are made once its first cue has come (a live prediction's
 own washout makes the first reference of it; the constant preview takes the washout's first).
@@ -47,6 +49,10 @@ from app.scenario import Scenario
 
 STOP_DRAIN_S = 0.5
 """After the stop, how long the commands up to the stop's tick may take to arrive (s)."""
+PLAN_READERS = frozenset({"planner", "recorder"})
+"""The services that take the plans: the primed ones wait for their liveliness tokens."""
+READERS_POLL_S = 0.01
+"""How often the primed plans look for their readers' tokens before the start, s."""
 
 
 def make_core(scenario: Scenario, clock: RunClock) -> Mpc:
@@ -64,12 +70,19 @@ def run(shell: ServiceShell, mpc: Mpc, scenario: Scenario, clock: RunClock) -> I
     inbox = _Inbox(mpc, primed.cue if primed and primed.taken else None)
     shell.extra_stats = lambda: statistics(mpc, inbox)
     # plans 0 and 1 from where the planner starts, the run's first reference: made before the
-    # run (primed), else once the first cue (or the constant's the first reference) has come
+    # run (primed) and published once their readers are subscribed, before the start; else once
+    # the first cue (or the constant's the first reference) has come
+    while primed and not inbox.started and not PLAN_READERS <= shell.seen:
+        inbox.take((yield READERS_POLL_S))
+        if inbox.stopped:
+            return
+    for plan in primed.plans if primed else ():
+        shell.publish(_message(plan, mpc))
     while not inbox.started or (primed is None and mpc.preview.first is None):
         inbox.take((yield None))
         if inbox.stopped:
             return
-    for plan in primed.plans if primed else start_mpc(mpc, mpc.preview.first):
+    for plan in () if primed else start_mpc(mpc, mpc.preview.first):
         shell.publish(_message(plan, mpc))
     while not inbox.stopped:
         inbox.take((yield None))
