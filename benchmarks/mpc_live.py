@@ -26,7 +26,10 @@ Per flight one line: total perceived error (the mean over channels of RMS error 
 and longest gross false cue of each planner, limit violations; then the figures.
 
     .venv/bin/python benchmarks/mpc_live.py [--parts pilot,scripted,streams,realtime,speed]
-        [--sticks aggressive,rolls,...] [--workers 2] [--quick]
+        [--sticks aggressive,rolls,...] [--workers 2] [--quick] [--set KEY=VALUE ...] [--detail]
+
+--set: a scenario override for every flight, e.g. `planner.mpc.false_cue_weight=200`; --detail:
+per planner each channel's error in thresholds and each gross false cue's start and length.
 
 --quick: the first 2 s of one stick flight and of the overhead, a 3 s stream, 2 s real time.
 """
@@ -83,6 +86,10 @@ class Flown:
     """Ticks at which a joint left its position, speed or torque limit."""
     update_p99_ms: float = 0.0
     prediction_p99_ms: float = 0.0
+    channels: tuple[float, ...] = ()
+    """RMS perceived error per channel (f_x, f_y, f_z, ω_x, ω_y, ω_z) in thresholds."""
+    gross: tuple[tuple[float, float], ...] = ()
+    """Each gross false cue: (start, length), s."""
 
 
 def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...],
@@ -94,7 +101,7 @@ def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...
     from app.report import gross_false_cues
     from app.report.compare import perceived_rms_errors
     from app.report.metrics import PLANNER_TORQUE_TOLERANCE
-    from app.report.perception import total_error
+    from app.report.perception import THRESHOLDS, total_error
     from app.robot import load_robot
     from app.scenario import load
 
@@ -130,9 +137,12 @@ def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...
     q, qd, tau = joints[:, 0], joints[:, 1], joints[:, 2]
     outside = ((q < lim.q_min) | (q > lim.q_max) | (np.abs(qd) > lim.qd_max * (1 + 1e-9))
                | (np.abs(tau) > lim.tau_max * (1 + PLANNER_TORQUE_TOLERANCE)))  # fmt: skip
-    flown = Flown(flight, planner, total_error(perceived_rms_errors(aircraft, delivered, dt)),
+    errors = perceived_rms_errors(aircraft, delivered, dt)
+    flown = Flown(flight, planner, total_error(errors),
                   max(((e - s) * dt for s, e in gross), default=0.0),
-                  int(np.any(outside, axis=1).sum()))  # fmt: skip
+                  int(np.any(outside, axis=1).sum()),
+                  channels=tuple((errors / np.array(THRESHOLDS)).tolist()),
+                  gross=tuple((s * dt, (e - s) * dt) for s, e in gross))  # fmt: skip
     if isinstance(chain, MpcChain):
         flown.update_p99_ms = float(np.percentile(chain.mpc.solve_times_us, 99)) / 1e3
         times = chain.mpc.preview.prediction_times_us
@@ -159,12 +169,22 @@ def fly_all(jobs: list[tuple], workers: int) -> dict[tuple[str, str], Flown]:
         return {(f.flight, f.planner): f for f in pool.map(_job, jobs)}
 
 
-def report(flights: list[str], planners: tuple[str, ...], done: dict) -> None:
+def report(flights: list[str], planners: tuple[str, ...], done: dict, detail: bool) -> None:
+    """One line per flight; with `detail`, per planner the channels' errors in thresholds and
+    each gross false cue (start, length)."""
     for flight in flights:
         cells = [f"{p} {done[flight, p].total:6.2f} / {done[flight, p].gross_s:4.2f} s"
                  for p in planners if (flight, p) in done]  # fmt: skip
         violations = sum(done[flight, p].violations for p in planners if (flight, p) in done)
         print(f"  {flight:16s} " + " · ".join(cells) + f" · violations {violations}")
+        for p in (p for p in planners if detail and (flight, p) in done):
+            f = done[flight, p]
+            cues = " ".join(f"{start:.2f}+{length:.2f}" for start, length in f.gross) or "none"
+            print(
+                f"    {p:9s} channels (f_x f_y f_z ω_x ω_y ω_z) "
+                + " ".join(f"{c:5.2f}" for c in f.channels)
+                + f" · gross false cues at s: {cues}"
+            )
 
 
 def ratios(done: dict, flights: list[str], of: str, to: str) -> list[float]:
@@ -291,12 +311,24 @@ def main() -> None:
     p.add_argument("--scripted", default=",".join(SCRIPTED))
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=None)
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a scenario override for every bus-free flight, before each planner's own",
+    )
+    p.add_argument(
+        "--detail",
+        action="store_true",
+        help="per planner: each channel's error and each gross false cue",
+    )
     args = p.parse_args()
     parts = set(args.parts.split(","))
     sticks = ("aggressive",) if args.quick else tuple(args.sticks.split(","))
     scripted = ("overhead",) if args.quick else tuple(args.scripted.split(","))
     streams = ("aggressive",) if args.quick else tuple(args.stream_sticks.split(","))
-    short = ("duration_s=2",) if args.quick else ()
+    short = (*args.set, *(("duration_s=2",) if args.quick else ()))
     out = args.out or Path(tempfile.mkdtemp(prefix="mpc-live-"))
     out.mkdir(parents=True, exist_ok=True)
     header(
@@ -309,7 +341,7 @@ def main() -> None:
                 for s in sticks for pl in planners]  # fmt: skip
         done = fly_all(jobs, args.workers)
         print("pilot flights: total perceived error / longest gross false cue")
-        report(list(sticks), planners, done)
+        report(list(sticks), planners, done, args.detail)
         prediction_figures("pilot", list(sticks), done, "default", ("ls", "constant", "oracle"))
         figure("pilot prediction p99 (bus-free)",
                max(done[s, "default"].prediction_p99_ms for s in sticks), "ms")  # fmt: skip
@@ -322,7 +354,7 @@ def main() -> None:
                 for name in scripted for pl in planners]  # fmt: skip
         done = fly_all(jobs, args.workers)
         print("scripted flights: total perceived error / longest gross false cue")
-        report(list(scripted), planners, done)
+        report(list(scripted), planners, done, args.detail)
         prediction_figures("scripted", list(scripted), done, "flown",
                            ("constant", "ls", "oracle"))  # fmt: skip
 
@@ -340,10 +372,12 @@ def main() -> None:
                   f"{live['perception']['total_error']:.2f}, update p99 "
                   f"{live['mpc']['solve_time_us']['p99'] / 1e3:.1f} ms")  # fmt: skip
         planners = ("ls", "constant", "trend")
-        jobs = [(s, pl, "fgnetfdm", (), str(runs[s])) for s in streams for pl in planners]
+        jobs = [
+            (s, pl, "fgnetfdm", tuple(args.set), str(runs[s])) for s in streams for pl in planners
+        ]
         done = fly_all(jobs, args.workers)
         print("recorded streams, flown again: total perceived error / longest gross false cue")
-        report(list(streams), planners, done)
+        report(list(streams), planners, done, args.detail)
         prediction_figures("streams", list(streams), done, "trend", ("constant", "ls"))
 
     stick = "aggressive"
