@@ -37,6 +37,8 @@ regularisation out again.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import qdldl
 from scipy import sparse
@@ -142,8 +144,7 @@ class CueSensitivity:
         for c in range(N_CHANNELS):
             r = update.r.copy()
             r[:, c] += eps[c]
-            qp.fill(Update(update.q0, update.w0, update.xi0, update.a_prev, update.lin, r,
-                           update.channel_weights))  # fmt: skip
+            qp.fill(dataclasses.replace(update, r=r))
             g = _symmetric_times(qp.hessian.matrix(), z) + qp.scaled_gradient()
             rhs[: self.n, c] = -(g - base_g) / eps[c]
             rhs[self.n : self.n + self.m_eq, c] = (qp.b_eq - base_b) / eps[c]

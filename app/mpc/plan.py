@@ -171,4 +171,7 @@ class PlanSchedule:
         if plan is None or not plan.covers(tick):
             self.braking_ticks += 1
             return None
-        return plan.positions(np.arange(tick - 2, tick + 1)) + self.answer.offsets(plan, tick, cue)
+        positions = plan.positions(np.arange(tick - 2, tick + 1))
+        if not len(plan.cue_answer):  # no per-tick answer (`answer_fresh_cue` off): nothing to add
+            return positions
+        return positions + self.answer.offsets(plan, tick, cue)
