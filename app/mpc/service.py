@@ -2,10 +2,11 @@
 
 Plans 0 and 1 start from rest where the planner starts (the head at the first reference,
 app/chain.py `start_mpc`). Where the run's first cue is known before the run (a scripted flight, a
-stick file, a recording, a pilot's trim), they are made before the service says it is ready
-(`prime_mpc`) and published as soon as the planner's and the recorder's liveliness tokens are
-seen (they are subscribed), before the launcher's `start`, so in real time they are there for the
-first tick however late this process wakes to the start (at the start at the latest); for a
+stick file, a recording, a pilot's trim), they are made before the run (`prime_mpc`) and
+published as soon as the planner's and the recorder's liveliness tokens are seen (they are
+subscribed), before the service says it is ready: the launcher's `start`, which
+waits for every service's token, comes after them, so in real time they are there for the first
+tick however late this process wakes to the start; for a
 deterministic source the run's own messages of tick 1 are then not taken again, only compared
 (`preview_mismatches`). A stream's are made once its first cue has come (a live prediction's
 own washout makes the first reference of it; the constant preview takes the washout's first).
@@ -66,24 +67,27 @@ def run(shell: ServiceShell, mpc: Mpc, scenario: Scenario, clock: RunClock) -> I
         shell.subscribe(cls)
     shell.subscribe(m.Control)
     primed = prime_mpc(scenario, mpc)
-    shell.ready()
     inbox = _Inbox(mpc, primed.cue if primed and primed.taken else None)
     shell.extra_stats = lambda: statistics(mpc, inbox)
     # plans 0 and 1 from where the planner starts, the run's first reference: made before the
-    # run (primed) and published once their readers are subscribed, before the start; else once
-    # the first cue (or the constant's the first reference) has come
-    while primed and not inbox.started and not PLAN_READERS <= shell.seen:
-        inbox.take((yield READERS_POLL_S))
-        if inbox.stopped:
-            return
-    for plan in primed.plans if primed else ():
-        shell.publish(_message(plan, mpc))
+    # run (primed) and published once their readers are subscribed, before this service says it
+    # is ready, so the launcher's start comes after them; else once the first cue (or the
+    # constant's the first reference) has come
+    if primed:
+        while not inbox.started and not PLAN_READERS <= shell.seen:
+            inbox.take((yield READERS_POLL_S))
+            if inbox.stopped:
+                return
+        for plan in primed.plans:
+            shell.publish(_message(plan, mpc))
+    shell.ready()
     while not inbox.started or (primed is None and mpc.preview.first is None):
         inbox.take((yield None))
         if inbox.stopped:
             return
-    for plan in () if primed else start_mpc(mpc, mpc.preview.first):
-        shell.publish(_message(plan, mpc))
+    if primed is None:
+        for plan in start_mpc(mpc, mpc.preview.first):
+            shell.publish(_message(plan, mpc))
     while not inbox.stopped:
         inbox.take((yield None))
         while not inbox.stopped and (msg := (yield 0.0)) is not None:
