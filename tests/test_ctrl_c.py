@@ -16,7 +16,7 @@ import signal
 import sys
 import tempfile
 import threading
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -74,12 +74,11 @@ def _rms(*args: str) -> list[str]:
 
 @pytest.mark.slow
 def test_sigterm_ends_a_real_time_run_like_ctrl_c(tmp_path: Path) -> None:
-    status, said = _interrupt(
-        _rms("run", "scenarios/lateral_step.toml", "--headless", "--realtime", "--out",
-             str(tmp_path)),
-        START_S["realtime"] + 3.0,
-        signal.SIGTERM,
-    )  # fmt: skip
+    # sent 1 s into the flight (after its 100th plant state): by what the run did, not by a guess
+    # at how long it takes to start on this machine (a loaded one took over 5 s)
+    status, said, _ = _watched_flight(
+        tmp_path, "sigterm", signal.SIGTERM, lambda _peer, interrupt: later(1.0, interrupt.set)
+    )
     assert status == 1, said
     assert "interrupted by SIGTERM before the run's last tick" in said
 
@@ -111,35 +110,42 @@ def test_ctrl_c_ends_a_run_waiting_for_its_live_sender(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_ctrl_c_ends_a_paused_run(tmp_path: Path) -> None:
+    # paused 0.4 s into the flight, interrupted 2 s into the pause
+    def pause_then_wait(peer: Poisoner, interrupt: threading.Event) -> None:
+        peer.control(m.ControlAction.PAUSE)
+        later(2.0, interrupt.set)
+
+    status, said, metrics = _watched_flight(tmp_path, "paused", signal.SIGINT, pause_then_wait)
+    assert status == 1 and metrics["pauses"]["count"] == 1, said
+    assert not metrics["completed"] and "interrupted by SIGINT" in metrics["failure"]["why"]
+
+
+def _watched_flight(tmp_path: Path, run: str, sig: int,
+                    at_100th_state: Callable[[Poisoner, threading.Event], None],
+                    ) -> tuple[int, str, dict]:  # fmt: skip
+    """A real-time flight of lateral_step on the bus run `run`, watched by a peer, which calls
+    `at_100th_state(peer, interrupt)` at the flight's 100th plant state (0.4 s in); `sig` is sent
+    once `interrupt` is set. The run's status, its stderr and its metrics."""
     key = _key_file(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    pauser = Poisoner(BusConfig(run="paused", listen=[endpoint]), read_key_file(key))
+    peer = Poisoner(BusConfig(run=run, listen=[endpoint]), read_key_file(key))
     try:
         cmd = _rms("run", "scenarios/lateral_step.toml", "--headless", "--realtime", "--out",
-                   str(tmp_path / "run"), "--set", "bus.run=paused", "--set",
+                   str(tmp_path / "run"), "--set", f"bus.run={run}", "--set",
                    f"bus.key_file={key}", "--set", f'bus.connect=["{endpoint}"]')  # fmt: skip
-        # paused 0.4 s into the flight (its 100th plant state), interrupted 2 s into the pause:
-        # by what the run did, not by a guess at how long it takes to start on this machine
         states, interrupt = [], threading.Event()
-
-        def pause_then_wait() -> None:
-            pauser.control(m.ControlAction.PAUSE)
-            time.sleep(2.0)
-            interrupt.set()
 
         def on_state(_sample: object) -> None:
             states.append(None)
             if len(states) == 100:
-                later(0.0, pause_then_wait)
+                later(0.0, at_100th_state, peer, interrupt)
 
-        watch = pauser.session.declare_subscriber(m.key("paused", m.PlantState.topic), on_state)
-        status, said = _interrupt(cmd, interrupt)
+        watch = peer.session.declare_subscriber(m.key(run, m.PlantState.topic), on_state)
+        status, said = _interrupt(cmd, interrupt, sig)
         watch.undeclare()
     finally:
-        pauser.close()
-    metrics = read_metrics(tmp_path / "run")
-    assert status == 1 and metrics["pauses"]["count"] == 1, said
-    assert not metrics["completed"] and "interrupted by SIGINT" in metrics["failure"]["why"]
+        peer.close()
+    return status, said, read_metrics(tmp_path / "run")
 
 
 def test_ctrl_c_ends_a_replay_with_status_0(headless_run) -> None:
