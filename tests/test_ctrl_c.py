@@ -16,6 +16,7 @@ import signal
 import sys
 import tempfile
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -55,17 +56,34 @@ def test_ctrl_c_ends_a_run_in_time_with_the_status_its_metrics_say(
     assert "Traceback" not in said and "callback error" not in said, said
 
 
-def _interrupt(cmd: list[str], at_s: float | threading.Event, sig: int = signal.SIGINT
+def _interrupt(cmd: list[str], at: float | threading.Event | str, sig: int = signal.SIGINT
                ) -> tuple[int, str]:  # fmt: skip
-    """`cmd` in a process group of its own, sent `sig` at `at_s`: its status and stderr once it
-    has ended within the rule's 3 s with nothing of its group left."""
-    with tempfile.TemporaryFile("w+") as err:
-        status, exit_s, left = interrupt_group(cmd, at_s, err, sig)
+    """`cmd` in a process group of its own, sent `sig` at `at` (s after its start, once the event
+    is set, or once its stderr has said the text): its status and stderr once it has ended
+    within the rule's 3 s with nothing of its group left."""
+    with tempfile.NamedTemporaryFile("w+") as err:
+        if isinstance(at, str):
+            at = _once_said(Path(err.name), at)
+        status, exit_s, left = interrupt_group(cmd, at, err, sig)
         err.seek(0)
         said = err.read()
     assert status is not None and exit_s < ENDS_WITHIN_S, (exit_s, said)
     assert left == [], (left, said)
     return status, said
+
+
+def _once_said(path: Path, text: str) -> threading.Event:
+    """An event set once the file at `path` holds `text` (looked for every 50 ms, until the file
+    is gone)."""
+    said = threading.Event()
+
+    def watch() -> None:
+        while path.exists() and text not in path.read_text():
+            time.sleep(0.05)
+        said.set()
+
+    threading.Thread(target=watch, daemon=True).start()
+    return said
 
 
 def _rms(*args: str) -> list[str]:
@@ -150,7 +168,8 @@ def _watched_flight(tmp_path: Path, run: str, sig: int,
 
 def test_ctrl_c_ends_a_replay_with_status_0(headless_run) -> None:
     run_dir = headless_run("lateral_step")
-    status, said = _interrupt(_rms("view", str(run_dir), "--port", "0"), 4.0)
+    # once it has said it replays: the signal in its start-up would end it with status 1
+    status, said = _interrupt(_rms("view", str(run_dir), "--port", "0"), "replaying ")
     assert status == 0 and "replaying" in said, said
 
 
