@@ -29,7 +29,8 @@ and longest gross false cue of each planner, limit violations; then the figures.
         [--sticks aggressive,rolls,...] [--workers 2] [--quick] [--set KEY=VALUE ...] [--detail]
 
 --set: a scenario override for every flight, e.g. `planner.mpc.false_cue_weight=200`; --detail:
-per planner each channel's error in thresholds and each gross false cue's start and length.
+per planner each channel's error in thresholds, each gross false cue's start and length, the
+largest commanded torque (share of τ_max) and the plant's largest distance from its command.
 
 --quick: the first 2 s of one stick flight and of the overhead, a 3 s stream, 2 s real time.
 """
@@ -90,6 +91,10 @@ class Flown:
     """RMS perceived error per channel (f_x, f_y, f_z, ω_x, ω_y, ω_z) in thresholds."""
     gross: tuple[tuple[float, float], ...] = ()
     """Each gross false cue: (start, length), s."""
+    peak_torque: float = 0.0
+    """The largest commanded motor torque, in shares of the joint's τ_max."""
+    departure: float = 0.0
+    """The plant's largest distance from the commanded position of any joint, m | rad."""
 
 
 def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...],
@@ -128,13 +133,13 @@ def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...
         traded.append(out.reference.negative_g_compensated and cue.f_A[2] < 0.0)
         aircraft.append(np.concatenate([cue.f_A, cue.omega_A]))
         delivered.append(np.concatenate([state.f_H, state.omega_H]))
-        joints.append(np.stack([state.q, state.qd, out.command.tau]))
+        joints.append(np.stack([state.q, state.qd, out.command.tau, out.command.q]))
     aircraft, delivered, joints = np.array(aircraft), np.array(delivered), np.array(joints)
     gross = gross_false_cues.gross_false_cue_intervals(
         aircraft[:, :3], delivered[:, :3], dt, np.array(traded)
     )
     lim = robot.limits
-    q, qd, tau = joints[:, 0], joints[:, 1], joints[:, 2]
+    q, qd, tau, commanded = joints[:, 0], joints[:, 1], joints[:, 2], joints[:, 3]
     outside = ((q < lim.q_min) | (q > lim.q_max) | (np.abs(qd) > lim.qd_max * (1 + 1e-9))
                | (np.abs(tau) > lim.tau_max * (1 + PLANNER_TORQUE_TOLERANCE)))  # fmt: skip
     errors = perceived_rms_errors(aircraft, delivered, dt)
@@ -142,7 +147,9 @@ def fly(flight: str, planner: str, scenario_file: str, overrides: tuple[str, ...
                   max(((e - s) * dt for s, e in gross), default=0.0),
                   int(np.any(outside, axis=1).sum()),
                   channels=tuple((errors / np.array(THRESHOLDS)).tolist()),
-                  gross=tuple((s * dt, (e - s) * dt) for s, e in gross))  # fmt: skip
+                  gross=tuple((s * dt, (e - s) * dt) for s, e in gross),
+                  peak_torque=float((np.abs(tau) / lim.tau_max).max()),
+                  departure=float(np.abs(q - commanded).max()))  # fmt: skip
     if isinstance(chain, MpcChain):
         flown.update_p99_ms = float(np.percentile(chain.mpc.solve_times_us, 99)) / 1e3
         times = chain.mpc.preview.prediction_times_us
@@ -183,7 +190,8 @@ def report(flights: list[str], planners: tuple[str, ...], done: dict, detail: bo
             print(
                 f"    {p:9s} channels (f_x f_y f_z ω_x ω_y ω_z) "
                 + " ".join(f"{c:5.2f}" for c in f.channels)
-                + f" · gross false cues at s: {cues}"
+                + f" · gross false cues at s: {cues} · peak torque {f.peak_torque:.3f} τ_max"
+                + f" · plant off its command ≤ {f.departure * 1e3:.1f} mm|mrad"
             )
 
 

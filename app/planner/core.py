@@ -10,21 +10,25 @@ Per tick, from its own commanded state `q^{i−1}, Δq^{i−1}` (never the plant
 4. PIQP solves eq. 27; `q^i = q^{i−1} + Δq^i`, `q̇^i = Δq^i/ΔT`, `q̈^i = (Δq^i − Δq^{i−1})/ΔT²`.
 
 Status, from the planner's state: `safe_stop` from `safe_stop_step` until `restart`; `braking`
-when the QP failed and the braking step was used, or when the solved step sits on a bound that
+when the QP failed and the fallback was used, or when the solved step sits on a bound that
 the hardware-stop limit set (eqs. 22–26: that joint brakes toward its stop); `tracking` else.
 
-Fallback (any QP status but SOLVED, counted in `infeasible_steps`): the *braking step*, every
-joint decelerating at its `q̈_brake = brake_share · q̈_max` toward rest without reversing,
-`Δq_j = sign(Δq_j^{i−1}) max(|Δq_j^{i−1}| − q̈_brake ΔT², 0)`. It lies inside every box bound:
-acceleration since `q̈_brake ≤ q̈_max`, speed since it slows, the hardware stops since it is the
-braking the stop condition plans with (its invariant `q + s(Δq) ≤ q_max` holds at every tick,
-see `constraints/hardware_stop.py`), and position by that invariant. Its torque is the one the
-robot needs to brake at `q̈_brake`; with `brake_share` 0.5 it stays inside the limits on this
-robot in every property test (tests/test_planner_core.py), which is checked, not proved.
+The *braking step*: every joint decelerating at its `q̈_brake = brake_share · q̈_max` toward
+rest without reversing, `Δq_j = sign(Δq_j^{i−1}) max(|Δq_j^{i−1}| − q̈_brake ΔT², 0)`. It lies
+inside every box bound: acceleration since `q̈_brake ≤ q̈_max`, speed since it slows, the
+hardware stops since it is the braking the stop condition plans with (its invariant
+`q + s(Δq) ≤ q_max` holds at every tick, see `constraints/hardware_stop.py`), and position by
+that invariant. So the box is never empty.
+
+Fallback (any QP status but SOLVED, counted in `infeasible_steps`): the step of least torque
+excess inside the box, nearest the braking step among those of equal excess (`fallback.py`):
+inside the position, speed, acceleration and hardware-stop limits, and past the torque bound
+only by what every step inside them would be. If PIQP fails on that too, the braking step.
 
 Safe stop (`safe_stop_step`): a second QP brakes toward the braking step, `min |Δq − Δq_brake|²`
 under all limits plus `0 ≤ Δq_j/Δq_j^{i−1} ≤ 1` (no joint speeds up or reverses); if it fails,
-the braking step itself. At rest it holds `Δq = 0`.
+the braking step itself (not the fallback above: a stop must slow down, whatever the torque).
+At rest it holds `Δq = 0`.
 
 The expected torque reported is `M^{i−1} q̈^i + τ_aux^{i−1}`, the exact inverse dynamics (motor
 torque, counterbalance removed) of the commanded acceleration at the state it starts from.
@@ -56,6 +60,7 @@ from app.planner.criteria import (
     PostureTask,
     Regularization,
 )
+from app.planner.fallback import LeastTorqueExcess
 from app.planner.model_terms import ModelTerms
 from app.planner.solve import QpSolver, stack_criteria
 from app.planner.state import TickState
@@ -152,10 +157,12 @@ class Planner:
         solver_args = (scale, self.torque.size, config.max_iter, config.eps_abs, config.active_tol)
         self.qp = QpSolver(*solver_args)
         self.brake_qp = QpSolver(*solver_args)
+        self.fallback = LeastTorqueExcess(scale, limits.qdd_max, self.dt, config.max_iter,
+                                          config.eps_abs, config.active_tol)  # fmt: skip
         self._eye = np.eye(n)
         self._brake_target = np.zeros(n)
         self.infeasible_steps = 0
-        """Ticks whose QP did not return SOLVED (the braking step was commanded)."""
+        """Ticks whose QP did not return SOLVED (the fallback was commanded)."""
         self.safe_stop_steps = 0
         """Ticks spent in safe_stop."""
         self.in_safe_stop = False
@@ -242,7 +249,7 @@ class Planner:
             status = PlannerStatus.BRAKING if stopping else PlannerStatus.TRACKING
         else:
             self.infeasible_steps += 1
-            step, active, status = self._braking_step(), [], PlannerStatus.BRAKING
+            step, active, status = self._fallback_step(), [], PlannerStatus.BRAKING
         self.tracking.integrate = solved and not active  # anti-windup
         return self._commit(step, status, active, t0)
 
@@ -300,6 +307,13 @@ class Planner:
         np.maximum.reduce(self._lowers, axis=0, out=self.lower)
         np.minimum.reduce(self._uppers, axis=0, out=self.upper)
         self.torque.compute_rows(state, self.G, self.h_l, self.h_u)
+
+    def _fallback_step(self) -> np.ndarray:
+        """The step of least torque excess inside the box, else the braking step (module
+        docstring). After `_prepare`."""
+        braking = self._braking_step()
+        step = self.fallback.step(self.G, self.h_l, self.h_u, self.lower, self.upper, braking)
+        return braking if step is None else step
 
     def _braking_step(self) -> np.ndarray:
         """Every joint decelerating at q̈_brake toward rest, no reversal (the fallback)."""
