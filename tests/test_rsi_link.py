@@ -76,6 +76,7 @@ def _fly(tmp_path: Path, *emulator_args: str, seconds: float = 3.0):
     return link, status, summary, np.load(trace)
 
 
+@pytest.mark.alone  # no late answer in 750 cycles: a loaded machine misses 1–3 in 4000 (rsi.md)
 def test_a_flight_is_followed_with_no_late_answer(tmp_path: Path) -> None:
     link, status, summary, trace = _fly(tmp_path)
     assert status == 0 and summary["status"] == "stopped", summary
