@@ -11,7 +11,7 @@ from scipy.optimize import linprog
 
 from app.messages import PlannerStatus
 from app.planner.config import PlannerConfig
-from app.planner.core import Planner
+from app.planner.core import STOP_FLOOR, Planner
 from app.robot import load_robot
 
 DT = 0.004
@@ -89,3 +89,26 @@ def test_where_the_braking_step_meets_the_torque_rows_the_fallback_is_the_brakin
     braking = planner._braking_step()
     assert _excess(planner, braking[None]).max() == 0.0
     np.testing.assert_allclose(planner._fallback_step(), braking, rtol=0, atol=1e-12)
+
+
+def test_a_safe_stop_whose_braking_fails_there_slows_every_joint_with_the_least_excess():
+    planner = _planner_at(OVERLOADED_Q, OVERLOADED_QD)
+    braking = planner._braking_step()
+    tau_braking = planner.torque.predicted_torque(planner.state, braking) / LIM.tau_max
+    d = planner.state.dq.copy()
+    out = planner.safe_stop_step()
+    assert planner.infeasible_steps == 1 and out.status == PlannerStatus.SAFE_STOP
+    step = out.qd * DT
+    slowed = np.abs(d) - np.abs(step)
+    assert np.all(step * d >= 0.0), "no joint reverses"
+    assert np.all(slowed >= STOP_FLOOR * planner.qdd_brake * DT**2 * (1 - 1e-9)), slowed
+    # slowing every joint asks more than the drives have here too, but less than the braking step
+    # (1.24 against 1.44 τ_max on A3)
+    assert np.abs(out.tau / LIM.tau_max).max() < np.abs(tau_braking).max() - 0.1
+    # and the stop ends, inside every box limit, within ten times its braking time
+    ticks = int(np.ceil(np.max(np.abs(OVERLOADED_QD) / (STOP_FLOOR * planner.qdd_brake)) / DT))
+    for _ in range(ticks):
+        out = planner.safe_stop_step()
+        assert np.all(np.abs(out.qd) <= LIM.qd_max) and np.all(np.abs(out.qdd) <= LIM.qdd_max)
+        assert np.all(out.q >= LIM.q_min) and np.all(out.q <= LIM.q_max)
+    assert np.all(out.qd == 0.0), out.qd

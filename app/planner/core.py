@@ -27,8 +27,9 @@ only by what every step inside them would be. If PIQP fails on that too, the bra
 
 Safe stop (`safe_stop_step`): a second QP brakes toward the braking step, `min |Δq − Δq_brake|²`
 under all limits plus `0 ≤ Δq_j/Δq_j^{i−1} ≤ 1` (no joint speeds up or reverses); if it fails,
-the braking step itself (not the fallback above: a stop must slow down, whatever the torque).
-At rest it holds `Δq = 0`.
+the fallback above among the steps that also slow every moving joint by at least `STOP_FLOOR`
+(a tenth) of `q̈_brake`, so that the stop ends within ten times its braking time whatever the
+torque (the braking step is among them). At rest it holds `Δq = 0`.
 
 The expected torque reported is `M^{i−1} q̈^i + τ_aux^{i−1}`, the exact inverse dynamics (motor
 torque, counterbalance removed) of the commanded acceleration at the state it starts from.
@@ -67,6 +68,10 @@ from app.planner.state import TickState
 
 if TYPE_CHECKING:
     from app.robot import Limits, Robot
+
+
+STOP_FLOOR = 0.1
+"""The least deceleration of a safe stop whose braking QP failed, as a share of `q̈_brake`."""
 
 
 @dataclass
@@ -294,7 +299,20 @@ class Planner:
                     target[rest] = 0.0
                 else:
                     self.infeasible_steps += 1
+                    target = self._slowing_fallback(target)
         return target, active
+
+    def _slowing_fallback(self, braking: np.ndarray) -> np.ndarray:
+        """The safe stop's step when its QP failed: the least torque excess (`fallback.py`) among
+        the steps that slow every moving joint by at least `STOP_FLOOR` of its braking, inside the
+        box and with no joint reversing (the bounds `_braking_toward_rest` set); else `braking`,
+        the braking step, which is among them."""
+        d = self.state.dq
+        floor = np.maximum(np.abs(d) - STOP_FLOOR * self.qdd_brake * self.dt**2, 0.0)
+        lower = np.maximum(self.lower, np.minimum(np.copysign(floor, d), 0.0))
+        upper = np.minimum(self.upper, np.maximum(np.copysign(floor, d), 0.0))
+        step = self.fallback.step(self.G, self.h_l, self.h_u, lower, upper, braking)
+        return braking if step is None else step
 
     def _prepare(self) -> None:
         """Model terms at the commanded state, box bounds and torque rows."""
