@@ -7,9 +7,10 @@ file lock keeps two workers from running the same one), so every test that needs
 flight reads the same recording.
 
 Tests marked `alone` (real-time runs that stream at the controller's 250 Hz across processes,
-tests/test_rsi_run.py, and the RSI link's flight that asks for no late answer) have the machine to themselves: the other xdist workers wait while one
-runs, and it waits for their tests in progress to end (docs/runtime.md, "Tests that failed at
-random"). Every other test shares the machine as before.
+tests/test_rsi_run.py, and the RSI link's flight that asks for no late answer) have the machine
+to themselves: the other xdist workers wait while one runs, and it waits for their tests in
+progress to end (docs/runtime.md, "Tests that failed at random"). Every other test shares the
+machine as before.
 
 `chromium` and `browser`: Debian's headless Chromium through Playwright, one per test session (and
 xdist worker), for the viewer's and the pilot's page's tests (tests/browsers.py).
