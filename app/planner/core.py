@@ -311,8 +311,7 @@ class Planner:
         floor = np.maximum(np.abs(d) - STOP_FLOOR * self.qdd_brake * self.dt**2, 0.0)
         lower = np.maximum(self.lower, np.minimum(np.copysign(floor, d), 0.0))
         upper = np.minimum(self.upper, np.maximum(np.copysign(floor, d), 0.0))
-        step = self.fallback.step(self.G, self.h_l, self.h_u, lower, upper, braking)
-        return braking if step is None else step
+        return self._least_excess(lower, upper, braking)
 
     def _prepare(self) -> None:
         """Model terms at the commanded state, box bounds and torque rows."""
@@ -329,12 +328,17 @@ class Planner:
     def _fallback_step(self) -> np.ndarray:
         """The step of least torque excess inside the box, else the braking step (module
         docstring). After `_prepare`."""
-        braking = self._braking_step()
-        step = self.fallback.step(self.G, self.h_l, self.h_u, self.lower, self.upper, braking)
+        return self._least_excess(self.lower, self.upper, self._braking_step())
+
+    def _least_excess(self, lower: np.ndarray, upper: np.ndarray, braking: np.ndarray
+                      ) -> np.ndarray:  # fmt: skip
+        """The step of least torque excess in `lower ≤ Δq ≤ upper` (`fallback.py`), nearest
+        `braking`, the braking step, which lies in those bounds; that step if PIQP fails."""
+        step = self.fallback.step(self.G, self.h_l, self.h_u, lower, upper, braking)
         return braking if step is None else step
 
     def _braking_step(self) -> np.ndarray:
-        """Every joint decelerating at q̈_brake toward rest, no reversal (the fallback)."""
+        """Every joint decelerating at q̈_brake toward rest, no reversal (module docstring)."""
         d = self.state.dq
         slowed = np.maximum(np.abs(d) - self.qdd_brake * self.dt**2, 0.0)
         return np.copysign(slowed, d)
