@@ -24,6 +24,15 @@ a hung process is diagnosed without a debugger). What the handler does:
    will not join, a child that will not answer) therefore costs at most `DEADLINE_S`.
 3. A second signal ends the process at once, the same way (a user pressing Ctrl-C twice).
 
+Python runs the handler between any two bytecodes, also inside code whose exceptions it cannot
+raise: a weakref callback (the import system's module locks have one), a `__del__`, a garbage
+collection callback. There it prints "Exception ignored in …" with a traceback and drops the
+`KeyboardInterrupt`, and the process would go on until the deadline kills it. `install` sets a
+`sys.unraisablehook` that catches that one case: the stop request's `KeyboardInterrupt`, dropped,
+is delivered again (the signal, sent to the main thread by a timer thread `REDELIVER_S` later:
+the handler runs and raises it anew; if that lands in such code too, again),
+and nothing is printed. Every other unraisable exception goes to the hook that was there before.
+
 `exit_status` is what an interrupted process exits with: `EXIT_FAILED` until the work it was
 asked for is done (the flight of `rms run`), then the work's own status (`set_outcome`): a run
 that completed and is interrupted in its report or its replay exits 0.
@@ -55,6 +64,8 @@ WRITER_MODULE = "app.bus.recording_process"
 """The recording writers' command line names this module: they are left to finish their file."""
 LAUNCHER_ENV = "RMS_LAUNCHER_PID"
 """Set by the launcher in the environment of the processes it starts: its pid."""
+REDELIVER_S = 0.01
+"""Delay of a dropped KeyboardInterrupt's second delivery, s (module docstring)."""
 PR_SET_PDEATHSIG = 1
 """prctl(2) option: the signal this process gets when its parent thread ends."""
 
@@ -62,6 +73,9 @@ PR_SET_PDEATHSIG = 1
 class _State:
     requested_at: float | None = None
     signal_name = ""
+    redelivering = False
+    in_unraisablehook = False
+    unraisablehook = staticmethod(sys.__unraisablehook__)
     exit_status = EXIT_FAILED
     shield_depth = 0
     installed = False
@@ -78,6 +92,8 @@ def install(launcher_pid: int | None = None) -> None:
         return
     _state.installed = True
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+    _state.unraisablehook = sys.unraisablehook
+    sys.unraisablehook = _forward_unraisable
     signal.signal(signal.SIGTERM, _on_signal)
     if launcher_pid is None:
         signal.signal(signal.SIGINT, _on_signal)
@@ -143,6 +159,14 @@ def shielded() -> Iterator[None]:
 
 
 def _on_signal(signum: int, _frame: object) -> None:
+    if _state.redelivering:  # the request's KeyboardInterrupt, dropped: raised anew
+        if _state.in_unraisablehook:
+            _redeliver()  # not yet: a raise would be dropped again
+            return
+        _state.redelivering = False
+        if _state.shield_depth == 0:
+            raise KeyboardInterrupt
+        return
     if requested():  # the second: at once
         _end_now(f"{signal.Signals(signum).name} again")
     _state.requested_at = time.monotonic()
@@ -150,6 +174,29 @@ def _on_signal(signum: int, _frame: object) -> None:
     threading.Thread(target=_deadline, name="rms-stop-deadline", daemon=True).start()
     if _state.shield_depth == 0:
         raise KeyboardInterrupt
+
+
+def _forward_unraisable(unraisable: sys.UnraisableHookArgs) -> None:
+    """The stop request's KeyboardInterrupt raised where Python drops it: deliver it again (the
+    module docstring); anything else: the hook that was set before `install`."""
+    if unraisable.exc_type is not KeyboardInterrupt or not requested():
+        _state.unraisablehook(unraisable)
+        return
+    _state.in_unraisablehook = True
+    try:
+        _redeliver()
+    finally:
+        _state.in_unraisablehook = False
+
+
+def _redeliver() -> None:
+    """The signal again, to the main thread, `REDELIVER_S` from now, from a timer thread: the
+    handler runs after this hook has returned, not inside it, where a raise is dropped too (a
+    real signal, not `_thread.interrupt_main`, so that a blocking call is cut short as well)."""
+    _state.redelivering = True
+    signum = signal.Signals[_state.signal_name]
+    main = threading.main_thread().ident
+    threading.Timer(REDELIVER_S, signal.pthread_kill, (main, signum)).start()
 
 
 def _deadline() -> None:

@@ -11,6 +11,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import pytest
 import zenoh
 from runs import REPO
 
@@ -62,6 +63,45 @@ def test_outside_a_shield_the_signal_raises_at_once() -> None:
     proc.send_signal(signal.SIGTERM)
     _said(proc, "raised True")
     assert proc.wait(timeout=10) == 0
+
+
+@pytest.mark.parametrize("where", ["a __del__", "a weakref callback"])
+def test_a_signal_that_lands_where_python_drops_exceptions_still_raises(where: str) -> None:
+    """The handler ran inside code whose exceptions Python only prints ("Exception ignored in"):
+    the CI of 8a61ddd had SIGINT land in the import system's module-lock weakref callback, and
+    the run went on until the deadline killed it. The request is delivered again, silently."""
+    proc = _python(f"""
+        import os, signal, time, weakref
+        from app import interrupt
+        interrupt.install()
+
+        class Dropped:
+            def __del__(self):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # the handler runs here, inside __del__ or the callback
+
+        def callback(_ref):
+            Dropped.__del__(None)
+
+        try:
+            if {where!r} == "a __del__":
+                Dropped()  # dropped at once: __del__ runs
+            else:
+                class Target:
+                    pass
+                target = Target()
+                ref = weakref.ref(target, callback)
+                del target  # the callback runs
+            print("went on", flush=True)
+            time.sleep(30)
+        except KeyboardInterrupt:
+            print("raised", interrupt.requested(), flush=True)
+    """)
+    _said(proc, "went on")  # the drop itself happened: the first raise was lost
+    _said(proc, "raised True")
+    assert proc.wait(timeout=10) == 0
+    said = proc.stderr.read()
+    assert "Traceback" not in said and "Exception ignored" not in said, said
 
 
 def test_a_process_that_does_not_end_is_ended_at_the_deadline_with_its_status() -> None:

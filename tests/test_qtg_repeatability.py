@@ -48,13 +48,16 @@ def test_a_flight_that_differs_is_told_apart(lockstep: list[RunData], tmp_path: 
     assert summary(worse, [True] * 4)["pass"] is False
 
 
+@pytest.mark.alone  # real time: the MPC keeps its period on a machine of its own (docstring)
 def test_real_time_flights_with_the_mpc_start_on_its_plans_and_repeat(tmp_path: Path) -> None:
     """The MPC's plans 0 and 1 are made before the run (app/chain.py `prime_mpc`): no tick of a
     real-time flight goes without a plan, so its start does not depend on when the first solve
     ends (it did: 11-17 ticks braking, then a 3 m/s² step of the head's force into the plan,
-    2.78 m/s² between runs)."""
+    2.78 m/s² between runs). Part 60 qualifies the simulator on its own machine: shared with
+    other tests, the solves fall behind (6 busy loops on 2 cores: 150-194 of 250 ticks on a late
+    plan's stand-in, 0.35 m/s² between runs; a CI's suite 0.52), so the test runs alone."""
     overrides = ("duration_s=1", "planner.watchdog_s=0.25", "plant.command_timeout_s=0.25")
-    runs = []
+    runs, blocks = [], []
     for index in (1, 2, 3):
         result, given = fly_file(index, overrides, tmp_path / str(index))
         assert result.completed, result.failure
@@ -70,6 +73,7 @@ def test_real_time_flights_with_the_mpc_start_on_its_plans_and_repeat(tmp_path: 
         assert "braking" not in status, (block["braking_ticks"], status.index("braking"))
         assert block["braking_ticks"] == 0 and block["preview_mismatches"] == 0, block
         runs.append(data)
+        blocks.append({k: block[k] for k in ("late_plans", "fallback_ticks", "skipped_updates")})
     deviation = max_deviation(runs)
     assert deviation["ticks"] == 250
-    assert deviation["max_deviation_m_s2"] <= LIMIT_M_S2, deviation
+    assert deviation["max_deviation_m_s2"] <= LIMIT_M_S2, (deviation, blocks)
