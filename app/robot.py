@@ -64,6 +64,10 @@ class Counterbalance:
         """Generalized force on A2 at angle ``theta2`` (rad; or an array of angles), N·m."""
         return -self.torque_horizontal * np.cos(theta2)
 
+    def stiffness(self, theta2: float) -> float:
+        """``∂tau_cb/∂θ₂ = torque_horizontal · sin θ₂``, N·m/rad."""
+        return self.torque_horizontal * np.sin(theta2)
+
 
 @dataclass(frozen=True)
 class Robot:
@@ -114,6 +118,17 @@ class Robot:
         """(7,) force/torque the drives must deliver (N, N·m):
         ``rnea(q, q̇, q̈) − tau_cb(q)`` (eq. 10, armature included)."""
         return self.motor_torques(data, np.stack([q, qd, qdd])[None], np.empty((1, q.size)))[0]
+
+    def motor_torque_derivatives(
+        self, data: pin.Data, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(∂τ/∂q, ∂τ/∂q̇)`` of ``motor_torque`` at (q, q̇, q̈), each (7, 7), N/m | N·m/rad
+        and N·s/m | N·m·s/rad: Pinocchio's RNEA derivatives, the counterbalance's stiffness
+        taken off ∂τ_2/∂q_2. Copies (``data``'s own arrays are overwritten by its next use)."""
+        pin.computeRNEADerivatives(self.pin_model, data, q, qd, qdd)
+        dtau_dq = data.dtau_dq.copy()
+        dtau_dq[A2, A2] -= self.counterbalance.stiffness(q[A2])
+        return dtau_dq, data.dtau_dv.copy()
 
     def motor_torques(self, data: pin.Data, rows: np.ndarray, out: np.ndarray) -> np.ndarray:
         """`motor_torque` of each state (q, q̇, q̈) of `rows`, shape (n, 3, 7), written into `out`,

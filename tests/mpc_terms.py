@@ -43,6 +43,8 @@ def update(rng: np.random.Generator, hz: Horizon) -> Update:
         rng.normal(size=(N, 6, n)),
         rng.normal(size=(N, 6, n)),
         rng.normal(size=(N, 6)),
+        rng.normal(size=(N, n, n)) * 100.0,
+        rng.normal(size=(N, n, n)) * 10.0,
         M @ np.swapaxes(M, 1, 2) + np.eye(n),
         rng.normal(size=(N, n)) * 10.0,
         rng.normal(size=(N, 3, n)),

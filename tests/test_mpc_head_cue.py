@@ -30,6 +30,18 @@ def mujoco_imu(q, qd, qdd):
     return np.concatenate([data.sensordata[accel : accel + 3], data.sensordata[gyro : gyro + 3]])
 
 
+def assert_jacobian(jac, f, state, which, eps=1e-6):
+    """`jac` is ∂f/∂state[which] by central differences of f(q, q̇, q̈)."""
+    numeric = np.zeros(jac.shape)
+    for j in range(7):
+        plus = [s.copy() for s in state]
+        minus = [s.copy() for s in state]
+        plus[which][j] += eps
+        minus[which][j] -= eps
+        numeric[:, j] = (f(*plus) - f(*minus)) / (2 * eps)
+    np.testing.assert_allclose(jac, numeric, atol=1e-6 * (1 + np.abs(numeric).max()))
+
+
 def test_at_rest_upright_the_head_feels_one_g_up():
     y = HeadCue(ROBOT).value(ROBOT.q_home, np.zeros(7), np.zeros(7))
     np.testing.assert_allclose(y, [0, 0, G0, 0, 0, 0], atol=1e-9)
@@ -45,19 +57,11 @@ def test_value_is_the_head_imu_mujoco_reads(seed):
 @pytest.mark.parametrize("seed", [4, 5])
 def test_jacobians_match_finite_differences(seed):
     cue = HeadCue(ROBOT)
-    eps = 1e-6
     for state in states(seed, 4):
         y = cue.linearize(*state)
         np.testing.assert_allclose(y, cue.value(*state), atol=1e-12)
         for which, jac in enumerate((cue.dy_dq.copy(), cue.dy_dqd.copy(), cue.dy_dqdd.copy())):
-            numeric = np.zeros((6, 7))
-            for j in range(7):
-                plus = [s.copy() for s in state]
-                minus = [s.copy() for s in state]
-                plus[which][j] += eps
-                minus[which][j] -= eps
-                numeric[:, j] = (cue.value(*plus) - cue.value(*minus)) / (2 * eps)
-            np.testing.assert_allclose(jac, numeric, atol=1e-6 * (1 + np.abs(numeric).max()))
+            assert_jacobian(jac, cue.value, state, which)
 
 
 def test_mass_matrix_and_motor_torque_terms_are_the_planners():
@@ -69,6 +73,20 @@ def test_mass_matrix_and_motor_torque_terms_are_the_planners():
         terms.update(q, qd)
         np.testing.assert_allclose(cue.M, terms.M, atol=1e-9)
         np.testing.assert_allclose(cue.tau_aux, terms.tau_aux, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_motor_torque_jacobians_match_finite_differences_of_the_motor_torque(seed):
+    """∂τ/∂q, ∂τ/∂q̇ of `τ = M q̈ + τ_aux` (the counterbalance's stiffness in ∂τ_2/∂q_2), against
+    app/robot.py `motor_torque`, the torque the plant's drives deliver."""
+    cue, data = HeadCue(ROBOT), ROBOT.new_pin_data()
+    for state in states(seed, 4):
+        q, qd, qdd = state
+        cue.linearize(q, qd, qdd)
+        np.testing.assert_allclose(cue.M @ qdd + cue.tau_aux, ROBOT.motor_torque(data, *state),
+                                   rtol=1e-10, atol=1e-8)  # fmt: skip
+        for which, jac in ((0, cue.dtau_dq), (1, cue.dtau_dqd)):
+            assert_jacobian(jac, lambda *s: ROBOT.motor_torque(data, *s), state, which)
 
 
 def test_attitude_error_is_the_turn_to_the_reference_and_its_jacobian_is_exact():

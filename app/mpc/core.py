@@ -16,7 +16,8 @@ One update (`update`), for plan i:
    on along plan i−1's predicted cue to `s_i`.
 2. Linearisation about plan i−1 shifted to the new nodes (after its end: at rest at its last
    node): per step, the head cue and its Jacobians at the step's midpoint (app/mpc/head_cue.py),
-   mapped onto the step's start node and acceleration; `M` and `τ_aux` for the torque rows.
+   mapped onto the step's start node and acceleration; the motor torque and its Jacobians
+   (Pinocchio's RNEA derivatives) there likewise, for the torque rows.
 3. The aircraft cue per step (the preview's mean over the step's ticks) and the QP
    (app/mpc/horizon_qp.py). Each channel's perceived error is weighted by its threshold over
    the RMS perceived error the previous plan predicted for it, if larger (`reweighting`): one
@@ -303,8 +304,12 @@ class Mpc:
             lin.Ca[k] = Cq * (h * h / 8.0) + Cv * (0.5 * h) + Ca
             lin.c[k] = y - Cq @ q[k] - Cv @ v[k] - Ca @ a[k]
             lin.y[k] = y
-            lin.M[k] = head.M
-            lin.tau_aux[k] = head.tau_aux
+            # the motor torque there likewise (τ = M q̈ + τ_aux, its Jacobians in q and q̇)
+            Tq, Tv, M = head.dtau_dq, head.dtau_dqd, head.M
+            lin.Tq[k] = Tq
+            lin.Tv[k] = Tq * (0.5 * h) + Tv
+            lin.Ta[k] = Tq * (h * h / 8.0) + Tv * (0.5 * h) + M
+            lin.t[k] = head.tau_aux - Tq @ q[k] - Tv @ v[k]  # τ̄ − Tq q̄ − Tv v̄ − M ā
         nodes = start + self._nodes
         q_node = prev.positions(nodes)
         q_node[nodes > prev.end_tick] = prev.q[-1]

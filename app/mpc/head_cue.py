@@ -66,6 +66,11 @@ class HeadCue:
         """Mass matrix at the last `linearize`'s q, (7, 7)."""
         self.tau_aux = np.zeros(n)
         """`N(q, q̇) + G(q) − τ_cb(q)` there (app/planner/model_terms.py), (7,), N | N·m."""
+        self.dtau_dq = np.zeros((n, n))
+        """∂τ/∂q of the motor torque `τ = M q̈ + τ_aux` at the last `linearize`'s (q, q̇, q̈),
+        (7, 7) (app/robot.py `motor_torque_derivatives`)."""
+        self.dtau_dqd = np.zeros((n, n))
+        """∂τ/∂q̇ there, (7, 7)."""
         self._cb = np.zeros(n)
         self._lower = np.tri(n, k=-1, dtype=bool)
 
@@ -77,7 +82,8 @@ class HeadCue:
 
     def linearize(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """`y` at (q, q̇, q̈), and its Jacobians into `dy_dq`, `dy_dqd`, `dy_dqdd`; the mass
-        matrix and `τ_aux` at (q, q̇) into `M`, `tau_aux`."""
+        matrix and `τ_aux` at (q, q̇) into `M`, `tau_aux`, the motor torque's Jacobians at
+        (q, q̇, q̈) into `dtau_dq`, `dtau_dqd`."""
         model, data, frame = self._model, self._data, self._frame
         pin.computeForwardKinematicsDerivatives(model, data, q, qd, qdd)
         y = self._output()
@@ -95,6 +101,7 @@ class HeadCue:
         np.copyto(self.M, M.T, where=self._lower)  # crba fills the upper triangle only
         nle = pin.nonLinearEffects(model, data, q, qd)
         np.subtract(nle, self._robot.counterbalance_torque(q, self._cb), out=self.tau_aux)
+        self.dtau_dq[:], self.dtau_dqd[:] = self._robot.motor_torque_derivatives(data, q, qd, qdd)
         return y
 
     def attitude_error(self, q: np.ndarray, R_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -20,8 +20,8 @@ their layout, and how they make the QP together: app/mpc/terms/base.py):
   perceived error's cost-to-go after the horizon (`cost_to_go`) and the last step's error felt
   as if it lasted (`sustained_error`);
 - the limits at every node: joint position, speed and acceleration (`boxes`), the motor torque
-  linearised about the predicted state (`torque`) and a braking row inside the hardware-stop
-  parabola (`braking`).
+  linearised in q, q̇ and q̈ about the predicted state (`torque`) and a braking row inside the
+  hardware-stop parabola (`braking`).
 
 The pattern is fixed; each update refills the values (app/mpc/sparse.py) and PIQP is updated,
 not set up again. The variables are stage by stage, so the equality rows couple neighbouring

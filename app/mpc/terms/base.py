@@ -52,7 +52,9 @@ class QpLimits:
 @dataclass
 class Linearisation:
     """The predicted trajectory's terms per step k = 0 … N−1 (app/mpc/horizon_qp.py): the head
-    cue `y_k ≈ C^q_k q_k + C^v_k v_k + C^a_k a_k + c_k` and the rest."""
+    cue `y_k ≈ C^q_k q_k + C^v_k v_k + C^a_k a_k + c_k`, the motor torque `τ_k ≈ T^q_k q_k +
+    T^v_k v_k + T^a_k a_k + t_k` (both at the step's middle, in its start node and acceleration:
+    app/mpc/core.py `_linearise`) and the rest."""
 
     Cq: np.ndarray
     """(N, 6, 7)"""
@@ -62,9 +64,13 @@ class Linearisation:
     """(N, 6, 7)"""
     c: np.ndarray
     """(N, 6)"""
-    M: np.ndarray
+    Tq: np.ndarray
     """(N, 7, 7)"""
-    tau_aux: np.ndarray
+    Tv: np.ndarray
+    """(N, 7, 7)"""
+    Ta: np.ndarray
+    """(N, 7, 7)"""
+    t: np.ndarray
     """(N, 7)"""
     E: np.ndarray
     """(N, 3, 7) ∂e/∂q of the attitude error at node k + 1 (app/mpc/head_cue.py)."""
@@ -83,6 +89,8 @@ class Linearisation:
             np.zeros((N, 6, n)),
             np.zeros((N, 6, n)),
             np.zeros((N, 6)),
+            np.zeros((N, n, n)),
+            np.zeros((N, n, n)),
             np.zeros((N, n, n)),
             np.zeros((N, n)),
             np.zeros((N, 3, n)),
