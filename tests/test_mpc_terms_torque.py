@@ -3,8 +3,14 @@
 import numpy as np
 import pytest
 from mpc_terms import dense, horizon, parts, update
+from runs import REPO
 
+from app.chain import MpcChain
+from app.flight.core import make_cue_source
 from app.mpc.terms.torque import TorqueLimit
+from app.report.metrics import PLANNER_TORQUE_TOLERANCE
+from app.robot import load_robot
+from app.scenario import load
 
 
 def test_the_rows_bound_the_linearised_torque_in_units_of_the_limit():
@@ -38,13 +44,6 @@ def test_a_plan_that_keeps_joints_fast_leaves_the_per_tick_planner_a_step_within
     q̈ alone the MPC kept A4–A6 at their speed limits until A3's Coriolis and centrifugal torque
     alone passed τ_max: 24 ticks without a step inside the torque rows, the command up to 1.07
     τ_max. With their q and q̇ parts: none, the command within the margin's 0.98 τ_max."""
-    from app.chain import MpcChain
-    from app.flight.core import make_cue_source
-    from app.report.metrics import PLANNER_TORQUE_TOLERANCE
-    from app.robot import load_robot
-    from app.scenario import load
-    from runs import REPO
-
     robot = load_robot()
     scenario = load(REPO / "scenarios" / "free_flight.toml",
                     ["pilot.input=file:scenarios/sticks/aggressive.csv",

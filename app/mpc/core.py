@@ -296,23 +296,22 @@ class Mpc:
         lin, head = self._lin, self.head_cue
         for k, h in enumerate(self._h):
             y = head.linearize(q[k], v[k], a[k])
-            Cq, Cv, Ca = head.dy_dq, head.dy_dqd, head.dy_dqdd
-            # y at the midpoint, in the step's start node (q_k, v_k) and acceleration a_k:
-            # q_mid = q_k + v_k h/2 + a_k h²/8, v_mid = v_k + a_k h/2
-            lin.Cq[k] = Cq
-            lin.Cv[k] = Cq * (0.5 * h) + Cv
-            lin.Ca[k] = Cq * (h * h / 8.0) + Cv * (0.5 * h) + Ca
-            lin.c[k] = y - Cq @ q[k] - Cv @ v[k] - Ca @ a[k]
+            lin.Cq[k], lin.Cv[k], lin.Ca[k] = _onto_start(h, head.dy_dq, head.dy_dqd, head.dy_dqdd)
+            lin.c[k] = y - head.dy_dq @ q[k] - head.dy_dqd @ v[k] - head.dy_dqdd @ a[k]
             lin.y[k] = y
-            # the motor torque there likewise (τ = M q̈ + τ_aux, its Jacobians in q and q̇)
-            Tq, Tv, M = head.dtau_dq, head.dtau_dqd, head.M
-            lin.Tq[k] = Tq
-            lin.Tv[k] = Tq * (0.5 * h) + Tv
-            lin.Ta[k] = Tq * (h * h / 8.0) + Tv * (0.5 * h) + M
-            lin.t[k] = head.tau_aux - Tq @ q[k] - Tv @ v[k]  # τ̄ − Tq q̄ − Tv v̄ − M ā
+            # the motor torque τ = M q̈ + τ_aux likewise: ∂τ/∂q̈ = M, so t = τ̄ − Tq q̄ − Tv v̄ − M ā
+            Tq, Tv = head.dtau_dq, head.dtau_dqd
+            lin.Tq[k], lin.Tv[k], lin.Ta[k] = _onto_start(h, Tq, Tv, head.M)
+            lin.t[k] = head.tau_aux - Tq @ q[k] - Tv @ v[k]
         nodes = start + self._nodes
         q_node = prev.positions(nodes)
         q_node[nodes > prev.end_tick] = prev.q[-1]
         lin.q_node[:] = q_node
         for k, R_ref in enumerate(self.preview.attitude(nodes)):
             lin.e[k], lin.E[k] = head.attitude_error(q_node[k], R_ref)
+
+
+def _onto_start(h: float, Jq: np.ndarray, Jv: np.ndarray, Ja: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Jacobians in (q, q̇, q̈) at a step's midpoint, mapped onto its start node (q_k, v_k) and
+    acceleration a_k: q_mid = q_k + v_k h/2 + a_k h²/8, v_mid = v_k + a_k h/2 (h: the step, s)."""
+    return Jq, Jq * (0.5 * h) + Jv, Jq * (h * h / 8.0) + Jv * (0.5 * h) + Ja
